@@ -1,0 +1,211 @@
+"""Planar 2R case study (Caro, Bennis & Wenger 2005, sec. 5.1, eqs 7-13, figs 9-12).
+
+The arm must reach the four target points of S_T; RI2 of the pose-stacked
+sensitivity Jacobian (eq. 10) is minimised over the link lengths, the optimum
+is the circle C_rob (eq. 12), and dexterity (eq. 13) picks one design on it.
+Uses only mechtol's public API.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from mechtol import (
+    evaluate_grid,
+    robust_dimensions,
+    robustness_indices,
+    sensitivity,
+    stacked_robustness_indices,
+)
+from mechtol.models import planar_2r, planar_2r_chain, planar_2r_inverse, planar_2r_reach_margin
+from mechtol.reproduction import CaseReport, compare_claim, compare_number, info
+
+NAME = "2r"
+TITLE = "Planar 2R: robust dimensioning (Caro et al. 2005, sec. 5.1)"
+REFERENCE = "Caro, Bennis & Wenger, J. Mech. Des. 127 (2005) 86-94, sec. 5.1, eqs 7-13"
+
+#: Target points P1..P4 of S_T (sec. 5.1.1).
+TARGETS = np.array([(1.0, 5.0), (2.0, 7.0), (3.0, 7.0), (4.0, 6.0)])
+#: Published values, as printed (sec. 5.1.1).
+PAPER = {"C_rob_radius": "6.87", "l1_opt": "5.61", "l2_opt": "3.97"}
+BOUNDS = ((0.5, 10.0), (0.5, 10.0))
+
+
+def ri2(design) -> float:
+    """Global RI2 of the arm (l1, l2) posed at the targets (eq. 10), via the engine."""
+    return sensitivity(planar_2r(design[0], design[1], TARGETS)).global_ri2
+
+
+def ri2_closed_form(l1, l2):
+    """Eq. 11: ``sqrt(n + |Σ (x² + y² - l1² - l2²) / (2 l1 l2)|)``, broadcast over designs."""
+    l1, l2 = np.asarray(l1, float)[..., None], np.asarray(l2, float)[..., None]
+    c2 = (np.sum(TARGETS**2, axis=1) - l1**2 - l2**2) / (2 * l1 * l2)
+    return np.sqrt(len(TARGETS) + np.abs(c2.sum(axis=-1)))
+
+
+def ri2_batch(designs: np.ndarray) -> np.ndarray:
+    """RI2 of many designs at once: eq. 9 Jacobians from the inverse model, batched SVD."""
+    q = planar_2r_inverse(designs[:, 0], designs[:, 1], TARGETS)
+    t1, t12 = q[..., 0], q[..., 0] + q[..., 1]
+    J = np.stack(
+        [np.stack([np.cos(t1), np.cos(t12)], -1), np.stack([np.sin(t1), np.sin(t12)], -1)], -2
+    )  # eq. 9, (m, k, 2, 2)
+    return stacked_robustness_indices(J)[1]
+
+
+def reach(design) -> np.ndarray:
+    """Reach margin of every target (>= 0 when reachable): |l1-l2| <= r, l1+l2 >= R."""
+    return planar_2r_reach_margin(design[0], design[1], TARGETS)
+
+
+def best_isotropy(design) -> float:
+    """Smallest condition number of J_k (eq. 13) over the elbow angle θ2.
+
+    This is the paper's dexterity criterion: it equals 1 iff ``l2 = l1 √2/2``.
+    """
+    chain = planar_2r_chain(design[0], design[1])
+
+    def cond(t2: float) -> float:
+        Jk = chain.kinematic_jacobian([[0.0, t2]])[:, :2, :]
+        return float(robustness_indices(Jk)[0][0])
+
+    res = minimize_scalar(
+        cond, bounds=(1e-6, np.pi - 1e-6), method="bounded", options={"xatol": 1e-12}
+    )
+    return float(res.fun)
+
+
+def task_dexterity(design) -> float:
+    """Largest condition number of J_k over the four target poses (a task-based reading)."""
+    arm = planar_2r(design[0], design[1], TARGETS)
+    Jk = arm.chain.kinematic_jacobian(arm.poses.values)[:, :2, :]
+    return float(np.max(robustness_indices(Jk)[0]))
+
+
+def reproduce() -> CaseReport:
+    """Run the 2R study and compare every published number."""
+    rng = np.random.default_rng(7)
+    samples = np.column_stack([rng.uniform(4, 9, 200), rng.uniform(2, 7, 200)])
+    samples = samples[np.all(planar_2r_reach_margin(samples[:, 0], samples[:, 1], TARGETS) >= 0, 1)]
+    err11 = float(
+        np.max(np.abs(ri2_batch(samples) - ri2_closed_form(samples[:, 0], samples[:, 1])))
+    )
+    err_engine = max(abs(ri2(x) - ri2_batch(x[None])[0]) for x in samples[:20])
+
+    opt = robust_dimensions(ri2, BOUNDS, names=("l1", "l2"), constraints=[reach], starts=16, rng=0)
+    radii = np.hypot(*opt.optimal_set.T)
+    r_exact = float(np.sqrt(np.mean(np.sum(TARGETS**2, axis=1))))  # eq. 12
+    dex = robust_dimensions(
+        ri2,
+        BOUNDS,
+        names=("l1", "l2"),
+        constraints=[reach],
+        starts=16,
+        rng=0,
+        secondary=best_isotropy,
+        secondary_criterion="min κ(J_k)",
+    )
+    task = robust_dimensions(
+        ri2,
+        BOUNDS,
+        names=("l1", "l2"),
+        constraints=[reach],
+        starts=16,
+        rng=0,
+        secondary=task_dexterity,
+        secondary_criterion="max κ(J_k)",
+    )
+    lo, hi = _feasible_arc(r_exact)
+    rows = (
+        compare_claim(
+            "eq. 11 closed form = σmax of stacked J (eq. 10)",
+            "equal",
+            f"max |Δ| = {err11:.1e} on {len(samples)} designs; engine vs batch {err_engine:.1e}",
+            err11 < 1e-12 and err_engine < 1e-12,
+            source="sec. 5.1.1, eq. 11",
+        ),
+        compare_claim(
+            "the RI2 minimum is a set",
+            "yes: circle C_rob (eq. 12)",
+            f"{'yes' if not opt.unique else 'no'}: {len(opt.optimal_set)} distinct optima, "
+            f"radius {radii.min():.6f} to {radii.max():.6f}",
+            not opt.unique,
+            source="sec. 5.1.1, figs 10-11",
+            value=float(radii.mean()),
+            note=f"feasible part is the arc l1 ∈ [{lo:.3f}, {hi:.3f}] (|l1-l2| ≤ r)",
+        ),
+        compare_number("minimum RI2", "2", opt.minimum, source="eq. 11 (√n, n = 4)"),
+        compare_number(
+            "radius of C_rob",
+            PAPER["C_rob_radius"],
+            float(radii.mean()),
+            source="sec. 5.1.1, eq. 12",
+            note=f"exact √(189/4) = {r_exact:.6f}",
+        ),
+        compare_number(
+            "l1_opt (C_rob ∩ l2 = l1√2/2)",
+            PAPER["l1_opt"],
+            dex.x[0],
+            source="sec. 5.1.1, eq. 13, fig. 10",
+        ),
+        compare_number("l2_opt", PAPER["l2_opt"], dex.x[1], source="sec. 5.1.1, eq. 13"),
+        info(
+            "task-based dexterity on C_rob (min of max κ(J_k) at P1..P4)",
+            f"l1 = {task.x[0]:.4f}, l2 = {task.x[1]:.4f}, κ = {task.secondary:.4f}",
+            note=f"vs κ = {task_dexterity(dex.x):.4f} at the paper's D_opt: the isotropy "
+            "criterion ignores the actual target poses",
+            source="sec. 5.1.1",
+        ),
+    )
+    data = {"opt": opt, "dex": dex, "task": task, "r_exact": r_exact}
+    return CaseReport(NAME, TITLE, REFERENCE, rows, data)
+
+
+def _feasible_arc(radius: float) -> tuple[float, float]:
+    """Range of l1 on C_rob where every target is reachable."""
+    t = np.linspace(1e-4, np.pi / 2 - 1e-4, 200001)
+    l1, l2 = radius * np.cos(t), radius * np.sin(t)
+    ok = np.all(planar_2r_reach_margin(l1, l2, TARGETS) >= 0, axis=1)
+    return float(l1[ok].min()), float(l1[ok].max())
+
+
+def figures(report: CaseReport, out_dir) -> list:
+    """Figs 10 and 12 of the paper, written as PNG files into ``out_dir``."""
+    from mechtol import plots
+
+    axes = (np.linspace(0.5, 10, 241), np.linspace(0.5, 10, 241))
+    grid = evaluate_grid(ri2_batch, axes, names=("l1", "l2"), vectorized=True)
+    L1, L2 = np.meshgrid(*axes, indexing="ij")
+    feasible = np.all(planar_2r_reach_margin(L1, L2, TARGETS) >= 0, axis=-1)
+    ax = plots.plot_design_grid(
+        grid,
+        feasible=feasible,
+        levels=np.arange(2.0, 3.01, 0.1),
+        title="2R: RI2 isocontours (fig. 10)",
+    )
+    r, dex = report.data["r_exact"], report.data["dex"]
+    t = np.linspace(0, np.pi / 2, 200)
+    ax.plot(r * np.cos(t), r * np.sin(t), "r-", lw=2, label="C_rob")
+    ax.plot(axes[0], axes[0] * np.sqrt(2) / 2, "k--", label="L: l2 = l1√2/2")
+    ax.plot(*dex.x, "ks", label=f"D_opt ({dex.x[0]:.2f}, {dex.x[1]:.2f})")
+    ax.set(xlim=(0.5, 10), ylim=(0.5, 10))
+    ax.legend(fontsize=8, loc="upper right")
+    paths = [plots.save(ax, out_dir, "2r_ri2_isocontours.png")]
+
+    arms, labels = [], []
+    for l1 in (4.2, float(dex.x[0]), 6.4):
+        l2 = float(np.sqrt(r**2 - l1**2))
+        arm = planar_2r(l1, l2, TARGETS)
+        arms.append(arm.chain.frames(arm.poses.values)[:, :, :2])
+        labels.append(f"l1={l1:.2f}, l2={l2:.2f}")
+    paths.append(
+        plots.save(
+            plots.plot_planar_arms(
+                arms, TARGETS, labels=labels, title="2R: robust manipulators (fig. 12)"
+            ),
+            out_dir,
+            "2r_robust_manipulators.png",
+        )
+    )
+    return paths

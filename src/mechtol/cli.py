@@ -1,0 +1,128 @@
+"""Command-line interface: a thin layer over the library.
+
+``mechtol cases`` lists the case studies; ``mechtol reproduce`` runs them and
+prints ``quantity | paper | mechtol | status`` tables (or JSON) and writes the
+figures.  Errors are reported in one line with a non-zero exit code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from . import __version__
+from .errors import MechtolError
+
+EXIT_OK, EXIT_ERROR, EXIT_USAGE = 0, 1, 2
+_STYLE = {"match": "green", "differs": "yellow", "info": "cyan"}
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="mechtol",
+        description="Robust design and tolerance synthesis of mechanisms and robot manipulators.",
+    )
+    p.add_argument("--version", action="version", version=f"mechtol {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    sub.add_parser("cases", help="list the built-in case studies")
+    rep = sub.add_parser("reproduce", help="reproduce the published case studies")
+    rep.add_argument("case", nargs="*", help="case names (default: all); see 'mechtol cases'")
+    rep.add_argument(
+        "--out",
+        type=Path,
+        default=Path("mechtol-output"),
+        help="folder for the figures (default: %(default)s)",
+    )
+    rep.add_argument("--json", action="store_true", help="print the rows as JSON")
+    rep.add_argument("--no-figures", action="store_true", help="do not write figures")
+    return p
+
+
+def _cases_table(console: Console) -> None:
+    from .cases import CASES
+
+    table = Table(title="mechtol case studies")
+    table.add_column("name")
+    table.add_column("study")
+    table.add_column("reference")
+    for name, mod in CASES.items():
+        table.add_row(name, mod.TITLE, mod.REFERENCE)
+    console.print(table)
+
+
+def _report_table(report) -> Table:
+    table = Table(title=report.title, show_lines=False)
+    for col in ("quantity", "paper", "mechtol", "unit", "status", "note / reason"):
+        table.add_column(col, overflow="fold")
+    for r in report.rows:
+        table.add_row(
+            r.quantity, r.paper, r.mechtol, r.unit, f"[{_STYLE[r.status]}]{r.status}[/]", r.note
+        )
+    return table
+
+
+def _reproduce(args: argparse.Namespace, console: Console) -> int:
+    from .cases import CASES, get_case
+
+    names = args.case or list(CASES)
+    try:
+        modules = [get_case(n) for n in names]
+    except KeyError as err:
+        raise MechtolError(err.args[0]) from None
+    out: list[dict] = []
+    for mod in modules:
+        with console.status(f"reproducing {mod.NAME} …") if not args.json else _null():
+            report = mod.reproduce()
+            figs = [] if args.no_figures else [str(p) for p in mod.figures(report, args.out)]
+        if args.json:
+            out.append({**report.to_dict(), "figures": figs})
+        else:
+            console.print(_report_table(report))
+            c = report.counts
+            console.print(
+                f"{c['match']} match, {c['differs']} differ (reason given), "
+                f"{c['info']} info" + (f"; figures: {', '.join(figs)}" if figs else "")
+            )
+    if args.json:
+        print(json.dumps({"mechtol": __version__, "cases": out}, indent=2, ensure_ascii=False))
+    return EXIT_OK
+
+
+class _null:
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 ok, 1 error, 2 usage)."""
+    # wide tables when piped to a file or CI log; the terminal's width otherwise
+    console = Console(width=None if sys.stdout.isatty() else 180)
+    err = Console(stderr=True, width=None if sys.stderr.isatty() else 180)
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    try:
+        if args.command == "cases":
+            _cases_table(console)
+            return EXIT_OK
+        return _reproduce(args, console)
+    except MechtolError as exc:
+        err.print(f"[red]mechtol: error:[/] {exc}", highlight=False)
+        return EXIT_USAGE if "unknown case" in str(exc) else EXIT_ERROR
+    except KeyboardInterrupt:
+        err.print("mechtol: interrupted")
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,51 @@
+"""Exceptions and warnings raised by mechtol.
+
+Every message names the offending value so that a designer can fix the input
+without reading a traceback.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "InputError",
+    "MechtolError",
+    "SingularPoseWarning",
+    "UnreachableTargetError",
+]
+
+
+class MechtolError(Exception):
+    """Base class of every error raised on purpose by mechtol."""
+
+
+class InputError(MechtolError, ValueError):
+    """An argument has the wrong shape, a non-finite value or is out of its domain."""
+
+
+class UnreachableTargetError(MechtolError, ValueError):
+    """A target point lies outside the workspace of the mechanism.
+
+    Attributes
+    ----------
+    index : int
+        Position of the target in the list of targets (0-based).
+    point : tuple of float
+        Coordinates of the target.
+    distance : float
+        How far outside the workspace the target lies (same unit as the point).
+    """
+
+    def __init__(self, index: int, point: tuple[float, ...], distance: float, detail: str = ""):
+        self.index = index
+        self.point = tuple(float(c) for c in point)
+        self.distance = float(distance)
+        coords = ", ".join(f"{c:g}" for c in self.point)
+        msg = (
+            f"target point {index + 1} ({coords}) is unreachable: it lies "
+            f"{self.distance:.6g} outside the workspace"
+        )
+        super().__init__(msg + (f" ({detail})" if detail else ""))
+
+
+class SingularPoseWarning(UserWarning):
+    """A pose is singular: its sensitivity Jacobian is rank deficient (RI1 is infinite)."""

@@ -1,0 +1,29 @@
+"""A catalogue of mechanism models, each citing where its definition comes from.
+
+* :func:`damper` — mass-damper under harmonic excitation (Caro et al. 2005, sec. 3).
+* :func:`planar_2r` — planar 2R manipulator (Caro et al. 2005, sec. 5.1).
+* :func:`orthogonal_3r` — orthogonal 3R positioning manipulator, modified DH
+  parameters d2, r2, d3, d4 (Caro et al. 2005, sec. 5.2; Wenger 1998).
+"""
+
+from .damper import Damper, damper, damper_max_mass
+from .orthogonal3r import orthogonal_3r, orthogonal_3r_chain, orthogonal_3r_inverse
+from .planar2r import (
+    planar_2r,
+    planar_2r_chain,
+    planar_2r_inverse,
+    planar_2r_reach_margin,
+)
+
+__all__ = [
+    "Damper",
+    "damper",
+    "damper_max_mass",
+    "orthogonal_3r",
+    "orthogonal_3r_chain",
+    "orthogonal_3r_inverse",
+    "planar_2r",
+    "planar_2r_chain",
+    "planar_2r_inverse",
+    "planar_2r_reach_margin",
+]

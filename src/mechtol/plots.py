@@ -1,0 +1,135 @@
+"""Figures like the papers'. Each function takes data or a result, an optional ``ax``,
+and returns the axes; matplotlib is imported only in this module.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display on servers and in CI
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from numpy.typing import ArrayLike, NDArray
+
+from .dimensioning import DesignGrid
+
+__all__ = ["plot_design_grid", "plot_ellipses", "plot_index_curve", "plot_planar_arms", "save"]
+
+
+def _axes(ax: Axes | None, size: tuple[float, float] = (5.5, 4.2)) -> Axes:
+    if ax is not None:
+        return ax
+    _, ax = plt.subplots(figsize=size, layout="constrained")
+    return ax
+
+
+def save(ax: Axes, out_dir: str | Path, filename: str) -> Path:
+    """Write the figure of ``ax`` to ``out_dir/filename`` and close it."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / filename
+    ax.figure.savefig(path, dpi=130)
+    plt.close(ax.figure)
+    return path
+
+
+def plot_index_curve(
+    x: ArrayLike, y: ArrayLike, xlabel: str, ylabel: str, *, title: str = "", ax: Axes | None = None
+) -> Axes:
+    """A robustness index against one design variable, with its minimum marked."""
+    ax = _axes(ax)
+    xv, yv = np.asarray(x), np.asarray(y)
+    ax.plot(xv, yv, lw=2)
+    i = int(np.nanargmin(yv))
+    ax.plot(xv[i], yv[i], "o", color="C3", label=f"min at {xv[i]:.3f}")
+    ax.set(xlabel=xlabel, ylabel=ylabel, title=title)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return ax
+
+
+def _ellipse_points(J: NDArray, bound: float, m: int = 361) -> NDArray:
+    """Boundary ``{δx : ‖J δx‖ = C}`` of a 2-variable ellipse (finite axes only)."""
+    _, s, vt = np.linalg.svd(J)
+    t = np.linspace(0, 2 * np.pi, m)
+    circle = np.stack([np.cos(t) * bound / s[0], np.sin(t) * bound / s[1]])
+    return (vt.T @ circle).T
+
+
+def plot_ellipses(
+    jacobians: Mapping[str, NDArray],
+    *,
+    bound: float,
+    labels: Sequence[str] = ("δx1", "δx2"),
+    title: str = "",
+    ax: Axes | None = None,
+) -> Axes:
+    """Sensitivity ellipses ``‖J δx‖ = C`` of 2-variable Jacobians (Caro 2005, fig. 7)."""
+    ax = _axes(ax, (5.5, 5.0))
+    for name, J in jacobians.items():
+        pts = _ellipse_points(np.asarray(J), bound)
+        ax.plot(pts[:, 0], pts[:, 1], label=name)
+    ax.set(xlabel=labels[0], ylabel=labels[1], title=title, aspect="equal")
+    ax.axhline(0, color="0.7", lw=0.8)
+    ax.axvline(0, color="0.7", lw=0.8)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def plot_design_grid(
+    grid: DesignGrid,
+    *,
+    feasible: NDArray | None = None,
+    levels: int | Sequence[float] = 12,
+    title: str = "",
+    ax: Axes | None = None,
+) -> Axes:
+    """Isocontours of an index over two design variables (Caro 2005, fig. 10).
+
+    ``feasible`` (same shape as ``grid.values``) greys out infeasible designs.
+    """
+    ax = _axes(ax, (5.8, 5.0))
+    X, Y = np.meshgrid(grid.axes[0], grid.axes[1], indexing="ij")
+    vals = grid.values if feasible is None else np.where(feasible, grid.values, np.nan)
+    cs = ax.contour(X, Y, vals, levels=levels, cmap="viridis", linewidths=1)
+    ax.clabel(cs, fontsize=7, fmt="%.2f")
+    if feasible is not None:
+        ax.contourf(X, Y, (~feasible).astype(float), levels=[0.5, 1.5], colors=["0.85"])
+    ax.set(xlabel=grid.names[0], ylabel=grid.names[1], title=title, aspect="equal")
+    return ax
+
+
+def plot_planar_arms(
+    arms: Sequence[NDArray],
+    targets: ArrayLike,
+    *,
+    labels: Sequence[str] = (),
+    title: str = "",
+    ax: Axes | None = None,
+) -> Axes:
+    """Planar arms (each an array of joint positions, shape ``(m, k, 2)`` over ``k`` poses)
+    with the target points (Caro 2005, fig. 12)."""
+    ax = _axes(ax, (5.5, 5.5))
+    pts = np.asarray(targets, dtype=float)
+    for i, arm in enumerate(arms):
+        arm = np.asarray(arm)
+        for j in range(arm.shape[1]):
+            ax.plot(
+                arm[:, j, 0],
+                arm[:, j, 1],
+                "-o",
+                color=f"C{i}",
+                ms=3,
+                lw=2 if i == 1 else 1,
+                label=(labels[i] if labels and j == 0 else None),
+            )
+    ax.plot(pts[:, 0], pts[:, 1], "k*", ms=10, label="targets")
+    ax.set(xlabel="x", ylabel="y", title=title, aspect="equal")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax

@@ -1,0 +1,158 @@
+"""Rows that compare a published number with mechtol's value.
+
+A published value is stored as the string the paper prints (``"2.533"``), so
+that the comparison knows how many digits the paper gave: a value matches when
+it rounds to the printed number (within half a unit of the last printed
+digit).  Claims that are not numbers are compared as statements.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from decimal import Decimal
+from typing import Literal
+
+__all__ = ["CaseReport", "Comparison", "Status", "compare_claim", "compare_number", "info"]
+
+Status = Literal["match", "differs", "info"]
+"""``match``: mechtol agrees with the paper to the digits it printed; ``differs``:
+it does not, and ``note`` says why; ``info``: a mechtol finding the paper does not print."""
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One row ``quantity | paper | mechtol | status``.
+
+    Attributes
+    ----------
+    quantity : str
+        What is compared.
+    paper : str
+        The published value or claim as printed (``"—"`` for ``info`` rows).
+    mechtol : str
+        mechtol's value, formatted in the same unit as ``paper``.
+    unit : str
+        Unit of both columns.
+    status : {"match", "differs", "info"}
+        Outcome.
+    note : str
+        One-line reason when they differ, or context.
+    source : str
+        Where in the paper (section, equation, figure).
+    value : float or None
+        mechtol's value as a number, when it is one.
+    """
+
+    quantity: str
+    paper: str
+    mechtol: str
+    unit: str
+    status: Status
+    note: str = ""
+    source: str = ""
+    value: float | None = None
+
+    def to_dict(self) -> dict[str, object]:
+        """Stable JSON keys (see the README's schema)."""
+        return {
+            "quantity": self.quantity,
+            "paper": self.paper,
+            "mechtol": self.mechtol,
+            "unit": self.unit,
+            "status": self.status,
+            "note": self.note,
+            "source": self.source,
+            "value": self.value,
+        }
+
+
+def _decimals(printed: str) -> int:
+    exp = Decimal(printed).as_tuple().exponent
+    return -exp if isinstance(exp, int) and exp < 0 else 0
+
+
+def compare_number(
+    quantity: str,
+    paper: str,
+    value: float,
+    *,
+    unit: str = "",
+    source: str = "",
+    note: str = "",
+    why_differs: str = "",
+    extra_digits: int = 3,
+) -> Comparison:
+    """Compare ``value`` with the printed number ``paper`` to the paper's digits.
+
+    ``why_differs`` is the note used when they do not match (it must explain).
+    """
+    d = _decimals(paper)
+    half_ulp = 0.5 * 10.0 ** (-d)
+    ok = abs(value - float(paper)) <= half_ulp * (1 + 1e-9)
+    shown = f"{value:.{d + extra_digits}f}"
+    status: Status = "match" if ok else "differs"
+    text = note if ok else (why_differs or f"differs by {value - float(paper):+.3g}")
+    return Comparison(quantity, paper, shown, unit, status, text, source, float(value))
+
+
+def compare_claim(
+    quantity: str,
+    paper: str,
+    finding: str,
+    holds: bool,
+    *,
+    source: str = "",
+    note: str = "",
+    value: float | None = None,
+    unit: str = "",
+) -> Comparison:
+    """Compare a published statement with what mechtol finds."""
+    status: Status = "match" if holds else "differs"
+    return Comparison(quantity, paper, finding, unit, status, note, source, value)
+
+
+def info(
+    quantity: str,
+    finding: str,
+    *,
+    note: str = "",
+    source: str = "",
+    value: float | None = None,
+    unit: str = "",
+) -> Comparison:
+    """A row for something the paper does not print."""
+    return Comparison(quantity, "—", finding, unit, "info", note, source, value)
+
+
+@dataclass(frozen=True)
+class CaseReport:
+    """The reproduction of one case study: its rows and the data its figures need."""
+
+    name: str
+    title: str
+    reference: str
+    rows: tuple[Comparison, ...]
+    data: dict[str, object] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """How many rows have each status."""
+        out = {"match": 0, "differs": 0, "info": 0}
+        for r in self.rows:
+            out[r.status] += 1
+        return out
+
+    def __repr__(self) -> str:
+        c = self.counts
+        return (
+            f"CaseReport({self.name}: {c['match']} match, {c['differs']} differ, {c['info']} info)"
+        )
+
+    def to_dict(self) -> dict[str, object]:
+        """Stable JSON form (rows only; figures are written separately)."""
+        return {
+            "name": self.name,
+            "title": self.title,
+            "reference": self.reference,
+            "rows": [r.to_dict() for r in self.rows],
+        }
