@@ -23,7 +23,7 @@ def finite_vector(value: ArrayLike, name: str, length: int | None = None) -> NDA
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
         i = int(bad[0])
-        raise InputError(f"{name}[{i}] is {arr[i]!r}; every entry must be finite")
+        raise InputError(f"{name}[{i}] is {float(arr[i])}; every entry must be finite")
     return arr
 
 
@@ -37,7 +37,7 @@ def finite_array(value: ArrayLike, name: str, ndim: int) -> NDArray[np.float64]:
         raise InputError(f"{name} must have {ndim} dimensions, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         idx = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])
-        raise InputError(f"{name}{list(idx)} is {arr[idx]!r}; every entry must be finite")
+        raise InputError(f"{name}{list(idx)} is {float(arr[idx])}; every entry must be finite")
     return arr
 
 

@@ -1,0 +1,25 @@
+"""Shared fixtures: each case study is reproduced once per test session."""
+
+import pytest
+
+from mechtol.cases import CASES
+
+
+@pytest.fixture(scope="session")
+def reports():
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            cache[name] = CASES[name].reproduce()
+        return cache[name]
+
+    return get
+
+
+def row(report, quantity_start):
+    """The row of ``report`` whose quantity starts with ``quantity_start``."""
+    for r in report.rows:
+        if r.quantity.startswith(quantity_start):
+            return r
+    raise AssertionError(f"no row {quantity_start!r} in {report.name}")

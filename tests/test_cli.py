@@ -1,0 +1,46 @@
+"""The CLI, tested in-process through ``main([...])``."""
+
+import json
+
+from mechtol.cli import main
+
+
+def test_cases_lists_every_case(capsys):
+    assert main(["cases"]) == 0
+    out = capsys.readouterr().out
+    for name in ("damper", "2r", "3r"):
+        assert name in out
+
+
+def test_unknown_case_is_a_clear_error_without_traceback(capsys):
+    assert main(["reproduce", "puma560"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown case 'puma560'" in err and "damper, 2r, 3r" in err
+    assert "Traceback" not in err
+
+
+def test_bad_option_is_a_usage_error(capsys):
+    assert main(["reproduce", "--bogus"]) == 2
+    assert "unrecognized arguments" in capsys.readouterr().err
+
+
+def test_reproduce_prints_the_table_and_writes_figures(tmp_path, capsys):
+    assert main(["reproduce", "damper", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "M_max" in out and "2.533" in out and "match" in out
+    for name in ("damper_ri1.png", "damper_ri2.png", "damper_ellipses.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+
+
+def test_reproduce_json_has_the_documented_keys(tmp_path, capsys):
+    assert main(["reproduce", "damper", "2r", "--json", "--out", str(tmp_path)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert [c["name"] for c in doc["cases"]] == ["damper", "2r"]
+    keys = {"quantity", "paper", "mechtol", "unit", "status", "note", "source", "value"}
+    for case in doc["cases"]:
+        assert {"name", "title", "reference", "rows", "figures"} <= set(case)
+        for r in case["rows"]:
+            assert set(r) == keys and r["status"] in ("match", "differs", "info")
+            if r["status"] == "differs":
+                assert r["note"], r  # every difference carries its reason
+    assert (tmp_path / "2r_ri2_isocontours.png").exists()

@@ -1,0 +1,58 @@
+"""Robust dimensioning: multi-start optimiser, optimal sets, secondary criterion, grid."""
+
+import numpy as np
+import pytest
+
+from mechtol import InputError, evaluate_grid, robust_dimensions
+
+
+def test_unique_minimum_is_found_and_reported_unique():
+    res = robust_dimensions(
+        lambda x: (x[0] - 1) ** 2 + (x[1] + 2) ** 2 + 3, [(-5, 5), (-5, 5)], starts=5, rng=0
+    )
+    assert res.unique and res.status == "optimal"
+    assert np.allclose(res.x, [1, -2], atol=1e-5) and res.index == pytest.approx(3)
+
+
+def test_minimum_on_a_circle_is_reported_as_a_set_and_secondary_chooses():
+    ring = lambda x: (x[0] ** 2 + x[1] ** 2 - 4) ** 2  # noqa: E731 - minimum: circle of radius 2
+    res = robust_dimensions(
+        ring,
+        [(0.1, 3), (0.1, 3)],
+        starts=10,
+        rng=1,
+        set_rtol=1e-10,
+        secondary=lambda x: abs(x[1] - x[0]),
+        secondary_criterion="|x2-x1|",
+    )
+    assert not res.unique and res.status == "optimal set"
+    assert np.allclose(np.hypot(*res.optimal_set.T), 2.0, atol=1e-4)
+    assert np.allclose(res.x, [np.sqrt(2), np.sqrt(2)], atol=1e-4)
+
+
+def test_constraints_are_respected():
+    res = robust_dimensions(
+        lambda x: x[0] ** 2, [(-3, 3)], constraints=[lambda x: x[0] - 1.0], starts=4, rng=0
+    )
+    assert res.x[0] == pytest.approx(1.0, abs=1e-6)
+
+
+def test_seed_gives_identical_results():
+    f = lambda x: np.sin(3 * x[0]) + 0.1 * x[0] ** 2  # noqa: E731
+    a = robust_dimensions(f, [(-4, 4)], starts=4, rng=3)
+    b = robust_dimensions(f, [(-4, 4)], starts=4, rng=3)
+    assert np.array_equal(a.x, b.x)
+
+
+def test_bad_bounds_and_infeasible_problems_are_explained():
+    with pytest.raises(InputError, match=r"bounds\[0\]"):
+        robust_dimensions(lambda x: x[0], [(2, 1)])
+    with pytest.raises(InputError, match="no feasible design"):
+        robust_dimensions(lambda x: x[0], [(0, 1)], constraints=[lambda x: -1.0], starts=2)
+
+
+def test_grid_and_optimizer_agree():
+    f = lambda X: (X[:, 0] - 0.3) ** 2 + (X[:, 1] - 0.7) ** 2  # noqa: E731
+    grid = evaluate_grid(f, [np.linspace(0, 1, 101)] * 2, vectorized=True)
+    res = robust_dimensions(lambda x: f(x[None])[0], [(0, 1), (0, 1)], starts=3, rng=0)
+    assert np.allclose(grid.argmin(), res.x, atol=0.01)

@@ -1,0 +1,62 @@
+"""Catalogue models: inverse kinematics, reachability errors."""
+
+import numpy as np
+import pytest
+
+from mechtol import InputError, UnreachableTargetError
+from mechtol.models import (
+    damper,
+    orthogonal_3r,
+    orthogonal_3r_chain,
+    orthogonal_3r_inverse,
+    planar_2r,
+    planar_2r_chain,
+)
+
+
+@pytest.mark.parametrize("elbow", [1, -1])
+def test_planar_inverse_reaches_every_target(elbow):
+    targets = np.array([(1, 5), (2, 7), (3, 7), (4, 6)], float)
+    arm = planar_2r(5.61, 3.97, targets, elbow=elbow)
+    assert np.allclose(planar_2r_chain(5.61, 3.97).forward(arm.poses.values)[:, :2], targets)
+
+
+def test_planar_unreachable_point_names_point_and_distance():
+    # closed form: the annulus of l1 = 5, l2 = 3 ends at radius 8, so (20, 0) is 12 outside
+    with pytest.raises(UnreachableTargetError, match=r"target point 2 \(20, 0\).*12 outside") as e:
+        planar_2r(5.0, 3.0, [(6.0, 0.0), (20.0, 0.0)])
+    assert e.value.index == 1 and e.value.distance == pytest.approx(12.0)
+    # inside the hole: radius 1 < |l1 - l2| = 2
+    with pytest.raises(UnreachableTargetError, match="1 outside"):
+        planar_2r(5.0, 3.0, [(1.0, 0.0)])
+
+
+def test_orthogonal_3r_inverse_finds_every_posture():
+    design = (1.0, 0.5, 2.0, 1.5)
+    chain = orthogonal_3r_chain(*design)
+    q_true = np.array([[0.3, -0.7, 1.1], [2.0, 0.4, -2.5], [-1.0, 1.9, 0.2]])
+    for q in q_true:
+        p = chain.forward([q])[0]
+        sols = orthogonal_3r_inverse(*design, p)
+        assert np.allclose(chain.forward(sols), p, atol=1e-9)
+        # the generating configuration is among the solutions
+        diff = np.angle(np.exp(1j * (sols - q)))
+        assert np.min(np.max(np.abs(diff), axis=1)) < 1e-7
+        assert len(sols) in (2, 4)  # orthogonal 3R: postures come in pairs, at most 4
+
+
+def test_orthogonal_3r_unreachable_point_reports_distance():
+    # independent re-derivation (helper, 300-start search): P3 = (5, 6, 2) is 0.0528 outside
+    with pytest.raises(UnreachableTargetError, match=r"\(5, 6, 2\).*0\.052") as e:
+        orthogonal_3r(1.75, 2.5, 3.25, 2.5, [(1, 1, 1), (5, 6, 2)])
+    assert e.value.index == 1 and e.value.distance == pytest.approx(0.0528, abs=1e-4)
+
+
+def test_invalid_posture_index_is_rejected():
+    with pytest.raises(InputError, match="posture 7 does not exist"):
+        orthogonal_3r(1.75, 2.5, 3.25, 2.5, [(1, 1, 1)], postures=[7])
+
+
+def test_damper_rejects_a_mass_above_m_max():
+    with pytest.raises(InputError, match=r"M_max = 2\.533"):
+        damper(3.0)

@@ -1,0 +1,73 @@
+"""Serial chains (modified DH): analytic parameter Jacobians and scaling properties."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mechtol import ChainMechanism, MDHRow, Poses, SerialChain, check_jacobian, sensitivity
+from mechtol.models import planar_2r
+
+angle = st.floats(-np.pi, np.pi, allow_nan=False)
+length = st.floats(0.1, 3.0, allow_nan=False)
+
+
+def random_chain(data):
+    rows = []
+    for i in range(3):
+        kind = data.draw(st.sampled_from(["revolute", "prismatic"]))
+        rows.append(
+            MDHRow(
+                str(i + 1),
+                data.draw(angle),
+                data.draw(length),
+                data.draw(angle),
+                data.draw(length),
+                kind,
+            )
+        )
+    rows.append(MDHRow("E", data.draw(angle), data.draw(length), 0.0, data.draw(length), "fixed"))
+    return SerialChain(tuple(rows))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.data())
+def test_analytic_parameter_jacobian_equals_finite_differences(data):
+    """Property: ∂E/∂(α, d, θ, r) of every row equals central differences."""
+    chain = random_chain(data)
+    q = np.array([[data.draw(angle) for _ in range(3)] for _ in range(4)])
+    mech = ChainMechanism(chain, {n: n for n in chain.parameter_names}, Poses(q))
+    chk = check_jacobian(mech, rtol=1e-6)
+    assert chk.passed, chk
+
+
+@settings(max_examples=30, deadline=None)
+@given(length, length, st.floats(0.2, 5.0))
+def test_scaling_all_lengths_scales_the_geometry(l1, l2, k):
+    """Property: lengths x k scale positions and J_k by k; the length Jacobian is unchanged."""
+    targets = np.array([[0.9 * (l1 + l2), 0.0], [0.5 * (l1 + l2), 0.3 * abs(l1 - l2) + 0.1]])
+    targets = targets[np.abs(np.hypot(*targets.T) - 0) > 0]
+    rho = np.hypot(*targets.T)
+    targets = targets[(rho >= abs(l1 - l2) + 1e-6) & (rho <= l1 + l2 - 1e-6)]
+    if len(targets) == 0:
+        return
+    a, b = planar_2r(l1, l2, targets), planar_2r(k * l1, k * l2, k * targets)
+    assert np.allclose(a.poses.values, b.poses.values, atol=1e-7)
+    pa, pb = a.chain.forward(a.poses.values), b.chain.forward(b.poses.values)
+    assert np.allclose(k * pa, pb, rtol=1e-9, atol=1e-9)
+    assert np.allclose(
+        k * a.chain.kinematic_jacobian(a.poses.values),
+        b.chain.kinematic_jacobian(b.poses.values),
+        rtol=1e-6,
+        atol=1e-6,
+    )
+    assert np.isclose(sensitivity(a).global_ri2, sensitivity(b).global_ri2, rtol=1e-6)
+
+
+def test_planar_chain_matches_eq_8_and_eq_9():
+    # Caro 2005, eqs 8-9: e = l1 u(θ1) + l2 u(θ1+θ2), J = [u(θ1), u(θ1+θ2)]
+    arm = planar_2r(2.0, 1.0, [(2.0, 1.0)])
+    t1, t2 = arm.poses.values[0]
+    e = 2.0 * np.array([np.cos(t1), np.sin(t1)]) + np.array([np.cos(t1 + t2), np.sin(t1 + t2)])
+    assert np.allclose(e, [2.0, 1.0])
+    J = sensitivity(arm).jacobians[0]
+    assert np.allclose(J, [[np.cos(t1), np.cos(t1 + t2)], [np.sin(t1), np.sin(t1 + t2)]])
