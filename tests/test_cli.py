@@ -44,3 +44,24 @@ def test_reproduce_json_has_the_documented_keys(tmp_path, capsys):
             if r["status"] == "differs":
                 assert r["note"], r  # every difference carries its reason
     assert (tmp_path / "2r_ri2_isocontours.png").exists()
+
+
+def test_an_unexpected_failure_is_one_line_not_a_traceback(monkeypatch, capsys):
+    from mechtol.cases import damper
+
+    def boom():
+        raise ZeroDivisionError("boom")
+
+    monkeypatch.setattr(damper, "reproduce", boom)
+    assert main(["reproduce", "damper", "--no-figures"]) == 3
+    err = capsys.readouterr().err
+    assert "internal error: ZeroDivisionError: boom" in err and "Traceback" not in err
+
+
+def test_a_refused_input_exits_1_with_the_message(monkeypatch, capsys):
+    from mechtol.cases import damper
+    from mechtol.models import damper as make_damper
+
+    monkeypatch.setattr(damper, "reproduce", lambda: make_damper(3.0))
+    assert main(["reproduce", "damper", "--no-figures"]) == 1
+    assert "M_max = 2.533" in capsys.readouterr().err

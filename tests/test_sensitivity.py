@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mechtol import (
     FunctionMechanism,
@@ -126,3 +128,32 @@ def test_results_are_frozen_and_readable():
     with pytest.raises(ValueError):
         s.jacobians[0, 0, 0] = 1.0
     assert "RI2=" in repr(s) and s.to_dict()["global_ri2"] == pytest.approx(np.sqrt(5))
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.permutations(range(4)))
+def test_mechanism_ri2_is_invariant_to_pose_order(order):
+    """Property: reordering the poses reorders per-pose results and keeps the global RI2."""
+    targets = np.array([(1, 5), (2, 7), (3, 7), (4, 6)], float)
+    a = sensitivity(planar_2r(5.61, 3.97, targets))
+    b = sensitivity(planar_2r(5.61, 3.97, targets[list(order)]))
+    assert np.isclose(a.global_ri2, b.global_ri2, rtol=1e-12)
+    assert np.allclose(a.ri2[list(order)], b.ri2)
+
+
+def test_jacobian_with_respect_to_variables_and_parameters_together():
+    mech = damper(0.5 * damper_max_mass())
+    J = sensitivity(mech, wrt="all", jacobian="complex").jacobians[0]
+    Jp = sensitivity(mech, wrt="parameters", jacobian="complex").jacobians[0]
+    assert J.shape == (2, 4) and np.allclose(J[:, 2:], Jp)
+
+
+def test_complex_step_needs_a_complex_capable_function():
+    mech = FunctionMechanism(
+        name="real only", variables=(Variable("a", 1.0),), parameters=(),
+        outputs=(Output("y"),), poses=Poses.single(),
+        function=lambda x, p, q: np.array([[float(np.real(x[0])) ** 2]]),
+    )
+    with pytest.raises(InputError, match="complex-step"):
+        sensitivity(mech, jacobian="complex")
+    assert sensitivity(mech).jacobians[0, 0, 0] == pytest.approx(2.0)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -19,7 +20,7 @@ from rich.table import Table
 from . import __version__
 from .errors import MechtolError
 
-EXIT_OK, EXIT_ERROR, EXIT_USAGE = 0, 1, 2
+EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
 _STYLE = {"match": "green", "differs": "yellow", "info": "cyan"}
 
 
@@ -103,7 +104,7 @@ class _null:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 1 error, 2 usage)."""
+    """Run the CLI; returns the exit code (0 ok, 1 bad input, 2 usage, 3 internal error)."""
     # wide tables when piped to a file or CI log; the terminal's width otherwise
     console = Console(width=None if sys.stdout.isatty() else 180)
     err = Console(stderr=True, width=None if sys.stderr.isatty() else 180)
@@ -122,6 +123,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         err.print("mechtol: interrupted")
         return 130
+    except Exception as exc:  # a bug: one line, not a traceback; MECHTOL_DEBUG=1 re-raises
+        if os.environ.get("MECHTOL_DEBUG"):
+            raise
+        err.print(f"[red]mechtol: internal error:[/] {type(exc).__name__}: {exc} "
+                  "(please report it; MECHTOL_DEBUG=1 shows the traceback)", highlight=False)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":
