@@ -1,0 +1,135 @@
+"""Worst corners of a tolerance box: the exact linear worst case without 2^l corners.
+
+For a box ``|δx_j| ≤ Δ_j`` the largest ``‖J δx‖₂`` is reached at a corner
+``δx = s ∘ Δ``, and ``max_s ‖J (s∘Δ)‖ = max_{‖w‖=1} Σ_j Δ_j |a_j·w|`` (``a_j`` the
+columns of ``J``), reached at ``s = sign(Jᵀw)``.  So the only corners that can
+be worst are the sign vectors of ``Jᵀw`` over the cells of the central
+arrangement of hyperplanes ``{w : a_j·w = 0}`` in the column space of ``J``
+(dimension ``r = rank J``): ``2l`` cells when ``r = 2``, ``l² - l + 2`` when
+``r = 3`` (general position), and never more than ``2^l``.  The set does not
+depend on ``Δ`` — it is computed once per pose.
+
+Cells are enumerated through the rays of the arrangement: every cell's closure
+contains a ray ``v`` (the intersection of ``r - 1`` hyperplanes); near ``v``
+the signs of the hyperplanes not through ``v`` are those of ``a_j·v`` and the
+hyperplanes through ``v`` form an arrangement one dimension lower, enumerated
+recursively.  Zero columns take the sign ``+1`` (they do not matter) and
+repeated or parallel columns are handled by the same recursion.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["all_corners", "candidate_corners", "worst_corner"]
+
+_REL = 1e-10  # relative tolerance on |a_j·v| deciding that hyperplane j passes through v
+
+
+def all_corners(l: int) -> NDArray[np.int8]:
+    """Every sign vector of length ``l`` (``2^l`` rows); half of them when paired by ±."""
+    return np.array(list(itertools.product((1, -1), repeat=l)), dtype=np.int8).reshape(-1, l)
+
+
+def _basis(J: NDArray) -> NDArray:
+    """Columns of ``J`` in coordinates of its column space: ``(r, l)`` with ``r = rank J``."""
+    _, s, vt = np.linalg.svd(J, full_matrices=False)
+    r = int(np.sum(s > s[0] * max(J.shape) * np.finfo(float).eps)) if s.size and s[0] > 0 else 0
+    return s[:r, None] * vt[:r]
+
+
+def _cells(A: NDArray) -> NDArray[np.int8]:
+    """Sign vectors of ``Aᵀw`` over the cells of the arrangement (A: ``(r, m)``, full row rank)."""
+    r = A.shape[0]
+    norms = np.linalg.norm(A, axis=0)
+    if r == 1:
+        s = np.where(A[0] >= 0, 1, -1).astype(np.int8)
+        return np.stack([s, -s])
+    rays = _rays(A)
+    d = rays @ A  # (rays, m)
+    through = np.abs(d) <= _REL * norms * np.linalg.norm(rays, axis=1)[:, None]
+    fixed = np.where(d > 0, 1, -1).astype(np.int8)
+    out = []
+    simple = through.sum(axis=1) == r - 1
+    if simple.any():
+        # general position at this ray: the r-1 hyperplanes through it take every sign pattern
+        patterns = all_corners(r - 1)
+        base = np.repeat(fixed[simple], len(patterns), axis=0)
+        mask = np.repeat(through[simple], len(patterns), axis=0)
+        fill = np.tile(patterns, (int(simple.sum()), 1)).ravel()
+        base[mask] = fill
+        out.append(base)
+    for i in np.flatnonzero(~simple):
+        z = np.flatnonzero(through[i])
+        v = rays[i] / np.linalg.norm(rays[i])
+        P = np.linalg.svd(np.eye(r) - np.outer(v, v))[0][:, : r - 1]  # basis of v⊥
+        sub = P.T @ A[:, z]
+        sub = _basis(sub) if np.linalg.matrix_rank(sub) < r - 1 else sub
+        for s in _cells(sub) if sub.shape[0] else np.ones((1, z.size), np.int8):
+            row = fixed[i].copy()
+            row[z] = s
+            out.append(row[None])
+    return np.unique(np.concatenate(out), axis=0)
+
+
+def _rays(A: NDArray) -> NDArray:
+    """One direction (both signs) for every intersection of ``r - 1`` independent hyperplanes."""
+    r, m = A.shape
+    unit = A / np.linalg.norm(A, axis=0)
+    # parallel hyperplanes give the same rays: keep one normal per direction
+    key = np.round(unit * np.sign(unit[np.argmax(np.abs(unit), axis=0), np.arange(m)]), 9)
+    _, keep = np.unique(key.T, axis=0, return_index=True)
+    N = unit[:, np.sort(keep)]
+    subsets = np.array(list(itertools.combinations(range(N.shape[1]), r - 1)))
+    if r == 2:
+        n = N[:, subsets[:, 0]].T
+        v = np.stack([-n[:, 1], n[:, 0]], axis=1)
+    elif r == 3:
+        v = np.cross(N[:, subsets[:, 0]].T, N[:, subsets[:, 1]].T)
+    else:
+        v = np.array([np.linalg.svd(N[:, s].T)[2][-1] for s in subsets])
+    nv = np.linalg.norm(v, axis=1)
+    v = v[nv > 1e-12][:, :] / nv[nv > 1e-12, None]
+    return np.concatenate([v, -v])
+
+
+def candidate_corners(J: NDArray, *, half: bool = True) -> NDArray[np.int8]:
+    """The corners that can be worst for ``‖J δx‖₂`` over any box, one pose.
+
+    Parameters
+    ----------
+    J : ndarray, shape (n, l)
+        Sensitivity Jacobian at one pose.
+    half : bool
+        Keep one of each ``±s`` pair (they give the same error).
+
+    Returns
+    -------
+    ndarray of int8, shape (m, l)
+        Sign vectors; ``m ≤ 2^l`` (``≤ 2^(l-1)`` with ``half``).
+    """
+    J = np.asarray(J, dtype=float)
+    l = J.shape[1]
+    nz = np.linalg.norm(J, axis=0) > 0
+    out = np.ones((1, l), dtype=np.int8)
+    if nz.any():
+        A = _basis(J[:, nz])
+        cells = _cells(A) if A.shape[0] else np.ones((1, int(nz.sum())), np.int8)
+        out = np.ones((cells.shape[0], l), dtype=np.int8)
+        out[:, nz] = cells
+    if half:
+        first = np.argmax(out != 0, axis=1)
+        out = out * out[np.arange(len(out)), first][:, None]
+        out = np.unique(out, axis=0)
+    return out
+
+
+def worst_corner(J: NDArray, tolerances: NDArray, corners: NDArray | None = None) -> tuple:
+    """Largest ``‖J (s∘Δ)‖`` over the candidate corners: ``(error, corner)``."""
+    S = candidate_corners(J) if corners is None else corners
+    e = np.linalg.norm((S * tolerances) @ J.T, axis=1)
+    i = int(np.argmax(e))
+    return float(e[i]), S[i]

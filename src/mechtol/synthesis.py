@@ -1,0 +1,780 @@
+"""Tolerance synthesis: the largest (or cheapest) tolerance box with no rejects.
+
+Methods
+-------
+``exact`` (default)
+    mechtol's own.  For the linearised model the box ``|δx_i| ≤ Δ_i`` has no
+    reject iff ``max_s ‖J_k (s∘Δ)‖ ≤ C`` at every pose ``k``, the maximum being
+    over the candidate corners of :mod:`mechtol.corners`.  Maximising
+    ``Σ w_i log Δ_i`` (or minimising a cost) under these second-order-cone
+    constraints is convex: it is solved globally (cvxpy + Clarabel) by
+    constraint generation driven by the exact worst-corner oracle.
+``caro``
+    Caro-TB (Caro et al. 2005, sec. 4): ``max Π|u_i|`` on the most restrictive
+    ellipsoid ``uᵀ S u = C²`` with ``u_i sign(V_i) ≥ 0`` and ``|u_i| ≥ Δ_min``.
+``caro-modified``
+    Caro-TB on the eigenvalue-modified matrix ``Ŝ`` (Brahmia et al. 2022,
+    eqs 25-29) for a semi-definite ``S`` (hyper-cylindroid).
+``brahmia``
+    Brahmia-TB (Brahmia et al. 2022, sec. 4.1, eq. 14): Caro-TB, then the chosen
+    tolerances fixed at ``K1 Δ`` and the others re-maximised.
+``zhu``
+    Zhu-TB (Zhu & Ting 2001, as described in Caro 2005, sec. 4, fig. 8): the box
+    circumscribing the ellipsoid, contracted; it may contain rejects.
+``sufficient``
+    The sufficient condition ``Σ_j Δ_j max_k ‖a_kj‖ ≤ C`` (Caro 2005, eqs 14 and 16,
+    generalised by the triangle inequality).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import minimize
+
+from .accuracy import Accuracy, ProblemData, problem_data
+from .corners import candidate_corners
+from .errors import InputError, MechtolError
+
+__all__ = [
+    "METHODS",
+    "CostModel",
+    "InfeasibleToleranceError",
+    "Influence",
+    "ToleranceBox",
+    "synthesize_tolerances",
+]
+
+Method = Literal["exact", "caro", "caro-modified", "brahmia", "zhu", "sufficient"]
+METHODS: tuple[str, ...] = ("exact", "caro", "caro-modified", "brahmia", "zhu", "sufficient")
+_FEAS = 1e-7  # relative slack accepted on the normalised constraint ‖M z‖ ≤ 1
+
+
+class InfeasibleToleranceError(InputError):
+    """No box with the minimum tolerances meets the accuracy requirement.
+
+    Attributes
+    ----------
+    smallest_bound : float
+        The smallest accuracy bound C the minimum box meets (same unit as C).
+    pose : str
+        The pose that limits it.
+    """
+
+    def __init__(self, smallest_bound: float, pose: str, bound: float):
+        self.smallest_bound = float(smallest_bound)
+        self.pose = pose
+        super().__init__(
+            f"the minimum tolerances alone exceed the accuracy bound C = {bound:.6g}: the "
+            f"smallest achievable C is {self.smallest_bound:.6g}, limited by pose {pose}"
+        )
+
+
+@dataclass(frozen=True)
+class CostModel:
+    """Manufacturing cost of a tolerance, per variable (arrays broadcast over variables).
+
+    ``reciprocal``: ``a + b/Δ``; ``exponential``: ``a e^(-bΔ)``; ``power``: ``a Δ^(-b)``
+    (Δ in SI units; ``b`` in the matching unit).
+    """
+
+    model: Literal["reciprocal", "exponential", "power"]
+    a: float | tuple[float, ...] = 0.0
+    b: float | tuple[float, ...] = 1.0
+
+    def __post_init__(self) -> None:
+        if self.model not in ("reciprocal", "exponential", "power"):
+            raise InputError(f"cost model {self.model!r}; use reciprocal, exponential or power")
+        if np.any(np.asarray(self.b, dtype=float) <= 0):
+            raise InputError(f"cost coefficient b must be > 0, got {self.b!r}")
+
+    def cost(self, tolerances: NDArray) -> float:
+        """Total cost of a box."""
+        a, b, d = np.asarray(self.a, float), np.asarray(self.b, float), np.asarray(tolerances)
+        if self.model == "reciprocal":
+            return float(np.sum(a + b / d))
+        if self.model == "exponential":
+            return float(np.sum(a * np.exp(-b * d)))
+        return float(np.sum(a * d ** (-b)))
+
+
+@dataclass(frozen=True)
+class Influence:
+    """What the optimum gains from relaxing each requirement (from the dual values).
+
+    Attributes
+    ----------
+    poses : ndarray, shape (k,)
+        ``∂ objective / ∂ ln C_k``: gain per relative relaxation of the bound at pose k
+        (zero at poses that do not bind).
+    lower_bounds, upper_bounds : ndarray, shape (l,)
+        ``∂ objective / ∂ ln Δ_min,i`` (a cost, ≤ 0) and ``∂ objective / ∂ ln Δ_max,i`` (a gain).
+    contributions : ndarray, shape (l,)
+        Percent contribution of each tolerance to the worst-case error at the most
+        binding pose (projections on the error vector; they sum to 100).
+    """
+
+    poses: NDArray[np.float64]
+    lower_bounds: NDArray[np.float64]
+    upper_bounds: NDArray[np.float64]
+    contributions: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ToleranceBox:
+    """A synthesised tolerance box ``|δx_i| ≤ tolerances[i]``.
+
+    Attributes
+    ----------
+    method : str
+        Method that produced it.
+    names, units : tuple of str
+        Design variables and the units of their tolerances (``"1"`` for relative ones).
+    tolerances : ndarray
+        Half-widths Δ_i, SI units.
+    bound : Accuracy
+        The requirement.
+    objective : str
+        ``"volume"``, ``"weighted volume"`` or the cost model.
+    objective_value : float
+        ``Σ w_i ln Δ_i`` or the total cost.
+    worst_error : float
+        Worst linearised error over every pose, divided by C (exact corner oracle;
+        above 1 means the box has rejects).
+    worst_pose : str
+        Where it occurs.
+    binding_poses : tuple of str
+        Poses whose worst corner reaches the bound (within 1e-6).
+    binding_corners : ndarray of int8, shape (m, l)
+        The worst corner at each binding pose.
+    status : str
+        ``optimal`` (certified), ``heuristic`` (a paper method) or the solver's status.
+    duality_gap : float or None
+        Complementary-slackness gap of the certificate (exact method).
+    iterations : int
+        Constraint-generation rounds (exact method).
+    constraints : int
+        Number of (pose, corner) constraints in the final convex program.
+    solve_time : float
+        Wall time in seconds.
+    influence : Influence or None
+        Dual-value sensitivities (exact method).
+    note : str
+        Anything the method wants to say (e.g. the reject fraction of Zhu-TB).
+    """
+
+    method: str
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    tolerances: NDArray[np.float64]
+    bound: Accuracy
+    objective: str
+    objective_value: float
+    worst_error: float
+    worst_pose: str
+    binding_poses: tuple[str, ...]
+    binding_corners: NDArray[np.int8]
+    status: str
+    duality_gap: float | None = None
+    iterations: int = 0
+    constraints: int = 0
+    solve_time: float = 0.0
+    influence: Influence | None = field(default=None, repr=False)
+    note: str = ""
+
+    @property
+    def volume(self) -> float:
+        """Volume of the box, ``Π 2Δ_i``."""
+        return float(np.prod(2.0 * self.tolerances))
+
+    @property
+    def has_rejects(self) -> bool:
+        """True when the linearised worst case exceeds the bound."""
+        return self.worst_error > 1.0 + 1e-6
+
+    def __repr__(self) -> str:
+        tol = ", ".join(f"{n}=±{v:.6g}" for n, v in zip(self.names, self.tolerances))
+        gap = "" if self.duality_gap is None else f", gap={self.duality_gap:.1e}"
+        return (
+            f"ToleranceBox({self.method}, {self.status}{gap}: {tol}; worst error/C = "
+            f"{self.worst_error:.6f} at {self.worst_pose})"
+        )
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-JSON form."""
+        return {
+            "method": self.method,
+            "names": list(self.names),
+            "units": list(self.units),
+            "tolerances": self.tolerances.tolist(),
+            "objective": self.objective,
+            "objective_value": self.objective_value,
+            "volume": self.volume,
+            "worst_error": self.worst_error,
+            "worst_pose": self.worst_pose,
+            "binding_poses": list(self.binding_poses),
+            "status": self.status,
+            "duality_gap": self.duality_gap,
+            "iterations": self.iterations,
+            "constraints": self.constraints,
+            "solve_time": self.solve_time,
+            "note": self.note,
+        }
+
+
+# --------------------------------------------------------------------------- problem set-up
+@dataclass
+class _Setup:
+    data: ProblemData
+    acc: Accuracy
+    M: NDArray  # normalised Jacobians (k, n, l): requirement ‖M_k δx‖ ≤ 1
+    lo: NDArray
+    hi: NDArray
+    weights: NDArray
+    groups: list[list[int]]
+    fixed: dict[int, float]
+
+
+def _per_variable(value, names: Sequence[str], what: str, default: float) -> NDArray:
+    l = len(names)
+    if value is None:
+        return np.full(l, default)
+    if isinstance(value, Mapping):
+        out = np.full(l, default)
+        for key, v in value.items():
+            if key not in names:
+                raise InputError(f"{what}: unknown variable {key!r}; variables are {list(names)}")
+            out[names.index(key)] = float(v)
+    else:
+        out = (
+            np.broadcast_to(np.asarray(value, dtype=float), (l,)).copy()
+            if np.ndim(value) == 0 or np.size(value) == l
+            else None
+        )
+        if out is None:
+            raise InputError(f"{what} has {np.size(value)} entries for {l} variables {list(names)}")
+    if np.any(np.isnan(out)):
+        raise InputError(f"{what} contains NaN: {out.tolist()}")
+    return out
+
+
+def _setup(source, bound, minimum, maximum, groups, fixed, weights) -> _Setup:
+    data = problem_data(source)
+    acc = Accuracy.of(bound)
+    M = acc.transform(data.jacobians)
+    names = data.names
+    lo = _per_variable(minimum, names, "minimum tolerances", 0.0)
+    hi = _per_variable(maximum, names, "maximum tolerances", np.inf)
+    if np.any(lo < 0):
+        raise InputError(f"minimum tolerances must be >= 0, got {lo.tolist()}")
+    bad = np.flatnonzero(lo > hi)
+    if bad.size:
+        i = bad[0]
+        raise InputError(f"{names[i]}: minimum tolerance {lo[i]:g} > maximum {hi[i]:g}")
+    w = _per_variable(weights, names, "volume weights", 1.0)
+    if np.any(w < 0):
+        raise InputError(f"volume weights must be >= 0, got {w.tolist()}")
+    idx_groups = []
+    for g in groups:
+        idx = [names.index(n) if n in names else -1 for n in g]
+        if -1 in idx:
+            raise InputError(f"group {list(g)}: unknown variable; variables are {list(names)}")
+        idx_groups.append(idx)
+    fix: dict[int, float] = {}
+    for key, v in (fixed or {}).items():
+        if key not in names:
+            raise InputError(f"fixed tolerance for unknown variable {key!r}")
+        if not np.isfinite(v) or v <= 0:
+            raise InputError(f"fixed tolerance of {key!r} must be finite and > 0, got {v!r}")
+        fix[names.index(key)] = float(v)
+    return _Setup(data, acc, M, lo, hi, w, idx_groups, fix)
+
+
+def _exact_errors(M: NDArray, corners: list[NDArray], d: NDArray, per_axis: bool) -> tuple:
+    """Worst normalised error at each pose and its corner."""
+    if per_axis:
+        e = np.abs(M) @ d  # (k, n): Σ_j |a_ij| Δ_j
+        worst = e.max(axis=1)
+        cs = [np.sign(M[k][int(np.argmax(e[k]))]).astype(np.int8) for k in range(len(M))]
+        return worst, cs
+    worst = np.empty(len(M))
+    cs = []
+    for k, S in enumerate(corners):
+        err = np.linalg.norm((S * d) @ M[k].T, axis=1)
+        i = int(np.argmax(err))
+        worst[k] = err[i]
+        cs.append(S[i])
+    return worst, cs
+
+
+def _finish(
+    method, st: _Setup, d, objective, value, status, t0, corners=None, **kw
+) -> ToleranceBox:
+    corners = corners if corners is not None else [candidate_corners(m) for m in st.M]
+    worst, cs = _exact_errors(st.M, corners, d, st.acc.per_axis)
+    k = int(np.argmax(worst))
+    bind = np.flatnonzero(worst >= worst.max() * (1 - 1e-6)) if worst.max() > 0 else []
+    return ToleranceBox(
+        method=method,
+        names=st.data.names,
+        units=st.data.units,
+        tolerances=_frozen(d),
+        bound=st.acc,
+        objective=objective,
+        objective_value=float(value),
+        worst_error=float(worst[k]),
+        worst_pose=st.data.poses[k],
+        binding_poses=tuple(st.data.poses[i] for i in bind),
+        binding_corners=np.array([cs[i] for i in bind], dtype=np.int8).reshape(-1, len(d)),
+        status=status,
+        solve_time=time.perf_counter() - t0,
+        **kw,
+    )
+
+
+def _frozen(a) -> NDArray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+def _objective_text(st: _Setup, cost: CostModel | None) -> str:
+    if cost is not None:
+        return f"{cost.model} cost"
+    return "volume" if np.all(st.weights == 1) else "weighted volume"
+
+
+# --------------------------------------------------------------------------- exact method
+def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> ToleranceBox:
+    import cvxpy as cp  # the optimiser stays in this module
+
+    C = st.acc.scale
+    M = st.M * C  # requirement ‖M_k z‖ ≤ 1 with Δ = C z (well-scaled variables)
+    k, n, l = M.shape
+    lo, hi = st.lo / C, st.hi / C
+    corners = (
+        [np.ones((1, l), np.int8)] * k if st.acc.per_axis else [candidate_corners(m) for m in M]
+    )
+    _check_minimum(st, M, corners, lo)
+
+    z = cp.Variable(l, pos=True)
+    base = [z >= np.maximum(lo, 1e-12)]
+    finite_hi = np.isfinite(hi)
+    if finite_hi.any():
+        base.append(z[finite_hi] <= hi[finite_hi])
+    for g in st.groups:
+        base += [z[g[0]] == z[j] for j in g[1:]]
+    for i, v in st.fixed.items():
+        base.append(z[i] == v / C)
+    if cost is None:
+        # max Σ w log z as max geo_mean(z, w): second-order cones only, which Clarabel solves
+        # reliably at scale (the exponential-cone form stalls on some 1,000-pose problems)
+        obj = cp.Maximize(
+            cp.geo_mean(z, p=list(st.weights)) if np.any(st.weights != 1) else cp.geo_mean(z)
+        )
+    else:
+        obj = cp.Minimize(_cost_expr(cp, cost, z * C, l))
+
+    if st.acc.per_axis:
+        A = np.abs(M).reshape(k * n, l)
+        cons = [A @ z <= 1]
+        prob = cp.Problem(obj, base + cons)
+        _solve(prob)
+        if z.value is None:
+            raise MechtolError(f"the convex solver failed: status {prob.status}")
+        zv = np.asarray(z.value)
+        zv = zv / max(1.0, float((A @ zv).max()) * (1 + 1e-12))
+        d = zv * C
+        return _finish(
+            "exact",
+            st,
+            d,
+            _objective_text(st, cost),
+            _obj_value(st, cost, d),
+            _status(prob),
+            t0,
+            corners,
+            iterations=1,
+            constraints=k * n,
+        )
+
+    active: dict[int, set[int]] = {}
+    s1 = [int(np.argmax(np.abs(S @ np.linalg.svd(M[q])[2][0]))) for q, S in enumerate(corners)]
+    for q in range(k):
+        active.setdefault(q, set()).add(s1[q])
+    rounds = 0
+    while True:
+        rounds += 1
+        pairs = [(q, i) for q in sorted(active) for i in sorted(active[q])]
+        stack = np.stack([M[q] * corners[q][i] for q, i in pairs])  # (m, n, l) = J diag(s)
+        soc = cp.SOC(
+            np.ones(len(pairs)),
+            cp.reshape(stack.reshape(-1, l) @ z, (len(pairs), n), order="C"),
+            axis=1,
+        )
+        prob = cp.Problem(obj, [*base, soc])
+        _solve(prob)
+        if z.value is None:
+            raise MechtolError(f"the convex solver failed: status {prob.status}")
+        zv = np.asarray(z.value)
+        added = 0
+        for q, S in enumerate(corners):
+            err = np.linalg.norm((S * zv) @ M[q].T, axis=1)
+            i = int(np.argmax(err))
+            if err[i] > 1 + _FEAS and i not in active[q]:
+                active[q].add(i)
+                added += 1
+        if added == 0 or rounds >= max_rounds:
+            break
+    worst, _ = _exact_errors(M, corners, zv, False)
+    if worst.max() > 1.0:
+        # the solver meets the cones to ~1e-8; shrink uniformly (errors are homogeneous of
+        # degree 1 in Δ) so that the exact oracle certifies the box, never above C
+        zv = zv / (worst.max() * (1 + 1e-12))
+    d = zv * C
+    # duals are in units of the solved objective; express them in objective units
+    # (log-volume: d(Σ w ln z) = Σw · dG / G for the geometric mean G)
+    unit = 1.0 if cost is not None else float(st.weights.sum()) / float(prob.value)
+    lam = np.asarray(soc.dual_variables[0].value).ravel() * unit
+    influence = _influence(st, M, corners, pairs, lam, base, zv, unit)
+    gap = _gap(pairs, lam, M, corners, zv, base, lo, hi, finite_hi, unit)
+    status = _status(prob) if added == 0 else "not converged"
+    return _finish(
+        "exact",
+        st,
+        d,
+        _objective_text(st, cost),
+        _obj_value(st, cost, d),
+        status,
+        t0,
+        corners,
+        duality_gap=gap,
+        iterations=rounds,
+        constraints=len(pairs),
+        influence=influence,
+    )
+
+
+def _cost_expr(cp, cost: CostModel, d, l: int):
+    a = np.broadcast_to(np.asarray(cost.a, float), (l,))
+    b = np.broadcast_to(np.asarray(cost.b, float), (l,))
+    if cost.model == "reciprocal":
+        return cp.sum(a) + b @ cp.inv_pos(d)
+    if cost.model == "exponential":
+        return a @ cp.exp(cp.multiply(-b, d))
+    return (
+        cp.sum(cp.multiply(a, cp.power(d, -b[0])))
+        if np.all(b == b[0])
+        else cp.sum([a[i] * cp.power(d[i], -b[i]) for i in range(l)])
+    )
+
+
+def _obj_value(st: _Setup, cost: CostModel | None, d: NDArray) -> float:
+    return cost.cost(d) if cost is not None else float(st.weights @ np.log(d))
+
+
+def _solve(prob) -> None:
+    """Clarabel with tight tolerances, then its defaults if that fails (large problems)."""
+    import cvxpy as cp
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for opts in ({"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}, {}):
+            try:
+                prob.solve(solver="CLARABEL", **opts)
+            except cp.error.SolverError:
+                continue
+            if prob.status in ("optimal", "optimal_inaccurate"):
+                return
+        if prob.status is None:
+            raise MechtolError("the convex solver (Clarabel) failed on the synthesis problem")
+
+
+def _status(prob) -> str:
+    return {"optimal": "optimal", "optimal_inaccurate": "optimal (inaccurate)"}.get(
+        prob.status, str(prob.status)
+    )
+
+
+def _check_minimum(st: _Setup, M: NDArray, corners: list[NDArray], lo: NDArray) -> None:
+    d = lo.copy()
+    for i, v in st.fixed.items():
+        d[i] = v / st.acc.scale
+    worst, _ = _exact_errors(M, corners, d, st.acc.per_axis)
+    if worst.max() > 1 + _FEAS:
+        k = int(np.argmax(worst))
+        raise InfeasibleToleranceError(worst[k] * st.acc.scale, st.data.poses[k], st.acc.scale)
+
+
+def _gap(pairs, lam, M, corners, z, base, lo, hi, finite_hi, unit: float) -> float:
+    """Complementary slackness Σ λ (1 - ‖M z‖) + bound terms: the duality gap at a KKT point."""
+    g = sum(
+        max(float(lv), 0.0) * (1 - np.linalg.norm(M[q] @ (corners[q][i] * z)))
+        for (q, i), lv in zip(pairs, lam)
+    )
+    mu = np.asarray(base[0].dual_value).ravel() * unit
+    g += float(mu @ (z - np.maximum(lo, 1e-12)))
+    if finite_hi.any():
+        nu = np.asarray(base[1].dual_value).ravel() * unit
+        g += float(nu @ (hi[finite_hi] - z[finite_hi]))
+    return abs(g)
+
+
+def _influence(st, M, corners, pairs, lam, base, z, unit: float) -> Influence:
+    k = M.shape[0]
+    poses = np.zeros(k)
+    for (q, _), lv in zip(pairs, lam):
+        poses[q] += max(float(lv), 0.0)
+    low = -np.asarray(base[0].dual_value).ravel() * unit * z
+    up = np.zeros_like(z)
+    if np.isfinite(st.hi).any():
+        fin = np.isfinite(st.hi)
+        up[fin] = np.asarray(base[1].dual_value).ravel() * unit * z[fin]
+    worst, cs = _exact_errors(M, corners, z, False)
+    q = int(np.argmax(worst))
+    parts = M[q] * (cs[q] * z)  # (n, l): contribution vectors a_j s_j z_j
+    e = parts.sum(axis=1)
+    contrib = 100.0 * (parts.T @ e) / float(e @ e) if e @ e > 0 else np.zeros_like(z)
+    return Influence(_frozen(poses), _frozen(low), _frozen(up), _frozen(contrib))
+
+
+# --------------------------------------------------------------------------- paper methods
+def _most_restrictive(M: NDArray) -> int:
+    return int(np.argmax(np.linalg.svd(M, compute_uv=False)[:, 0]))
+
+
+def _modified_S(S: NDArray, nominal: NDArray, K2: float) -> NDArray:
+    """Brahmia 2022, eqs 26 and 29: ``Ŝ = P diag(max(λ_i, Y_r²/(K2 ‖Ŷ‖²))) Pᵀ``.
+
+    Normalised units: ``Y_r = C = 1`` and ``nominal`` is in units of C.
+    """
+    lam, P = np.linalg.eigh(S)
+    floor = 1.0 / (K2 * float(nominal @ nominal))
+    return (P * np.maximum(lam, floor)) @ P.T
+
+
+def _caro_box(
+    S: NDArray, lo: NDArray, hi: NDArray, fixed: dict[int, float], signs: NDArray | None = None
+) -> NDArray:
+    """Caro-TB (sec. 4): ``max Σ log t`` s.t. ``(s∘t)ᵀ S (s∘t) = 1``, ``lo ≤ t ≤ hi``.
+
+    ``s = sign(V)``, V the eigenvector of the largest eigenvalue of S.
+    """
+    l = S.shape[0]
+    if signs is None:
+        V = np.linalg.eigh(S)[1][:, -1]
+        signs = np.where(V >= 0, 1.0, -1.0)
+    free = [i for i in range(l) if i not in fixed]
+    lo_f = np.maximum(lo, 1e-12)
+
+    def full(y: NDArray) -> NDArray:
+        t = np.empty(l)
+        t[free] = np.exp(y)
+        for i, v in fixed.items():
+            t[i] = v
+        return signs * t
+
+    cons = [{"type": "eq", "fun": lambda y: full(y) @ S @ full(y) - 1.0}]
+    bounds = [(np.log(lo_f[i]), np.log(hi[i]) if np.isfinite(hi[i]) else None) for i in free]
+    best, best_v = None, -np.inf
+    rng = np.random.default_rng(0)
+    for trial in range(6):
+        y0 = np.log(
+            np.full(len(free), 1.0 / np.sqrt(np.trace(S)))
+        ) + 0.3 * trial * rng.standard_normal(len(free))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = minimize(
+                lambda y: -np.sum(y),
+                y0,
+                method="SLSQP",
+                bounds=bounds,
+                constraints=cons,
+                options={"maxiter": 1000, "ftol": 1e-14},
+            )
+        u = full(res.x)
+        if res.success and abs(u @ S @ u - 1) < 1e-8 and np.sum(res.x) > best_v:
+            best, best_v = np.abs(u), float(np.sum(res.x))
+    if best is None:
+        raise MechtolError("Caro-TB: the local optimiser found no box on the ellipsoid")
+    return best
+
+
+def _zhu_box(S: NDArray, contraction: float) -> NDArray:
+    try:
+        Sinv = np.linalg.inv(S)
+    except np.linalg.LinAlgError:
+        raise InputError(
+            "Zhu-TB needs a positive definite S; the pose is a cylindroid "
+            "(use method='caro-modified' or the exact method)"
+        ) from None
+    if np.any(np.diag(Sinv) <= 0) or not np.all(np.isfinite(Sinv)):
+        raise InputError("Zhu-TB needs a positive definite S; the pose is a cylindroid")
+    return contraction * np.sqrt(np.diag(Sinv))
+
+
+# --------------------------------------------------------------------------- public verb
+def synthesize_tolerances(
+    source,
+    bound: float | Accuracy,
+    *,
+    method: Method = "exact",
+    minimum: ArrayLike | Mapping[str, float] | None = None,
+    maximum: ArrayLike | Mapping[str, float] | None = None,
+    groups: Sequence[Sequence[str]] = (),
+    fixed: Mapping[str, float] | None = None,
+    weights: ArrayLike | Mapping[str, float] | None = None,
+    cost: CostModel | None = None,
+    pose: int | str | None = None,
+    K1: float = 0.7,
+    reduce: Sequence[str] = (),
+    K2: float = 0.03,
+    contraction: float | None = None,
+    max_rounds: int = 100,
+) -> ToleranceBox:
+    """Synthesise the tolerance box of ``source`` for the accuracy ``bound``.
+
+    Parameters
+    ----------
+    source : Mechanism, Sensitivity or array_like
+        The mechanism (at its poses), its sensitivity, or per-pose Jacobians ``(k, n, l)``.
+    bound : float or Accuracy
+        ``C`` for ``‖δf‖₂ ≤ C`` at every pose, or an :class:`Accuracy` (weighted, per axis).
+    method : {"exact", "caro", "caro-modified", "brahmia", "zhu", "sufficient"}
+        See the module docstring.
+    minimum, maximum : array_like or mapping, optional
+        Per-variable bounds on the tolerances (SI); by name or in order.
+    groups : sequence of sequences of str
+        Variables whose tolerances must be equal (identical links).
+    fixed : mapping, optional
+        Tolerances that are given (exact and sufficient methods).
+    weights : array_like or mapping, optional
+        Weights ``w_i`` of ``Σ w_i ln Δ_i`` (weighted volume; exact method).
+    cost : CostModel, optional
+        Minimise a manufacturing cost instead of maximising the volume (exact method).
+    pose : int or str, optional
+        Paper methods: the ellipsoid to use; the most restrictive (largest σmax) by default.
+    K1 : float
+        Brahmia-TB reduction coefficient, ``0.7 ≤ K1 ≤ 0.9`` in the paper.
+    reduce : sequence of str
+        Brahmia-TB: the most influential tolerances, reduced to ``K1 Δ``.
+    K2 : float
+        Eigenvalue-modification coefficient (Brahmia eq. 26), 0.03 to 0.05.
+    contraction : float, optional
+        Zhu-TB contraction of the circumscribing box; ``1/√l`` by default.
+    max_rounds : int
+        Limit of constraint-generation rounds (exact method).
+
+    Returns
+    -------
+    ToleranceBox
+
+    Raises
+    ------
+    InfeasibleToleranceError
+        When the minimum tolerances alone break the requirement (exact method).
+    InputError
+        For a bad bound, mismatched names or sizes, ``minimum > maximum``, an empty pose set.
+    """
+    t0 = time.perf_counter()
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
+    st = _setup(source, bound, minimum, maximum, groups, fixed, weights)
+    if method == "exact":
+        return _exact(st, cost, max_rounds, t0)
+    if st.acc.per_axis or (st.acc.weights is not None and method != "sufficient"):
+        if st.acc.per_axis:
+            raise InputError(
+                f"method {method!r} uses the Euclidean ellipsoid; per-axis "
+                "accuracy needs method='exact'"
+            )
+    C = st.acc.scale
+    M = st.M * C
+    l = M.shape[2]
+    lo, hi = st.lo / C, st.hi / C
+    if method == "sufficient":
+        return _sufficient(st, M, lo, hi, t0)
+    q = _pose_index(st, pose, M)
+    S = M[q].T @ M[q]
+    label = st.data.poses[q]
+    if method == "zhu":
+        c = 1 / np.sqrt(l) if contraction is None else float(contraction)
+        d = _zhu_box(S, c) * C
+        return _finish(
+            "zhu",
+            st,
+            d,
+            "contracted circumscribing box",
+            float(np.sum(np.log(d))),
+            "heuristic",
+            t0,
+            note=f"ellipsoid of pose {label}, contraction {c:.4g}",
+        )
+    if method == "caro-modified" or (method == "brahmia" and np.linalg.matrix_rank(S) < l):
+        S = _modified_S(S, st.data.nominal / C, K2)
+    signs = np.where(np.linalg.eigh(S)[1][:, -1] >= 0, 1.0, -1.0)
+    d = _caro_box(S, lo, hi, {}, signs) * C
+    name = "caro-modified" if method == "caro-modified" else "caro"
+    note = f"ellipsoid of pose {label}"
+    if method == "brahmia":
+        if not reduce:
+            raise InputError("Brahmia-TB needs the tolerances to reduce: reduce=['Lb1', ...]")
+        idx = [_name_index(st, r) for r in reduce]
+        fix = {i: K1 * d[i] / C for i in idx}
+        d = _caro_box(S, lo, hi, fix, signs) * C
+        name = "brahmia"
+        note += f", {', '.join(reduce)} fixed at K1 = {K1:g} of Caro-TB"
+    return _finish(name, st, d, "volume", float(np.sum(np.log(d))), "heuristic", t0, note=note)
+
+
+def _name_index(st: _Setup, name: str) -> int:
+    if name not in st.data.names:
+        raise InputError(f"unknown variable {name!r}; variables are {list(st.data.names)}")
+    return st.data.names.index(name)
+
+
+def _pose_index(st: _Setup, pose, M: NDArray) -> int:
+    if pose is None:
+        return _most_restrictive(M)
+    if isinstance(pose, str):
+        if pose not in st.data.poses:
+            raise InputError(f"unknown pose {pose!r}; poses are {list(st.data.poses)}")
+        return st.data.poses.index(pose)
+    if not -len(M) <= int(pose) < len(M):
+        raise InputError(f"pose index {pose} out of range for {len(M)} poses")
+    return int(pose) % len(M)
+
+
+def _sufficient(st: _Setup, M: NDArray, lo: NDArray, hi: NDArray, t0: float) -> ToleranceBox:
+    """Largest box with ``Σ_j c_j Δ_j ≤ C``, ``c_j = max_k ‖a_kj‖`` (triangle inequality)."""
+    import cvxpy as cp
+
+    c = np.linalg.norm(M, axis=1).max(axis=0)
+    l = c.size
+    z = cp.Variable(l, pos=True)
+    cons = [c @ z <= 1, z >= np.maximum(lo, 1e-12)]
+    if np.isfinite(hi).any():
+        cons.append(z[np.isfinite(hi)] <= hi[np.isfinite(hi)])
+    cons += [z[g[0]] == z[j] for g in st.groups for j in g[1:]]
+    cons += [z[i] == v / st.acc.scale for i, v in st.fixed.items()]
+    prob = cp.Problem(cp.Maximize(cp.sum(cp.log(z))), cons)
+    _solve(prob)
+    if z.value is None:
+        raise InfeasibleToleranceError(float(c @ lo) * st.acc.scale, "all poses", st.acc.scale)
+    d = np.asarray(z.value) * st.acc.scale
+    return _finish(
+        "sufficient",
+        st,
+        d,
+        "volume",
+        float(np.sum(np.log(d))),
+        "heuristic",
+        t0,
+        note="Σ_j Δ_j max_k ‖a_kj‖ ≤ C (eqs 14, 16)",
+    )

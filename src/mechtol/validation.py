@@ -1,0 +1,421 @@
+"""Validation of a tolerance box, independent of how it was synthesised.
+
+* :func:`worst_case` — the exact linearised worst-case error at every pose (the
+  corner oracle of :mod:`mechtol.corners`, or brute force over all ``2^l`` corners).
+* :func:`validate_box` — the same plus the full non-linear model evaluated at the
+  worst corners (all corners for small ``l``; a local corner search on top for
+  large ``l``), with the excess over ``C`` reported honestly.
+* :func:`monte_carlo` — seeded uniform or normal deviations, vectorised over
+  samples × poses, with the reject rate, its 95 % Wilson interval and the yield.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._validation import finite_vector
+from .accuracy import Accuracy, problem_data
+from .corners import all_corners, candidate_corners
+from .errors import InputError
+from .model import Mechanism
+
+__all__ = ["BoxValidation", "MonteCarlo", "WorstCase", "monte_carlo", "validate_box", "worst_case"]
+
+_ALL_CORNERS_UP_TO = 12  # non-linear check visits all 2^l corners up to this many variables
+
+
+@dataclass(frozen=True)
+class WorstCase:
+    """Exact linearised worst case of a box at every pose.
+
+    Attributes
+    ----------
+    errors : ndarray, shape (k,)
+        Worst error at each pose, divided by C.
+    corners : ndarray of int8, shape (k, l)
+        The worst corner at each pose.
+    poses : tuple of str
+        Pose labels.
+    """
+
+    errors: NDArray[np.float64]
+    corners: NDArray[np.int8]
+    poses: tuple[str, ...]
+
+    @property
+    def worst(self) -> float:
+        """Largest error / C over the poses."""
+        return float(self.errors.max())
+
+    @property
+    def worst_pose(self) -> str:
+        """Pose of the largest error."""
+        return self.poses[int(np.argmax(self.errors))]
+
+    @property
+    def passed(self) -> bool:
+        """No reject: the worst error is within the bound (1e-9 relative slack)."""
+        return self.worst <= 1.0 + 1e-9
+
+    def __repr__(self) -> str:
+        k = int(np.argmax(self.errors))
+        verdict = "no reject" if self.passed else "REJECTS"
+        return (
+            f"WorstCase({verdict}: error/C = {self.errors[k]:.6f} at {self.poses[k]}, "
+            f"corner {self.corners[k].tolist()})"
+        )
+
+
+def _tolerances(tolerances: ArrayLike, l: int) -> NDArray:
+    d = finite_vector(getattr(tolerances, "tolerances", tolerances), "tolerances", l)
+    if np.any(d < 0):
+        raise InputError(f"tolerances must be >= 0, got {d.tolist()}")
+    return d
+
+
+def _norms(E: NDArray, acc: Accuracy) -> NDArray:
+    """Normalised error of error vectors ``E`` (..., n): ``‖W e‖/C`` or ``max |e_i|/C_i``."""
+    if acc.weights is not None:
+        W = np.diag(acc.weights) if acc.weights.ndim == 1 else acc.weights
+        E = E @ W.T
+    if acc.per_axis:
+        b = np.broadcast_to(np.asarray(acc.bound), (E.shape[-1],))
+        return np.max(np.abs(E) / b, axis=-1)
+    return np.linalg.norm(E, axis=-1) / float(acc.bound)
+
+
+def worst_case(
+    source, tolerances: ArrayLike, bound: float | Accuracy, *, brute_force: bool = False
+) -> WorstCase:
+    """Exact linearised worst case of the box ``|δx| ≤ tolerances`` at every pose.
+
+    Parameters
+    ----------
+    source : Mechanism, Sensitivity or array_like
+        The mechanism, its sensitivity, or Jacobians ``(k, n, l)``.
+    tolerances : array_like or ToleranceBox
+        Half-widths Δ (SI).
+    bound : float or Accuracy
+        The requirement C.
+    brute_force : bool
+        Visit all ``2^l`` corners instead of the candidate corners (``l ≤ 20``).
+    """
+    data = problem_data(source)
+    acc = Accuracy.of(bound)
+    J = data.jacobians
+    d = _tolerances(tolerances, J.shape[2])
+    if brute_force and J.shape[2] > 20:
+        raise InputError(f"brute force over 2^{J.shape[2]} corners is too many; use the oracle")
+    errs, cs = np.empty(len(J)), np.empty((len(J), J.shape[2]), np.int8)
+    for k, Jk in enumerate(J):
+        if acc.per_axis:
+            S = np.sign(Jk + (Jk == 0)).astype(np.int8)  # row i's worst corner is sign(a_i)
+        else:
+            S = all_corners(J.shape[2]) if brute_force else candidate_corners(_weighted(Jk, acc))
+        e = _norms((S * d) @ Jk.T, acc)
+        i = int(np.argmax(e))
+        errs[k], cs[k] = e[i], S[i]
+    return WorstCase(_frozen(errs), cs, data.poses)
+
+
+def _weighted(J: NDArray, acc: Accuracy) -> NDArray:
+    if acc.weights is None:
+        return J
+    W = np.diag(acc.weights) if acc.weights.ndim == 1 else acc.weights
+    return W @ J
+
+
+def _frozen(a) -> NDArray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class BoxValidation:
+    """Linear and non-linear validation of a box at every pose.
+
+    Attributes
+    ----------
+    linear : WorstCase
+        Exact linearised worst case.
+    nonlinear_errors : ndarray, shape (k,)
+        Worst error / C of the full model over the corners visited, per pose.
+    nonlinear_corners : ndarray of int8, shape (k, l)
+        Where it occurs.
+    margin : float
+        The relative margin asked for (the box passes if errors ≤ 1 - margin).
+    corners_visited : int
+        Corners evaluated per pose with the full model.
+    """
+
+    linear: WorstCase
+    nonlinear_errors: NDArray[np.float64]
+    nonlinear_corners: NDArray[np.int8]
+    margin: float
+    corners_visited: int
+
+    @property
+    def worst_nonlinear(self) -> float:
+        """Largest non-linear error / C."""
+        return float(self.nonlinear_errors.max())
+
+    @property
+    def worst_nonlinear_pose(self) -> str:
+        """Pose of the largest non-linear error."""
+        return self.linear.poses[int(np.argmax(self.nonlinear_errors))]
+
+    @property
+    def excess(self) -> float:
+        """How far the non-linear error goes above C, relative (0 when within)."""
+        return max(self.worst_nonlinear - 1.0, 0.0)
+
+    @property
+    def passed(self) -> bool:
+        """Both checks within ``1 - margin``."""
+        lim = 1.0 - self.margin + 1e-9
+        return self.linear.worst <= lim and self.worst_nonlinear <= lim
+
+    def __repr__(self) -> str:
+        return (
+            f"BoxValidation({'passed' if self.passed else 'FAILED'}: linear {self.linear.worst:.6f}"
+            f" at {self.linear.worst_pose}, non-linear {self.worst_nonlinear:.6f} at "
+            f"{self.worst_nonlinear_pose} (×C))"
+        )
+
+
+def _nonlinear_errors(mech: Mechanism, S: NDArray, d: NDArray, acc: Accuracy) -> NDArray:
+    """Full-model error / C at corners ``S`` (m, l), per pose: shape (m, k)."""
+    x0 = np.array([v.nominal for v in mech.variables])
+    p0 = np.array([v.nominal for v in mech.parameters])
+    q = mech.poses.values
+    rel_x = np.array([v.variation == "relative" for v in mech.variables])
+    rel_f = np.array([o.variation == "relative" for o in mech.outputs])
+    f0 = np.asarray(mech.performance(x0, p0, q), dtype=float)
+    out = np.empty((len(S), len(q)))
+    for i, s in enumerate(S):
+        dx = s * d
+        x = np.where(rel_x, x0 * (1 + dx), x0 + dx)
+        df = np.asarray(mech.performance(x, p0, q), dtype=float) - f0
+        df = np.where(rel_f, df / np.where(rel_f, f0, 1.0), df)
+        out[i] = _norms(df, acc)
+    return out
+
+
+def validate_box(
+    mechanism: Mechanism,
+    tolerances: ArrayLike,
+    bound: float | Accuracy,
+    *,
+    margin: float = 0.0,
+    search: bool = True,
+) -> BoxValidation:
+    """Validate a box with the linearised model and with the full non-linear model.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+        The mechanism at its poses.
+    tolerances : array_like or ToleranceBox
+        Half-widths Δ (SI).
+    bound : float or Accuracy
+        The requirement C.
+    margin : float
+        Required relative margin below C (e.g. 0.01 asks for errors ≤ 0.99 C), to
+        absorb second-order effects.
+    search : bool
+        For more than 12 variables, improve the worst corner of each pose by
+        flipping one sign at a time while the full-model error grows.
+    """
+    if not 0 <= margin < 1:
+        raise InputError(f"margin must be in [0, 1), got {margin!r}")
+    acc = Accuracy.of(bound)
+    lin = worst_case(mechanism, tolerances, acc)
+    d = _tolerances(tolerances, len(mechanism.variables))
+    l = d.size
+    if l <= _ALL_CORNERS_UP_TO:
+        S = all_corners(l)
+        E = _nonlinear_errors(mechanism, S, d, acc)
+        idx = np.argmax(E, axis=0)
+        errs, cs = E[idx, np.arange(E.shape[1])], S[idx]
+        visited = len(S)
+    else:
+        S = np.unique(np.concatenate([lin.corners, -lin.corners]), axis=0)
+        E = _nonlinear_errors(mechanism, S, d, acc)
+        idx = np.argmax(E, axis=0)
+        errs, cs = E[idx, np.arange(E.shape[1])].copy(), S[idx].copy()
+        visited = len(S)
+        if search:
+            errs, cs, extra = _flip_search(mechanism, d, acc, errs, cs)
+            visited += extra
+    return BoxValidation(lin, _frozen(errs), np.asarray(cs, np.int8), float(margin), visited)
+
+
+def _flip_search(mech, d, acc, errs, cs, rounds: int = 3):
+    """Adversarial local search: one-sign flips of each pose's worst corner."""
+    l = d.size
+    visited = 0
+    for _ in range(rounds):
+        improved = False
+        for j in range(l):
+            trial = cs.copy()
+            trial[:, j] *= -1
+            # evaluate pose k's flipped corner at pose k only: batch the distinct corners
+            uniq, inv = np.unique(trial, axis=0, return_inverse=True)
+            E = _nonlinear_errors(mech, uniq, d, acc)
+            e = E[inv.ravel(), np.arange(len(cs))]
+            visited += len(uniq)
+            better = e > errs * (1 + 1e-12)
+            if better.any():
+                errs = np.where(better, e, errs)
+                cs = np.where(better[:, None], trial, cs)
+                improved = True
+        if not improved:
+            break
+    return errs, cs, visited
+
+
+@dataclass(frozen=True)
+class MonteCarlo:
+    """Monte Carlo validation of a box.
+
+    Attributes
+    ----------
+    sample_errors : ndarray, shape (samples,)
+        Worst error / C over the poses, per sampled mechanism.
+    pose_max : ndarray, shape (k,)
+        Largest error / C seen at each pose.
+    reject_rate : float
+        Fraction of sampled mechanisms with an error above C at some pose.
+    reject_interval : tuple of float
+        95 % Wilson confidence interval of the reject rate.
+    model : str
+        ``linear`` or ``nonlinear``.
+    distribution : str
+        ``uniform`` over the box or ``normal`` with Δ = k σ.
+    """
+
+    sample_errors: NDArray[np.float32] = field(repr=False)
+    pose_max: NDArray[np.float64] = field(repr=False)
+    reject_rate: float
+    reject_interval: tuple[float, float]
+    model: str
+    distribution: str
+
+    @property
+    def yield_(self) -> float:
+        """Fraction of good mechanisms, ``1 - reject_rate``."""
+        return 1.0 - self.reject_rate
+
+    @property
+    def samples(self) -> int:
+        """Number of sampled mechanisms."""
+        return int(self.sample_errors.size)
+
+    def __repr__(self) -> str:
+        lo, hi = self.reject_interval
+        return (
+            f"MonteCarlo({self.samples} samples, {self.model}, {self.distribution}: reject rate "
+            f"{self.reject_rate:.4%} [{lo:.4%}, {hi:.4%}], max error/C "
+            f"{float(self.sample_errors.max()):.4f})"
+        )
+
+
+def _wilson(rejects: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    p = rejects / n
+    den = 1 + z * z / n
+    mid = (p + z * z / (2 * n)) / den
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, mid - half), min(1.0, mid + half))
+
+
+def monte_carlo(
+    mechanism,
+    tolerances: ArrayLike,
+    bound: float | Accuracy,
+    *,
+    samples: int = 100_000,
+    distribution: Literal["uniform", "normal"] = "uniform",
+    sigma_level: float = 3.0,
+    model: Literal["linear", "nonlinear"] = "linear",
+    rng: np.random.Generator | int | None = None,
+    chunk: int = 20_000,
+) -> MonteCarlo:
+    """Sample manufactured mechanisms in the box and count the rejects.
+
+    Parameters
+    ----------
+    mechanism : Mechanism (or Jacobians for the linear model)
+        What to sample.
+    tolerances : array_like or ToleranceBox
+        Half-widths Δ (SI).
+    bound : float or Accuracy
+        The requirement C.
+    samples : int
+        Number of sampled mechanisms.
+    distribution : {"uniform", "normal"}
+        Uniform in the box, or normal with σ = Δ / sigma_level (truncated to nothing).
+    sigma_level : float
+        ``k`` in ``Δ = k σ`` for the normal distribution.
+    model : {"linear", "nonlinear"}
+        Linearised Jacobians or the full performance function.
+    rng : numpy.random.Generator, int or None
+        Seed or generator.
+    chunk : int
+        Samples per batch: memory stays bounded by ``chunk × poses × outputs``.
+    """
+    if samples < 1:
+        raise InputError(f"samples must be >= 1, got {samples}")
+    if distribution not in ("uniform", "normal"):
+        raise InputError(f"distribution {distribution!r}; use 'uniform' or 'normal'")
+    if model not in ("linear", "nonlinear"):
+        raise InputError(f"model {model!r}; use 'linear' or 'nonlinear'")
+    acc = Accuracy.of(bound)
+    gen = np.random.default_rng(rng)
+    if model == "linear":
+        J = problem_data(mechanism).jacobians
+        l = J.shape[2]
+    else:
+        if not isinstance(mechanism, Mechanism):
+            raise InputError("the non-linear model needs a Mechanism")
+        l = len(mechanism.variables)
+    d = _tolerances(tolerances, l)
+    out = np.empty(samples, dtype=np.float32)
+    pose_max = None
+    for start in range(0, samples, chunk):
+        m = min(chunk, samples - start)
+        if distribution == "uniform":
+            dx = gen.uniform(-1.0, 1.0, size=(m, l)) * d
+        else:
+            dx = gen.standard_normal((m, l)) * (d / sigma_level)
+        if model == "linear":
+            E = _norms(np.einsum("knl,ml->mkn", J, dx), acc)  # (m, k)
+        else:
+            E = _nonlinear_batch(mechanism, dx, acc)
+        out[start : start + m] = E.max(axis=1)
+        pm = E.max(axis=0)
+        pose_max = pm if pose_max is None else np.maximum(pose_max, pm)
+    rejects = int(np.sum(out > 1.0))
+    return MonteCarlo(
+        out, _frozen(pose_max), rejects / samples, _wilson(rejects, samples), model, distribution
+    )
+
+
+def _nonlinear_batch(mech: Mechanism, dx: NDArray, acc: Accuracy) -> NDArray:
+    x0 = np.array([v.nominal for v in mech.variables])
+    p0 = np.array([v.nominal for v in mech.parameters])
+    q = mech.poses.values
+    rel_x = np.array([v.variation == "relative" for v in mech.variables])
+    rel_f = np.array([o.variation == "relative" for o in mech.outputs])
+    f0 = np.asarray(mech.performance(x0, p0, q), dtype=float)
+    E = np.empty((len(dx), len(q)))
+    for i, row in enumerate(dx):  # the performance function is vectorised over poses
+        x = np.where(rel_x, x0 * (1 + row), x0 + row)
+        df = np.asarray(mech.performance(x, p0, q), dtype=float) - f0
+        df = np.where(rel_f, df / np.where(rel_f, f0, 1.0), df)
+        E[i] = _norms(df, acc)
+    return E
