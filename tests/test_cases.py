@@ -33,7 +33,6 @@ def test_damper_ri1_minimiser(reports):
     assert r.value == pytest.approx(np.sqrt(2 / 7), abs=1e-6)
     # paper, sec. 3 / fig. 5: 0.54 — differs by 0.0055 from the exact minimiser, explained
     assert r.status == "differs" and "√(2/7)" in r.note
-    assert abs(r.value - 0.54) < 0.006
 
 
 def test_damper_ri2_increasing_and_chen_parkinson_point(reports):
@@ -76,7 +75,7 @@ def test_2r_dexterous_robust_manipulator(reports):
 
 
 def test_2r_task_based_dexterity(reports):
-    # independent computation (helper re-derivation): min over the feasible arc of
+    # independent computation (docs/derivations/planar2r.py): min over the feasible arc of
     # max_i κ(J_k) at P1..P4 is at l1 = 5.48716, l2 = 4.14018, κ = 3.07951
     r = row(reports("2r"), "task-based dexterity")
     assert "l1 = 5.487" in r.mechtol and "l2 = 4.140" in r.mechtol and "3.0795" in r.mechtol
@@ -88,8 +87,8 @@ def test_3r_eq15(reports):
 
 
 def test_3r_paper_design_does_not_reach_p3(reports):
-    # independent computation: at z = 2 the paper design reaches radius 7.7544 < √61 = 7.8102;
-    # the closest configuration is 0.0528 from P3
+    # independent computation (docs/derivations/orth3r_b.py): at z = 2 the paper design
+    # reaches radius 7.7544 < √61 = 7.8102; the closest configuration is 0.0528 from P3
     r = row(reports("3r"), "paper design (1.75, 2.5, 3.25, 2.5) reaches")
     assert r.status == "differs" and r.value == pytest.approx(0.0528, abs=1e-4)
     assert "(5, 6, 2)" in r.mechtol
@@ -100,7 +99,8 @@ def test_3r_minimiser_is_not_unique_and_reaches_sqrt5(reports):
     u = row(rep, "RI2 minimiser is unique")
     # closed form: RI2 = √(n + |Σ cos θ2i|) ≥ √5, reached on the family Σ cos θ2i = 0
     assert u.status == "differs" and u.value == pytest.approx(np.sqrt(5), abs=1e-7)
-    # paper design over its 4 reachable points: best posture RI2 = 2.0157 (independent computation)
+    # paper design over its 4 reachable points: best-posture RI2 = 2.0157334342
+    # (independent computation, docs/derivations/orth3r_c.py)
     assert row(rep, "paper design minimises RI2").value == pytest.approx(2.0157334342, abs=1e-8)
 
 

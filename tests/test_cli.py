@@ -65,3 +65,16 @@ def test_a_refused_input_exits_1_with_the_message(monkeypatch, capsys):
     monkeypatch.setattr(damper, "reproduce", lambda: make_damper(3.0))
     assert main(["reproduce", "damper", "--no-figures"]) == 1
     assert "M_max = 2.533" in capsys.readouterr().err
+
+
+def test_out_that_is_a_file_fails_before_computing(tmp_path, capsys):
+    target = tmp_path / "file.txt"
+    target.write_text("x")
+    assert main(["reproduce", "damper", "--out", str(target)]) == 1
+    assert "is not a folder" in capsys.readouterr().err
+
+
+def test_repeated_case_names_run_once(tmp_path, capsys):
+    assert main(["reproduce", "damper", "DAMPER", "--json", "--no-figures"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert [c["name"] for c in doc["cases"]] == ["damper"]

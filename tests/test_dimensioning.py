@@ -56,3 +56,32 @@ def test_grid_and_optimizer_agree():
     grid = evaluate_grid(f, [np.linspace(0, 1, 101)] * 2, vectorized=True)
     res = robust_dimensions(lambda x: f(x[None])[0], [(0, 1), (0, 1)], starts=3, rng=0)
     assert np.allclose(grid.argmin(), res.x, atol=0.01)
+
+
+def test_grid_with_no_feasible_design_says_so():
+    grid = evaluate_grid(lambda X: np.full(len(X), np.nan), [np.linspace(0, 1, 3)], vectorized=True)
+    assert not grid.feasible and np.isnan(grid.minimum) and "nan" in repr(grid)
+    with pytest.raises(InputError, match="no feasible design"):
+        grid.argmin()
+    with pytest.raises(InputError, match="2 names given for 1 grid axes"):
+        evaluate_grid(lambda X: X[:, 0], [np.linspace(0, 1, 3)], names=("a", "b"), vectorized=True)
+    with pytest.raises(InputError, match="returned 1 values for 3 designs"):
+        evaluate_grid(lambda X: [0.0], [np.linspace(0, 1, 3)], vectorized=True)
+
+
+@pytest.mark.parametrize(
+    ("kw", "msg"),
+    [
+        ({"starts": 2.5}, "whole number"),
+        ({"starts": 0}, "whole number"),
+        ({"set_rtol": -1.0}, "set_rtol"),
+    ],
+)
+def test_bad_optimiser_options_are_rejected(kw, msg):
+    with pytest.raises(InputError, match=msg):
+        robust_dimensions(lambda x: x[0] ** 2, [(-1, 1)], **kw)
+
+
+def test_an_index_must_return_one_number():
+    with pytest.raises(InputError, match="must return one number"):
+        robust_dimensions(lambda x: np.array([x[0], x[0]]), [(-1, 1)], starts=1)

@@ -46,7 +46,8 @@ def test_orthogonal_3r_inverse_finds_every_posture():
 
 
 def test_orthogonal_3r_unreachable_point_reports_distance():
-    # independent re-derivation (helper, 300-start search): P3 = (5, 6, 2) is 0.0528 outside
+    # independent computation (docs/derivations/orth3r_b.py, 300-start search): P3 = (5, 6, 2)
+    # is 0.0528 outside
     with pytest.raises(UnreachableTargetError, match=r"\(5, 6, 2\).*0\.052") as e:
         orthogonal_3r(1.75, 2.5, 3.25, 2.5, [(1, 1, 1), (5, 6, 2)])
     assert e.value.index == 1 and e.value.distance == pytest.approx(0.0528, abs=1e-4)
@@ -60,3 +61,30 @@ def test_invalid_posture_index_is_rejected():
 def test_damper_rejects_a_mass_above_m_max():
     with pytest.raises(InputError, match=r"M_max = 2\.533"):
         damper(3.0)
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.lists(st.floats(0.2, 3.0), min_size=4, max_size=4),
+    st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3),
+    st.sampled_from([None, np.pi / 2, -np.pi / 2, 0.0, np.pi]),
+)
+def test_orthogonal_3r_inverse_recovers_every_configuration(design, q, theta2):
+    """Property: q is among IK(FK(q)), including θ2 = ±π/2 where the postures meet."""
+    if theta2 is not None:
+        q[1] = theta2
+    chain = orthogonal_3r_chain(*design)
+    p = chain.forward([q])[0]
+    sols = orthogonal_3r_inverse(*design, p, measure_distance=False)
+    assert np.allclose(chain.forward(sols), p, atol=1e-8)
+    diff = np.angle(np.exp(1j * (sols - np.asarray(q))))
+    assert np.min(np.max(np.abs(diff), axis=1)) < 1e-6
+
+
+def test_planar_elbow_must_be_plus_or_minus_one():
+    with pytest.raises(InputError, match="elbow must be 1 or -1"):
+        planar_2r(5.0, 3.0, [(6.0, 0.0)], elbow=0)

@@ -150,10 +150,53 @@ def test_jacobian_with_respect_to_variables_and_parameters_together():
 
 def test_complex_step_needs_a_complex_capable_function():
     mech = FunctionMechanism(
-        name="real only", variables=(Variable("a", 1.0),), parameters=(),
-        outputs=(Output("y"),), poses=Poses.single(),
+        name="real only",
+        variables=(Variable("a", 1.0),),
+        parameters=(),
+        outputs=(Output("y"),),
+        poses=Poses.single(),
         function=lambda x, p, q: np.array([[float(np.real(x[0])) ** 2]]),
     )
     with pytest.raises(InputError, match="complex-step"):
         sensitivity(mech, jacobian="complex")
     assert sensitivity(mech).jacobians[0, 0, 0] == pytest.approx(2.0)
+
+
+def test_no_parameters_to_differentiate_is_a_clear_error():
+    arm = planar_2r(5.61, 3.97, [(1, 5)])
+    with pytest.raises(InputError, match="has no design parameters"):
+        sensitivity(arm, wrt="parameters")
+
+
+def test_performance_of_the_wrong_shape_is_rejected():
+    mech = FunctionMechanism(
+        name="liar",
+        variables=(Variable("a", 1.0), Variable("b", 2.0)),
+        parameters=(),
+        outputs=(Output("y1"), Output("y2")),
+        poses=Poses.single(),
+        function=lambda x, p, q: np.array([[x[0] * x[1]]]),
+    )
+    with pytest.raises(InputError, match=r"liar: the performance function returned shape \(1, 1\)"):
+        sensitivity(mech)
+
+
+def test_pose_must_be_an_index_or_a_label():
+    s = sensitivity(linear(np.array([[[1.0, 2.0]], [[2.0, 1.0]]])))
+    for bad in (True, 1.7):
+        with pytest.raises(InputError, match="index or a label"):
+            s.ellipsoid(1.0, bad)
+    with pytest.raises(InputError, match="unknown pose 'P9'"):
+        s.ellipsoid(1.0, "P9")
+
+
+def test_poses_must_be_two_dimensional():
+    with pytest.raises(InputError, match=r"shape \(k, 1\)"):
+        Poses(np.array([1.0, 2.0, 3.0]))
+
+
+def test_ri1_with_more_variables_than_outputs_measures_the_output_directions():
+    # documented choice (sensitivity Notes): RI1 = σ1/σ_min(n, l); the null space is the
+    # cylindroid's infinite axes.  Closed form: J = [1, 0, 0] has σ1 = 1, so RI1 = 1.
+    s = sensitivity(linear(np.array([[[1.0, 0.0, 0.0]]])))
+    assert s.ri1[0] == 1.0 and np.sum(np.isinf(s.ellipsoid(1.0).semi_axes)) == 2

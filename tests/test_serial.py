@@ -1,11 +1,11 @@
 """Serial chains (modified DH): analytic parameter Jacobians and scaling properties."""
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from mechtol import ChainMechanism, MDHRow, Poses, SerialChain, check_jacobian, sensitivity
-from mechtol.models import planar_2r
+from mechtol.models import planar_2r, planar_2r_chain
 
 angle = st.floats(-np.pi, np.pi, allow_nan=False)
 length = st.floats(0.1, 3.0, allow_nan=False)
@@ -41,15 +41,12 @@ def test_analytic_parameter_jacobian_equals_finite_differences(data):
 
 
 @settings(max_examples=30, deadline=None)
-@given(length, length, st.floats(0.2, 5.0))
-def test_scaling_all_lengths_scales_the_geometry(l1, l2, k):
+@given(length, length, st.floats(0.2, 5.0), st.floats(0.05, 0.95), st.floats(-np.pi, np.pi))
+def test_scaling_all_lengths_scales_the_planar_geometry(l1, l2, k, u, phi):
     """Property: lengths x k scale positions and J_k by k; the length Jacobian is unchanged."""
-    targets = np.array([[0.9 * (l1 + l2), 0.0], [0.5 * (l1 + l2), 0.3 * abs(l1 - l2) + 0.1]])
-    targets = targets[np.abs(np.hypot(*targets.T) - 0) > 0]
-    rho = np.hypot(*targets.T)
-    targets = targets[(rho >= abs(l1 - l2) + 1e-6) & (rho <= l1 + l2 - 1e-6)]
-    if len(targets) == 0:
-        return
+    rho = abs(l1 - l2) + u * (l1 + l2 - abs(l1 - l2))  # strictly inside the annulus
+    assume(abs(l1 - l2) + 1e-6 < rho < l1 + l2 - 1e-6)
+    targets = np.array([[rho * np.cos(phi), rho * np.sin(phi)]])
     a, b = planar_2r(l1, l2, targets), planar_2r(k * l1, k * l2, k * targets)
     assert np.allclose(a.poses.values, b.poses.values, atol=1e-7)
     pa, pb = a.chain.forward(a.poses.values), b.chain.forward(b.poses.values)
@@ -61,6 +58,35 @@ def test_scaling_all_lengths_scales_the_geometry(l1, l2, k):
         atol=1e-6,
     )
     assert np.isclose(sensitivity(a).global_ri2, sensitivity(b).global_ri2, rtol=1e-6)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.data(), st.floats(0.2, 5.0))
+def test_scaling_all_lengths_of_any_chain(data, k):
+    """Property: for any MDH chain, lengths (d, r) x k scale the end effector by k; the
+    Jacobian columns of lengths are unchanged and those of angles scale by k."""
+    chain = random_chain(data)
+    scaled = SerialChain(
+        tuple(MDHRow(r.label, r.alpha, k * r.d, r.theta, k * r.r, r.kind) for r in chain.rows)
+    )
+    q = np.array([[data.draw(angle) for _ in range(3)] for _ in range(3)])
+    prismatic = np.array([r.kind == "prismatic" for r in chain.rows if r.kind != "fixed"])
+    qs = np.where(prismatic, k * q, q)  # prismatic joint values are lengths too
+    assert np.allclose(scaled.forward(qs), k * chain.forward(q), atol=1e-9)
+    names = chain.parameter_names
+    Ja, Jb = chain.parameter_jacobian(q, names), scaled.parameter_jacobian(qs, names)
+    is_angle = np.array([n.startswith(("alpha", "theta")) for n in names])
+    assert np.allclose(Jb, np.where(is_angle, k * Ja, Ja), atol=1e-8)
+
+
+def test_chain_evaluates_many_designs_in_one_call():
+    # a per-pose parameter array stacks designs x poses into one call
+    chain = planar_2r_chain(1.0, 1.0)
+    q = np.array([[0.1, 0.5], [0.2, -0.3], [1.0, 1.0]])
+    d2, dE = np.array([1.0, 2.0, 3.0]), np.array([0.5, 0.7, 0.9])
+    batch = chain.forward(q, {"d2": d2, "dE": dE})
+    one = [planar_2r_chain(a, b).forward(q[i : i + 1])[0] for i, (a, b) in enumerate(zip(d2, dE))]
+    assert np.allclose(batch, one)
 
 
 def test_planar_chain_matches_eq_8_and_eq_9():

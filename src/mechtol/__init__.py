@@ -1,5 +1,7 @@
 """mechtol: robust design and tolerance synthesis of mechanisms and robot manipulators."""
 
+from .accuracy import Accuracy
+from .corners import candidate_corners
 from .dimensioning import DesignGrid, RobustDesign, evaluate_grid, robust_dimensions
 from .errors import InputError, MechtolError, SingularPoseWarning, UnreachableTargetError
 from .jacobians import JacobianCheck, numerical_jacobian
@@ -13,18 +15,41 @@ from .sensitivity import (
     sensitivity_jacobian,
 )
 from .serial import ChainMechanism, MDHRow, SerialChain
+from .synthesis import (
+    METHODS,
+    CostModel,
+    InfeasibleToleranceError,
+    Influence,
+    ToleranceBox,
+    synthesize_tolerances,
+)
+from .validation import (
+    BoxValidation,
+    MonteCarlo,
+    WorstCase,
+    monte_carlo,
+    validate_box,
+    worst_case,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "METHODS",
+    "Accuracy",
+    "BoxValidation",
     "ChainMechanism",
+    "CostModel",
     "DesignGrid",
     "FunctionMechanism",
+    "InfeasibleToleranceError",
+    "Influence",
     "InputError",
     "JacobianCheck",
     "MDHRow",
     "Mechanism",
     "MechtolError",
+    "MonteCarlo",
     "Output",
     "Poses",
     "RobustDesign",
@@ -32,15 +57,22 @@ __all__ = [
     "SensitivityEllipsoid",
     "SerialChain",
     "SingularPoseWarning",
+    "ToleranceBox",
     "UnreachableTargetError",
     "Variable",
+    "WorstCase",
     "__version__",
+    "candidate_corners",
     "check_jacobian",
     "evaluate_grid",
+    "monte_carlo",
     "numerical_jacobian",
     "robust_dimensions",
     "robustness_indices",
     "sensitivity",
     "sensitivity_jacobian",
     "stacked_robustness_indices",
+    "synthesize_tolerances",
+    "validate_box",
+    "worst_case",
 ]

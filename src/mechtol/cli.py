@@ -71,11 +71,13 @@ def _report_table(report) -> Table:
 def _reproduce(args: argparse.Namespace, console: Console) -> int:
     from .cases import CASES, get_case
 
-    names = args.case or list(CASES)
+    names = list(dict.fromkeys(n.lower() for n in args.case)) or list(CASES)  # no repeats
     try:
         modules = [get_case(n) for n in names]
     except KeyError as err:
         raise MechtolError(err.args[0]) from None
+    if not args.no_figures:
+        _check_out_dir(args.out)
     out: list[dict] = []
     for mod in modules:
         with console.status(f"reproducing {mod.NAME} …") if not args.json else _null():
@@ -93,6 +95,19 @@ def _reproduce(args: argparse.Namespace, console: Console) -> int:
     if args.json:
         print(json.dumps({"mechtol": __version__, "cases": out}, indent=2, ensure_ascii=False))
     return EXIT_OK
+
+
+def _check_out_dir(out: Path) -> None:
+    """Fail before computing anything if the figures cannot be written."""
+    if out.exists() and not out.is_dir():
+        raise MechtolError(f"--out {out} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".mechtol-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise MechtolError(f"cannot write figures to --out {out}: {exc.strerror or exc}") from None
 
 
 class _null:
@@ -120,14 +135,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     except MechtolError as exc:
         err.print(f"[red]mechtol: error:[/] {exc}", highlight=False)
         return EXIT_USAGE if "unknown case" in str(exc) else EXIT_ERROR
+    except OSError as exc:  # e.g. the disk filled up while writing a figure
+        err.print(f"[red]mechtol: error:[/] {exc}", highlight=False)
+        return EXIT_ERROR
     except KeyboardInterrupt:
         err.print("mechtol: interrupted")
         return 130
     except Exception as exc:  # a bug: one line, not a traceback; MECHTOL_DEBUG=1 re-raises
         if os.environ.get("MECHTOL_DEBUG"):
             raise
-        err.print(f"[red]mechtol: internal error:[/] {type(exc).__name__}: {exc} "
-                  "(please report it; MECHTOL_DEBUG=1 shows the traceback)", highlight=False)
+        err.print(
+            f"[red]mechtol: internal error:[/] {type(exc).__name__}: {exc} "
+            "(please report it; MECHTOL_DEBUG=1 shows the traceback)",
+            highlight=False,
+        )
         return EXIT_INTERNAL
 
 

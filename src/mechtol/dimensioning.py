@@ -111,12 +111,25 @@ class DesignGrid:
     criterion: str
 
     @property
+    def feasible(self) -> bool:
+        """True when at least one design on the grid could be evaluated."""
+        return bool(np.isfinite(self.values).any())
+
+    @property
     def minimum(self) -> float:
-        """Smallest finite value on the grid."""
-        return float(np.nanmin(self.values))
+        """Smallest finite value on the grid (NaN when no design is feasible)."""
+        return float(np.nanmin(self.values)) if self.feasible else float("nan")
 
     def argmin(self) -> NDArray[np.float64]:
-        """Design at the smallest value."""
+        """Design at the smallest value.
+
+        Raises
+        ------
+        InputError
+            When no design on the grid is feasible.
+        """
+        if not self.feasible:
+            raise InputError(f"no feasible design on the {self.criterion} grid")
         idx = np.unravel_index(int(np.nanargmin(self.values)), self.values.shape)
         return np.array([ax[i] for ax, i in zip(self.axes, idx)])
 
@@ -146,6 +159,19 @@ def _safe(fun: Callable[[NDArray], ArrayLike]) -> Callable[[NDArray], NDArray]:
                 return np.atleast_1d(np.asarray(fun(x), dtype=float))
         except MechtolError:
             return np.array([np.nan])
+
+    return wrapped
+
+
+def _scalar(fun: Callable[[NDArray], ArrayLike], what: str) -> Callable[[NDArray], NDArray]:
+    """Like :func:`_safe`, for a criterion that must return one number."""
+    safe = _safe(fun)
+
+    def wrapped(x: NDArray) -> NDArray:
+        v = safe(x)
+        if v.size != 1:
+            raise InputError(f"the {what} must return one number, got {v.size} values")
+        return v
 
     return wrapped
 
@@ -276,10 +302,12 @@ def robust_dimensions(
         raise InputError(f"{len(names)} names given for {l} design variables")
     if method not in ("SLSQP", "Nelder-Mead"):
         raise InputError(f"method={method!r}; use 'SLSQP' or 'Nelder-Mead'")
-    if starts < 1:
-        raise InputError(f"starts must be >= 1, got {starts}")
+    if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 1:
+        raise InputError(f"starts must be a whole number >= 1, got {starts!r}")
+    if not np.isfinite(set_rtol) or set_rtol <= 0:
+        raise InputError(f"set_rtol must be finite and > 0, got {set_rtol!r}")
     gen = np.random.default_rng(rng)
-    f = _safe(index)
+    f = _scalar(index, criterion)
     atol = 1e-9
     cons = [{"type": "ineq", "fun": _safe(g)} for g in constraints]
     x0s = _starts(b, starts, gen, lambda x: _feasible(x, constraints, index, atol))
@@ -328,7 +356,7 @@ def _secondary(
     constraints: Sequence[Constraint],
     method: Method,
 ) -> tuple[NDArray, float]:
-    f, g = _safe(index), _safe(secondary)
+    f, g = _scalar(index, "index"), _scalar(secondary, "secondary criterion")
     all_cons = [*cons, {"type": "ineq", "fun": lambda z: band - f(z)}]
     best_x, best_v = opt_set[0], float(g(opt_set[0])[0])
     # a few optima spread over the set are enough starting points for the second stage
@@ -373,10 +401,16 @@ def evaluate_grid(
     if not ax or any(a.size == 0 for a in ax):
         raise InputError("every grid axis needs at least one value")
     names = tuple(names) if names is not None else tuple(f"x{i + 1}" for i in range(len(ax)))
+    if len(names) != len(ax):
+        raise InputError(f"{len(names)} names given for {len(ax)} grid axes")
     mesh = np.stack(np.meshgrid(*ax, indexing="ij"), axis=-1).reshape(-1, len(ax))
     if vectorized:
         with np.errstate(invalid="ignore", divide="ignore"):
-            vals = np.asarray(index(mesh), dtype=float)
+            vals = np.asarray(index(mesh), dtype=float).ravel()
+        if vals.size != len(mesh):
+            raise InputError(
+                f"the vectorised index returned {vals.size} values for {len(mesh)} designs"
+            )
     else:
         safe = _safe(index)
         vals = np.array([safe(x)[0] for x in mesh])

@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from .errors import InputError
+
 __all__ = [
     "rank_tolerance",
     "robustness_indices",
@@ -46,32 +48,29 @@ def robustness_indices(J: NDArray) -> tuple[NDArray, NDArray]:
 
     RI1 is ``inf`` for a rank-deficient matrix (never a division by zero).
     """
-    J = np.asarray(J, dtype=float)
+    J = _nonempty(J)
     return _indices_from_sigma(singular_values(J), J.shape[-2:])
 
 
 def stacked_singular_values(J: NDArray) -> NDArray:
-    """Singular values of the pose-stacked Jacobian (Caro 2005, eq. 10).
+    """Singular values of the pose-stacked Jacobian ``[J_1; …; J_k]`` (Caro 2005, eq. 10).
 
-    ``J`` has shape ``(..., k, n, l)``; the stacked matrix ``[J_1; …; J_k]`` has
-    the same singular values as ``sqrt(eig(Σ_i J_iᵀ J_i))``, which costs one
-    ``l × l`` eigenproblem however many poses there are.
+    ``J`` has shape ``(..., k, n, l)``; one batched SVD of the ``(k n, l)`` stacks.
     """
-    J = np.asarray(J, dtype=float)
-    gram = np.einsum("...kni,...knj->...ij", J, J)
-    w = np.linalg.eigvalsh(gram)[..., ::-1]
-    return np.sqrt(np.clip(w, 0.0, None))
+    J = _nonempty(J)
+    k, n, l = J.shape[-3:]
+    return np.linalg.svd(J.reshape(*J.shape[:-3], k * n, l), compute_uv=False)
 
 
 def stacked_robustness_indices(J: NDArray) -> tuple[NDArray, NDArray]:
     """Global RI1 and RI2 of the pose-stacked Jacobian, for ``J`` of shape ``(..., k, n, l)``."""
-    J = np.asarray(J, dtype=float)
+    J = _nonempty(J)
     k, n, l = J.shape[-3:]
-    s = stacked_singular_values(J)[..., : min(k * n, l)]
-    # eigvalsh of the Gram matrix squares the condition number, so its zero test is sqrt(eps)-scaled
-    ri2 = s[..., 0]
-    smin = s[..., -1]
-    singular = smin <= ri2 * np.sqrt(max(k * n, l) * np.finfo(float).eps)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ri1 = np.where(singular, np.inf, ri2 / np.where(singular, 1.0, smin))
-    return ri1, ri2
+    return _indices_from_sigma(stacked_singular_values(J), (k * n, l))
+
+
+def _nonempty(J: NDArray) -> NDArray:
+    J = np.asarray(J, dtype=float)
+    if J.ndim < 2 or 0 in J.shape[-2:]:
+        raise InputError(f"Jacobians need at least one output and one variable, got {J.shape}")
+    return J

@@ -119,7 +119,13 @@ class Poses:
     coordinates: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        arr = finite_array(np.atleast_2d(np.asarray(self.values, dtype=float)), "poses", 2)
+        raw = np.asarray(self.values, dtype=float)
+        if raw.ndim != 2:
+            raise InputError(
+                f"poses must be a 2-D array (one row per pose), got shape {raw.shape}; "
+                "for k poses of one coordinate use shape (k, 1)"
+            )
+        arr = finite_array(raw, "poses", 2)
         arr.setflags(write=False)
         object.__setattr__(self, "values", arr)
         k, d = arr.shape

@@ -108,6 +108,10 @@ def sensitivity_jacobian(
     xv = nominal_values(mechanism.variables, x, "design variables x")
     pv = nominal_values(mechanism.parameters, p, "design parameters p")
     q = mechanism.poses.values
+    cols = _split_wrt(mechanism, wrt)
+    if not cols:
+        raise InputError(f"{_name(mechanism)} has no design {wrt}: nothing to differentiate")
+    _check_performance(mechanism, xv, pv, q)
     J = None
     if jacobian in ("auto", "analytic"):
         J = _analytic(mechanism, xv, pv, q, wrt)
@@ -121,6 +125,12 @@ def sensitivity_jacobian(
             )
         J = _numerical(mechanism, xv, pv, q, wrt, method)
     J = np.asarray(J, dtype=float)
+    expected = (q.shape[0], len(mechanism.outputs), len(cols))
+    if J.shape != expected:
+        raise InputError(
+            f"{_name(mechanism)}: the Jacobian has shape {J.shape}, expected {expected} "
+            "(poses, outputs, variations)"
+        )
     if scaled:
         J = _relative_scaling(mechanism, J, xv, pv, q, wrt)
     return J
@@ -142,6 +152,16 @@ def _relative_scaling(
             raise InputError("an output with relative variation has the value 0 at some pose")
         J = J / np.where(rel_rows, f, 1.0)[:, :, None]
     return J
+
+
+def _check_performance(mechanism: Mechanism, x: NDArray, p: NDArray, q: NDArray) -> None:
+    f = np.asarray(mechanism.performance(x, p, q))
+    expected = (q.shape[0], len(mechanism.outputs))
+    if f.shape != expected:
+        raise InputError(
+            f"{_name(mechanism)}: the performance function returned shape {f.shape}, "
+            f"expected {expected} (poses, outputs)"
+        )
 
 
 def _name(mechanism: Mechanism) -> str:
@@ -299,6 +319,8 @@ class Sensitivity:
     def _pose_index(self, pose: int | str | None) -> int:
         if pose is None:
             return self.most_restrictive_pose
+        if isinstance(pose, bool) or not isinstance(pose, (str, int, np.integer)):
+            raise InputError(f"pose must be an index or a label, got {pose!r}")
         if isinstance(pose, str):
             if pose not in self.poses.labels:
                 raise InputError(f"unknown pose {pose!r}; poses are {list(self.poses.labels)}")
@@ -384,6 +406,14 @@ def sensitivity(
     -----
     SingularPoseWarning
         When a pose's Jacobian is rank deficient (RI1 infinite), naming the pose.
+
+    Notes
+    -----
+    RI1 is ``σ1 / σ_min(n, l)`` (numpy's ``cond``), infinite when that singular value
+    is zero.  With more variables than outputs (``l > n``) the ``l - n`` directions of
+    the null space do not change the performance: they are the infinite axes of
+    the sensitivity hyper-cylindroid (:meth:`Sensitivity.ellipsoid`), while RI1
+    measures the ``n`` directions that do.
 
     Examples
     --------

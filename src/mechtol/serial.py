@@ -75,20 +75,18 @@ class _Frames:
 
 def _rot_x(a: NDArray) -> NDArray:
     c, s = np.cos(a), np.sin(a)
-    one, zero = np.ones_like(a), np.zeros_like(a)
-    return np.stack(
-        [np.stack([one, zero, zero], -1), np.stack([zero, c, -s], -1), np.stack([zero, s, c], -1)],
-        -2,
-    )
+    R = np.zeros((*np.shape(a), 3, 3))
+    R[..., 0, 0] = 1.0
+    R[..., 1, 1], R[..., 1, 2], R[..., 2, 1], R[..., 2, 2] = c, -s, s, c
+    return R
 
 
 def _rot_z(a: NDArray) -> NDArray:
     c, s = np.cos(a), np.sin(a)
-    one, zero = np.ones_like(a), np.zeros_like(a)
-    return np.stack(
-        [np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1), np.stack([zero, zero, one], -1)],
-        -2,
-    )
+    R = np.zeros((*np.shape(a), 3, 3))
+    R[..., 2, 2] = 1.0
+    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1] = c, -s, s, c
+    return R
 
 
 @dataclass(frozen=True)
@@ -141,11 +139,18 @@ class SerialChain:
             )
         return self._index[name]
 
-    def _table(self, overrides: Mapping[str, float] | None) -> NDArray:
-        table = np.array([[getattr(r, g) for g in _GEOMETRY] for r in self.rows], dtype=float)
+    def _table(self, overrides: Mapping[str, ArrayLike] | None, k: int) -> NDArray:
+        """Geometric parameters per pose, shape ``(rows, 4, k)``; overrides may be per pose."""
+        base = np.array([[getattr(r, g) for g in _GEOMETRY] for r in self.rows], dtype=float)
+        table = np.repeat(base[:, :, None], k, axis=2)
         for key, value in (overrides or {}).items():
             i, g = self._lookup(key)
-            table[i, g] = value
+            v = np.asarray(value, dtype=float)
+            if v.ndim > 1 or v.size not in (1, k):
+                raise InputError(
+                    f"{self.name}: parameter {key} needs 1 or {k} values, got {v.shape}"
+                )
+            table[i, g] = v
         return table
 
     def _check_q(self, q: ArrayLike) -> NDArray:
@@ -161,7 +166,7 @@ class SerialChain:
         origins, rotations, pre_x = [o], [R], []
         j = 0
         for i, row in enumerate(self.rows):
-            alpha, d, theta, r = (np.full(k, v) for v in table[i])
+            alpha, d, theta, r = table[i]
             if row.kind == "revolute":
                 theta = theta + q[:, j]
             elif row.kind == "prismatic":
@@ -184,15 +189,17 @@ class SerialChain:
         q : array_like, shape (k, dof)
             Joint values.
         parameters : mapping, optional
-            Geometric parameters that differ from the table (``{"d2": 1.8}``).
+            Geometric parameters that differ from the table (``{"d2": 1.8}``); a value
+            may be an array with one entry per pose, which evaluates many designs
+            in one call (stack designs × poses as rows of ``q``).
         """
         qa = self._check_q(q)
-        return self._frames(qa, self._table(parameters)).origins[-1]
+        return self._frames(qa, self._table(parameters, len(qa))).origins[-1]
 
     def frames(self, q: ArrayLike, parameters: Mapping[str, float] | None = None) -> NDArray:
         """Origins of every frame (base first), shape ``(rows + 1, k, 3)``; for drawing."""
         qa = self._check_q(q)
-        return self._frames(qa, self._table(parameters)).origins
+        return self._frames(qa, self._table(parameters, len(qa))).origins
 
     def parameter_jacobian(
         self,
@@ -202,7 +209,7 @@ class SerialChain:
     ) -> NDArray:
         """Analytic ``∂E/∂(geometric parameter)`` at each pose, shape ``(k, 3, len(names))``."""
         qa = self._check_q(q)
-        fr = self._frames(qa, self._table(parameters))
+        fr = self._frames(qa, self._table(parameters, len(qa)))
         E = fr.origins[-1]
         cols = []
         for name in names:
@@ -220,6 +227,32 @@ class SerialChain:
         if not cols:
             return np.zeros((qa.shape[0], 3, 0))
         return np.stack(cols, axis=-1)
+
+    def reach_distance(
+        self,
+        point: ArrayLike,
+        *,
+        starts: int = 24,
+        rng: np.random.Generator | int | None = 0,
+    ) -> float:
+        """Distance from ``point`` to the workspace (0 when reachable), no joint limits.
+
+        Multi-start least squares on the forward model: a numerical bound, exact
+        when one start lands in the basin of the nearest configuration.
+        """
+        from scipy.optimize import least_squares
+
+        pt = finite_array(np.asarray(point, dtype=float)[None], "point", 2)[0]
+        gen = np.random.default_rng(rng)
+        best = np.inf
+        for q0 in gen.uniform(-np.pi, np.pi, size=(starts, self.dof)):
+            res = least_squares(
+                lambda q: self.forward(q[None])[0] - pt,
+                q0,
+                jac=lambda q: self.kinematic_jacobian(q[None])[0],
+            )
+            best = min(best, float(np.linalg.norm(res.fun)))
+        return best
 
     def kinematic_jacobian(
         self, q: ArrayLike, parameters: Mapping[str, float] | None = None
@@ -245,8 +278,8 @@ class ChainMechanism:
     ----------
     chain : SerialChain
         The chain.
-    variables : mapping of str to str
-        ``{variable name: chain parameter}``, e.g. ``{"l1": "d2", "l2": "d3"}``.
+    variables_map : mapping of str to str
+        ``{variable name: chain parameter}``, e.g. ``{"l1": "d2", "l2": "dE"}``.
     poses : Poses
         Joint values, one row per pose.
     axes : str
@@ -260,9 +293,10 @@ class ChainMechanism:
     poses: Poses
     axes: str = "xyz"
     unit: str = "m"
-    parameters: tuple[Variable, ...] = ()
 
     def __post_init__(self) -> None:
+        if not self.variables_map:
+            raise InputError(f"{self.chain.name}: choose at least one design variable")
         for key in self.variables_map.values():
             self.chain._lookup(key)
         bad = [a for a in self.axes if a not in _AXES]
@@ -289,6 +323,11 @@ class ChainMechanism:
         return tuple(out)
 
     @property
+    def parameters(self) -> tuple[Variable, ...]:
+        """A bare chain has no design parameters (p is empty)."""
+        return ()
+
+    @property
     def outputs(self) -> tuple[Output, ...]:
         """End-effector position components."""
         return tuple(Output(f"E{a}", self.unit) for a in self.axes)
@@ -305,9 +344,7 @@ class ChainMechanism:
         return self.chain.forward(poses, self._overrides(x))[:, self._rows]
 
     def jacobian(self, x: NDArray, p: NDArray, poses: NDArray, wrt: str) -> NDArray | None:
-        """Analytic ``∂E/∂x``; no design parameters, so ``∂E/∂p`` is empty."""
-        if wrt == "parameters":
-            return np.zeros((poses.shape[0], len(self.axes), 0))
+        """Analytic ``∂E/∂x`` (the chain has no design parameters)."""
         J = self.chain.parameter_jacobian(
             poses, list(self.variables_map.values()), self._overrides(x)
         )

@@ -95,6 +95,10 @@ def reproduce() -> CaseReport:
     minor = 1.0 / s[:, 0]
     a_area = _argmin_alpha(lambda sv: 1.0 / (sv[0] * sv[1]))
     a_major = _argmin_alpha(lambda sv: 1.0 / sv[1])
+    a_minor = _argmin_alpha(lambda sv: 1.0 / sv[0])
+    minor_decreasing = bool(np.all(np.diff(minor) < 0))
+    # the paper's claim holds if one size measure is smallest at the RI1 minimiser
+    smallest_at_ri1 = any(abs(a - a1) < 1e-3 for a in (a_area, a_major, a_minor))
     rows = (
         compare_number("M_max", PAPER["M_max"], m_max, unit="kg", source="sec. 3"),
         compare_claim(
@@ -136,17 +140,21 @@ def reproduce() -> CaseReport:
         compare_claim(
             "fig. 7: ellipse at the RI1 minimiser is the smallest",
             "smallest at M/M_max = 0.54",
-            f"smallest area at M/M_max = {a_area:.4f} (1/√2); smallest minor semi-axis as M→M_max",
-            False,
+            f"smallest area at M/M_max = {a_area:.4f}; smallest minor semi-axis at "
+            f"{a_minor:.3f} (the upper end); smallest major semi-axis at {a_major:.3f}",
+            smallest_at_ri1,
             source="sec. 3, fig. 7",
-            note="false by area, by minor and by major semi-axis "
-            f"(major is shortest at {a_major:.3f})",
+            note=""
+            if smallest_at_ri1
+            else f"at the RI1 minimiser {a1:.4f} the ellipse is smallest by none of area, minor or "
+            "major semi-axis",
         ),
         compare_claim(
             "fig. 7: the smaller M, the larger the ellipse",
             "yes",
-            "true for the minor semi-axis (1/RI2); for the area only below M/M_max = 0.7071",
-            bool(np.all(np.diff(minor) < 0)),
+            f"minor semi-axis (1/RI2) {'decreases' if minor_decreasing else 'does not decrease'}"
+            f" with M; the area decreases only below M/M_max = {a_area:.4f}",
+            minor_decreasing,
             source="sec. 3, fig. 7",
         ),
         info(

@@ -13,7 +13,9 @@ import numpy as np
 
 from mechtol import (
     ChainMechanism,
+    MDHRow,
     Poses,
+    SerialChain,
     UnreachableTargetError,
     check_jacobian,
     robust_dimensions,
@@ -77,6 +79,26 @@ def ri2_best(design) -> float:
     return float(ri2_all_postures(design).min())
 
 
+def _sign_note(err: UnreachableTargetError) -> str:
+    """Is the point out of reach whatever the signs of α2 and α3?  (A numerical check.)"""
+    d2, r2, d3, d4 = PAPER_DESIGN
+    dists = []
+    for a2, a3 in itertools.product((-np.pi / 2, np.pi / 2), repeat=2):
+        chain = SerialChain(
+            (
+                MDHRow("1"),
+                MDHRow("2", alpha=a2, d=d2, r=r2),
+                MDHRow("3", alpha=a3, d=d3),
+                MDHRow("4", d=d4, kind="fixed"),
+            )
+        )
+        dists.append(chain.reach_distance(POINTS[err.index], starts=12))
+    return (
+        f"P{err.index + 1} is {min(dists):.4f} to {max(dists):.4f} out of reach "
+        "for the four sign choices of α2, α3 = ±90°"
+    )
+
+
 def reproduce() -> CaseReport:
     """Run the 3R study and report every finding about the published design."""
     rows = []
@@ -111,10 +133,7 @@ def reproduce() -> CaseReport:
             unreachable is None,
             source="sec. 5.2",
             value=None if unreachable is None else unreachable.distance,
-            note=""
-            if unreachable is None
-            else f"P{unreachable.index + 1} is out of reach by {unreachable.distance:.4f} "
-            "for every α sign",
+            note="" if unreachable is None else _sign_note(unreachable),
         )
     )
     rows.append(

@@ -45,13 +45,21 @@ def ri2_closed_form(l1, l2):
 
 
 def ri2_batch(designs: np.ndarray) -> np.ndarray:
-    """RI2 of many designs at once: eq. 9 Jacobians from the inverse model, batched SVD."""
-    q = planar_2r_inverse(designs[:, 0], designs[:, 1], TARGETS)
-    t1, t12 = q[..., 0], q[..., 0] + q[..., 1]
-    J = np.stack(
-        [np.stack([np.cos(t1), np.cos(t12)], -1), np.stack([np.sin(t1), np.sin(t12)], -1)], -2
-    )  # eq. 9, (m, k, 2, 2)
-    return stacked_robustness_indices(J)[1]
+    """RI2 of many designs at once: one chain call for designs × poses, one batched SVD.
+
+    Designs that cannot reach every target give NaN.
+    """
+    designs = np.atleast_2d(np.asarray(designs, dtype=float))
+    q = planar_2r_inverse(designs[:, 0], designs[:, 1], TARGETS)  # (m, k, 2)
+    ok = np.all(np.isfinite(q), axis=(1, 2))
+    out = np.full(len(designs), np.nan)
+    if ok.any():
+        m, k = int(ok.sum()), len(TARGETS)
+        chain = planar_2r_chain(1.0, 1.0)
+        per_pose = {"d2": np.repeat(designs[ok, 0], k), "dE": np.repeat(designs[ok, 1], k)}
+        J = chain.parameter_jacobian(q[ok].reshape(m * k, 2), ["d2", "dE"], per_pose)
+        out[ok] = stacked_robustness_indices(J[:, :2, :].reshape(m, k, 2, 2))[1]
+    return out
 
 
 def reach(design) -> np.ndarray:

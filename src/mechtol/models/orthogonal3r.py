@@ -22,7 +22,6 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq, minimize
 
 from .._validation import finite_array, finite_vector, positive_scalar
 from ..errors import InputError, UnreachableTargetError
@@ -30,8 +29,6 @@ from ..model import Poses
 from ..serial import ChainMechanism, MDHRow, SerialChain
 
 __all__ = ["orthogonal_3r", "orthogonal_3r_chain", "orthogonal_3r_inverse"]
-
-_SCAN = 2001  # θ3 samples per branch: brackets every root of the univariate residual
 
 
 def orthogonal_3r_chain(d2: float, r2: float, d3: float, d4: float) -> SerialChain:
@@ -47,51 +44,76 @@ def orthogonal_3r_chain(d2: float, r2: float, d3: float, d4: float) -> SerialCha
     )
 
 
-def _residual(t3: NDArray, sign: int, dims: NDArray, rho2: float, z: float) -> NDArray:
+def _theta3_candidates(dims: NDArray, rho2: float, z: float) -> list[float]:
+    """Real roots θ3 of the inverse model's quartic (plus θ3 = π, where t = tan(θ3/2) is ∞).
+
+    With ``X = d2 + A cos θ2`` and ``(X - d2)² + z² = A²``, ``2 d2 X = R`` where
+    ``R = K - 2 d4 (r2 sin θ3 + d3 cos θ3)`` and ``K = ρ² + z² + d2² - r2² - d3² - d4²``
+    (linear in cos θ3, sin θ3); with ``X² = ρ² - Y²``, ``Y = r2 + d4 sin θ3``, this gives
+    ``R² = 4 d2² (ρ² - Y²)``: a quartic in ``t = tan(θ3/2)``.  When ``d2 = 0`` the
+    condition is ``R = 0`` (a quadratic in ``t``).
+    """
     d2, r2, d3, d4 = dims
-    A = d3 + d4 * np.cos(t3)
-    root = np.sqrt(np.clip(A**2 - z**2, 0.0, None))
-    return (d2 + sign * root) ** 2 + (r2 + d4 * np.sin(t3)) ** 2 - rho2
-
-
-def _theta3_roots(dims: NDArray, rho2: float, z: float, sign: int) -> list[float]:
-    d3, d4 = dims[2], dims[3]
-    t = np.linspace(-np.pi, np.pi, _SCAN)
-    valid = (d3 + d4 * np.cos(t)) ** 2 >= z**2
-    g = _residual(t, sign, dims, rho2, z)
-    ok = valid[:-1] & valid[1:]
-    exact = np.flatnonzero(ok & (g[:-1] == 0.0))
-    change = np.flatnonzero(ok & (g[:-1] * g[1:] < 0.0))
-    roots = [float(t[i]) for i in exact]
-    roots += [
-        brentq(_residual, t[i], t[i + 1], args=(sign, dims, rho2, z), xtol=1e-15) for i in change
-    ]
-    return roots
+    K = rho2 + z * z + d2 * d2 - r2 * r2 - d3 * d3 - d4 * d4
+    R = np.array([K + 2 * d3 * d4, -4 * d4 * r2, K - 2 * d3 * d4])  # R (1 + t²), powers t², t, 1
+    if abs(d2) < 1e-12 * max(1.0, np.sqrt(rho2 + z * z)):
+        poly = R
+    else:
+        Y = np.array([r2, 2 * d4, r2])  # Y (1 + t²)
+        poly = np.polysub(
+            np.polymul(R, R),
+            4 * d2 * d2 * np.polysub(rho2 * np.array([1.0, 0, 2, 0, 1]), np.polymul(Y, Y)),
+        )
+    nz = np.flatnonzero(np.abs(poly) > 1e-14 * np.abs(poly).max()) if np.any(poly) else []
+    roots = np.roots(poly[nz[0] :]) if len(nz) and nz[0] < len(poly) - 1 else np.array([])
+    scale = max(1.0, float(np.max(np.abs(roots)))) if roots.size else 1.0
+    real = roots[np.abs(roots.imag) <= 1e-6 * scale].real  # near-double roots at tangency
+    return [float(2 * np.arctan(t)) for t in real] + [float(np.pi)]
 
 
 def _solutions(dims: NDArray, point: NDArray) -> list[tuple[float, float, float]]:
     d2, r2, d3, d4 = dims
     x, y, z = point
     rho2 = x * x + y * y
+    K = rho2 + z * z + d2 * d2 - r2 * r2 - d3 * d3 - d4 * d4
     found: list[tuple[float, float, float]] = []
-    for sign in (1, -1):
-        for t3 in _theta3_roots(dims, rho2, z, sign):
-            A = d3 + d4 * np.cos(t3)
-            if abs(A) < 1e-14:
-                continue
-            s2 = -z / A
-            c2 = sign * np.sqrt(max(A * A - z * z, 0.0)) / A
-            t2 = np.arctan2(s2, c2)
-            X, Y = d2 + c2 * A, r2 + d4 * np.sin(t3)
+    for t3 in _theta3_candidates(dims, rho2, z):
+        A = d3 + d4 * np.cos(t3)
+        Y = r2 + d4 * np.sin(t3)
+        if abs(A) < 1e-14:
+            continue
+        if abs(d2) > 1e-12:
+            xs = [(K - 2 * d4 * (r2 * np.sin(t3) + d3 * np.cos(t3))) / (2 * d2)]  # 2 d2 X = R
+        else:
+            h = np.sqrt(max(rho2 - Y * Y, 0.0))
+            xs = [h, -h]
+        for X in xs:
+            t2 = np.arctan2(-z / A, (X - d2) / A)
             t1 = np.arctan2(y, x) - np.arctan2(Y, X)
             found.append(tuple(float(np.angle(np.exp(1j * a))) for a in (t1, t2, t3)))
     return found
 
 
+def _polish(q: NDArray, chain: SerialChain, point: NDArray, steps: int = 4) -> NDArray:
+    """Gauss-Newton steps on the forward model: roots from the quartic lose digits near
+    double roots (θ2 = ±π/2, where the two cos θ2 branches meet)."""
+    scale = max(1.0, float(np.linalg.norm(point)))
+    for _ in range(steps):
+        r = chain.forward(q) - point
+        e = np.linalg.norm(r, axis=1)
+        todo = (e > 1e-12 * scale) & (e < 1e-3 * scale)  # far ones are spurious roots
+        if not todo.any():
+            break
+        Jp = np.linalg.pinv(chain.kinematic_jacobian(q[todo]))
+        q = q.copy()
+        q[todo] -= np.einsum("kij,kj->ki", Jp, r[todo])
+    return q
+
+
 def _dedupe(sols: list[tuple[float, float, float]], chain: SerialChain, point: NDArray) -> NDArray:
     if not sols:
         return np.zeros((0, 3))
-    cand = np.array(sols)
+    cand = _polish(np.array(sols), chain, point)
     err = np.linalg.norm(chain.forward(cand) - point, axis=1)
     cand = cand[err <= 1e-8 * max(1.0, float(np.linalg.norm(point)))]
     out: list[NDArray] = []
@@ -100,16 +122,6 @@ def _dedupe(sols: list[tuple[float, float, float]], chain: SerialChain, point: N
             out.append(s)
     out.sort(key=lambda s: (round(float(s[2]), 9), round(float(s[1]), 9)))
     return np.array(out).reshape(-1, 3)
-
-
-def _distance_outside(chain: SerialChain, point: NDArray) -> float:
-    """Smallest distance from ``point`` to the workspace, by multi-start local search."""
-    rng = np.random.default_rng(0)
-    best = np.inf
-    for q0 in rng.uniform(-np.pi, np.pi, size=(24, 3)):
-        res = minimize(lambda q: float(np.sum((chain.forward([q])[0] - point) ** 2)), q0)
-        best = min(best, float(res.fun))
-    return float(np.sqrt(best))
 
 
 def orthogonal_3r_inverse(
@@ -124,9 +136,9 @@ def orthogonal_3r_inverse(
 ) -> NDArray:
     """Every inverse-kinematic solution ``(θ1, θ2, θ3)`` reaching ``point``, shape ``(m, 3)``.
 
-    Solutions are found by bracketing every root of a univariate residual in
-    ``θ3`` on both branches of ``cos θ2`` and are verified by the forward model;
-    they are sorted by ``θ3`` then ``θ2``.
+    Solutions come from the real roots of a quartic in ``tan(θ3/2)`` (both
+    branches of ``cos θ2`` for each), are verified by the forward model (residual
+    below 1e-8 of the reach) and sorted by ``θ3`` then ``θ2``.
 
     ``index`` is the target's position in its list (for the error message);
     ``measure_distance=False`` skips the search for the distance to the
@@ -143,7 +155,7 @@ def orthogonal_3r_inverse(
     chain = orthogonal_3r_chain(*dims)
     sols = _dedupe(_solutions(dims, pt), chain, pt)
     if sols.shape[0] == 0:
-        dist = _distance_outside(chain, pt) if measure_distance else np.nan
+        dist = chain.reach_distance(pt) if measure_distance else np.nan
         raise UnreachableTargetError(index, tuple(pt), dist, "orthogonal 3R")
     return sols
 

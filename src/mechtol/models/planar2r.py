@@ -16,6 +16,8 @@ from ..errors import InputError, UnreachableTargetError
 from ..model import Poses
 from ..serial import ChainMechanism, MDHRow, SerialChain
 
+_REACH_RTOL = 1e-12  # targets this close (relative to l1 + l2) to the annulus count as reached
+
 __all__ = ["planar_2r", "planar_2r_chain", "planar_2r_inverse", "planar_2r_reach_margin"]
 
 
@@ -64,18 +66,21 @@ def planar_2r_inverse(l1: ArrayLike, l2: ArrayLike, targets: ArrayLike, elbow: i
         For a single design, naming the first unreachable point and its distance
         outside the annulus.  Arrays of designs give NaN instead.
     """
+    if elbow not in (1, -1):
+        raise InputError(f"elbow must be 1 or -1 (the two postures), got {elbow!r}")
     pts = _targets(targets)
     a = np.asarray(l1, dtype=float)[..., None]
     b = np.asarray(l2, dtype=float)[..., None]
     x, y = pts[:, 0], pts[:, 1]
     c2 = (x**2 + y**2 - a**2 - b**2) / (2 * a * b)
     margin = planar_2r_reach_margin(l1, l2, pts)
-    if np.ndim(l1) == 0 and np.ndim(l2) == 0 and np.any(margin < 0):
+    slack = _REACH_RTOL * (a + b)  # one relative tolerance for single and batched designs
+    if np.ndim(l1) == 0 and np.ndim(l2) == 0 and np.any(margin < -slack):
         i = int(np.argmin(margin))
         raise UnreachableTargetError(i, tuple(pts[i]), -float(margin[i]), "planar 2R annulus")
     with np.errstate(invalid="ignore"):
         t2 = elbow * np.arccos(np.clip(c2, -1.0, 1.0))
-    t2 = np.where(margin < -1e-12, np.nan, t2)
+    t2 = np.where(margin < -slack, np.nan, t2)
     t1 = np.arctan2(y, x) - np.arctan2(b * np.sin(t2), a + b * np.cos(t2))
     return np.stack([t1, t2], axis=-1)
 
