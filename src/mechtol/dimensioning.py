@@ -200,6 +200,7 @@ def _local(
     b: NDArray,
     cons: list[dict],
     method: Method = "SLSQP",
+    maxiter: int = 500,
 ) -> tuple[NDArray, float, bool]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -210,7 +211,7 @@ def _local(
                 method="SLSQP",
                 bounds=b,
                 constraints=cons,
-                options={"maxiter": 500, "ftol": 1e-12},
+                options={"maxiter": maxiter, "ftol": 1e-12},
             )
         else:
             # derivative-free: constraints and unevaluable designs become +inf
@@ -362,7 +363,9 @@ def _secondary(
     # a few optima spread over the set are enough starting points for the second stage
     picks = opt_set[np.unique(np.linspace(0, len(opt_set) - 1, min(len(opt_set), 6)).astype(int))]
     for x0 in picks:
-        x, _, _ = _local(lambda z: float(g(z)[0]), x0, b, all_cons, method)
+        # the optimal set is a thin band around a kink of the index: SLSQP's progress
+        # stalls there, so the second stage gets a shorter iteration budget
+        x, _, _ = _local(lambda z: float(g(z)[0]), x0, b, all_cons, method, maxiter=60)
         v = float(g(x)[0])
         if (
             float(f(x)[0]) <= band * (1 + 1e-9)

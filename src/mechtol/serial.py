@@ -73,6 +73,18 @@ class _Frames:
     pre_x: NDArray  # (rows, k, 3): x axis of frame i-1 (axis of α_i and d_i)
 
 
+def _cross(a: NDArray, b: NDArray) -> NDArray:
+    """Row-wise cross product of ``(k, 3)`` arrays (np.cross is slow on small stacks)."""
+    return np.stack(
+        [
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ],
+        axis=1,
+    )
+
+
 def _rot_x(a: NDArray) -> NDArray:
     c, s = np.cos(a), np.sin(a)
     R = np.zeros((*np.shape(a), 3, 3))
@@ -218,9 +230,9 @@ class SerialChain:
             z_i, o_i = fr.rotations[i + 1][:, :, 2], fr.origins[i + 1]
             cols.append(
                 (
-                    np.cross(x_prev, E - o_prev),
+                    _cross(x_prev, E - o_prev),
                     x_prev,
-                    np.cross(z_i, E - o_i),
+                    _cross(z_i, E - o_i),
                     z_i,
                 )[g]
             )
