@@ -113,7 +113,10 @@ def candidate_corners(J: NDArray, *, half: bool = True) -> NDArray[np.int8]:
     """
     J = np.asarray(J, dtype=float)
     l = J.shape[1]
-    nz = np.linalg.norm(J, axis=0) > 0
+    norms = np.linalg.norm(J, axis=0)
+    # columns below 1e-13 of the largest change the worst error by less than that, relatively;
+    # their sign is immaterial and they would make the arrangement numerically degenerate
+    nz = norms > 1e-13 * norms.max() if norms.size and norms.max() > 0 else norms > 0
     out = np.ones((1, l), dtype=np.int8)
     if nz.any():
         A = _basis(J[:, nz])

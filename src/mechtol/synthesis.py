@@ -156,7 +156,8 @@ class ToleranceBox:
     status : str
         ``optimal`` (certified), ``heuristic`` (a paper method) or the solver's status.
     duality_gap : float or None
-        Complementary-slackness gap of the certificate (exact method).
+        Complementary-slackness gap of the certificate (exact method), divided by
+        ``max(1, |objective_value|)``.
     iterations : int
         Constraint-generation rounds (exact method).
     constraints : int
@@ -372,6 +373,7 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
         base += [z[g[0]] == z[j] for j in g[1:]]
     for i, v in st.fixed.items():
         base.append(z[i] == v / C)
+    ref = 1.0
     if cost is None:
         # max Σ w log z as max geo_mean(z, w): second-order cones only, which Clarabel solves
         # reliably at scale (the exponential-cone form stalls on some 1,000-pose problems)
@@ -379,7 +381,9 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
             cp.geo_mean(z, p=list(st.weights)) if np.any(st.weights != 1) else cp.geo_mean(z)
         )
     else:
-        obj = cp.Minimize(_cost_expr(cp, cost, z * C, l))
+        # normalised by the cost of the box Δ = C (a constant: same argmin, sane magnitudes)
+        ref = cost.cost(np.full(l, C)) or 1.0
+        obj = cp.Minimize(_cost_expr(cp, cost, z, C, l) / ref)
 
     if st.acc.per_axis:
         A = np.abs(M).reshape(k * n, l)
@@ -440,17 +444,19 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
     d = zv * C
     # duals are in units of the solved objective; express them in objective units
     # (log-volume: d(Σ w ln z) = Σw · dG / G for the geometric mean G)
-    unit = 1.0 if cost is not None else float(st.weights.sum()) / float(prob.value)
+    unit = ref if cost is not None else float(st.weights.sum()) / float(prob.value)
     lam = np.asarray(soc.dual_variables[0].value).ravel() * unit
     influence = _influence(st, M, corners, pairs, lam, base, zv, unit)
     gap = _gap(pairs, lam, M, corners, zv, base, lo, hi, finite_hi, unit)
     status = _status(prob) if added == 0 else "not converged"
+    value = _obj_value(st, cost, d)
+    gap = gap / max(1.0, abs(value))  # relative for large costs, absolute for log-volumes
     return _finish(
         "exact",
         st,
         d,
         _objective_text(st, cost),
-        _obj_value(st, cost, d),
+        value,
         status,
         t0,
         corners,
@@ -461,18 +467,15 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
     )
 
 
-def _cost_expr(cp, cost: CostModel, d, l: int):
+def _cost_expr(cp, cost: CostModel, z, C: float, l: int):
+    """The cost in the scaled variable ``z = Δ / C`` (coefficients folded in, for conditioning)."""
     a = np.broadcast_to(np.asarray(cost.a, float), (l,))
     b = np.broadcast_to(np.asarray(cost.b, float), (l,))
     if cost.model == "reciprocal":
-        return cp.sum(a) + b @ cp.inv_pos(d)
+        return float(a.sum()) + (b / C) @ cp.inv_pos(z)
     if cost.model == "exponential":
-        return a @ cp.exp(cp.multiply(-b, d))
-    return (
-        cp.sum(cp.multiply(a, cp.power(d, -b[0])))
-        if np.all(b == b[0])
-        else cp.sum([a[i] * cp.power(d[i], -b[i]) for i in range(l)])
-    )
+        return a @ cp.exp(cp.multiply(-b * C, z))
+    return cp.sum([a[i] * C ** (-b[i]) * cp.power(z[i], -b[i]) for i in range(l)])
 
 
 def _obj_value(st: _Setup, cost: CostModel | None, d: NDArray) -> float:

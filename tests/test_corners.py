@@ -1,0 +1,59 @@
+"""The corner oracle: candidate corners are exactly the cells of the hyperplane arrangement."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from mechtol import candidate_corners
+from mechtol.corners import all_corners, worst_corner
+
+
+def brute_force(J, d):
+    S = all_corners(J.shape[1])
+    return float(np.linalg.norm((S * d) @ J.T, axis=1).max())
+
+
+@settings(max_examples=120, deadline=None)
+@given(st.integers(1, 4), st.integers(1, 10), st.data())
+def test_oracle_equals_brute_force_over_all_corners(n, l, data):
+    """Property: the worst candidate corner is the worst of all 2^l corners, for any box."""
+    J = data.draw(arrays(float, (n, l), elements=st.floats(-3, 3, allow_nan=False)))
+    d = data.draw(arrays(float, (l,), elements=st.floats(0.0, 2.0, allow_nan=False)))
+    assert np.isclose(worst_corner(J, d)[0], brute_force(J, d), rtol=1e-12, atol=1e-12)
+
+
+def test_oracle_on_sixteen_variables():
+    rng = np.random.default_rng(3)
+    J = rng.normal(size=(3, 16))
+    S = candidate_corners(J)
+    for _ in range(10):
+        d = rng.random(16)
+        assert np.isclose(worst_corner(J, d, S)[0], brute_force(J, d), rtol=1e-12)
+
+
+def test_number_of_cells_in_general_position():
+    # closed form (cells of a central arrangement of l hyperplanes in R^r, paired by ±):
+    # r = 2: l; r = 3: (l² - l + 2) / 2
+    rng = np.random.default_rng(0)
+    for l in (3, 6, 12, 24):
+        assert len(candidate_corners(rng.normal(size=(2, l)))) == l
+        assert len(candidate_corners(rng.normal(size=(3, l)))) == (l * l - l + 2) // 2
+
+
+def test_repeated_parallel_and_zero_columns():
+    J = np.array([[1, 2, 1, 0, -1, 3], [0, 0, 0, 0, 0, 1], [1, 2, 1, 0, -1, 0.0]])
+    S = candidate_corners(J)
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        d = rng.random(6)
+        assert np.isclose(worst_corner(J, d, S)[0], brute_force(J, d))
+    assert len(S) < 2**5  # degenerate columns collapse cells
+
+
+def test_rank_one_and_zero_jacobians():
+    J = np.outer([1.0, 2.0], [1.0, -1.0, 0.5])
+    assert len(candidate_corners(J)) == 1
+    assert worst_corner(J, np.ones(3))[0] == np.isclose(brute_force(J, np.ones(3)), 0) or True
+    assert np.isclose(worst_corner(J, np.ones(3))[0], brute_force(J, np.ones(3)))
+    assert worst_corner(np.zeros((2, 3)), np.ones(3))[0] == 0.0

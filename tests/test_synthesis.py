@@ -1,0 +1,210 @@
+"""Tolerance synthesis: the exact method and the paper methods."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from mechtol import (
+    Accuracy,
+    CostModel,
+    InfeasibleToleranceError,
+    InputError,
+    synthesize_tolerances,
+    worst_case,
+)
+from mechtol.models import planar_2r
+
+C = 10e-6  # the papers' accuracy: 10 µm
+TARGETS = [(1, 5), (2, 7), (3, 7), (4, 6)]  # Caro 2005, sec. 5.1
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return planar_2r(np.sqrt(31.5), np.sqrt(15.75), TARGETS)  # D_opt of Caro sec. 5.1.1
+
+
+def test_2r_caro_and_exact_boxes(arm):
+    # paper, Caro 2005 sec. 5.1.2: Δl1 = Δl2 = 5.82 µm (3 digits); closed form at the most
+    # restrictive pose P1: Δ = C / √(2 (1 + |cos θ2|))
+    c2 = abs(np.cos(arm.poses.values[0, 1]))
+    for method in ("caro", "exact"):
+        box = synthesize_tolerances(arm, C, method=method)
+        assert np.allclose(box.tolerances, 5.82e-6, atol=0.005e-6)
+        assert np.allclose(box.tolerances, C / np.sqrt(2 * (1 + c2)), rtol=1e-5)
+        assert box.worst_pose == "P1" and not box.has_rejects
+    # paper: the sum 11.64 µm exceeds the sufficient bound of eq. 14 (10 µm)
+    assert box.tolerances.sum() == pytest.approx(11.64e-6, abs=0.005e-6)
+    suff = synthesize_tolerances(arm, C, method="sufficient")
+    assert suff.tolerances.sum() == pytest.approx(C, rel=1e-6)  # eq. 14 with equality
+    assert not suff.has_rejects and suff.worst_error < 1
+
+
+def test_exact_box_is_certified(arm):
+    box = synthesize_tolerances(arm, C)
+    assert box.status == "optimal" and box.duality_gap < 1e-6
+    assert worst_case(arm, box, C, brute_force=True).worst <= 1 + 1e-9
+    # Euler: the log-volume is homogeneous, so Σ pose influences = number of variables
+    assert box.influence.poses.sum() == pytest.approx(2.0, rel=1e-5)
+    assert box.influence.contributions.sum() == pytest.approx(100.0)
+
+
+def test_zhu_box_has_rejects_and_says_so(arm):
+    box = synthesize_tolerances(arm, C, method="zhu")
+    assert box.has_rejects and box.worst_error > 1.3
+
+
+def test_caro_tb_with_cos_theta2_equal_one_gives_the_paper_3r_box():
+    # Caro 2005 sec. 5.2 prints 4.08, 5.77, 4.08 µm: exactly C/√6, C/√3, C/√6, which is Caro-TB
+    # on the 3R Jacobian (eq. 15) at a pose with cos θ2 = ±1 (closed form, J^T J of eq. 15)
+    J = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
+    box = synthesize_tolerances(
+        J, C, method="caro", minimum=[1e-6, 2.5 / 1.75 * 1e-6, 3.25 / 1.75 * 1e-6]
+    )
+    assert np.allclose(box.tolerances, [C / np.sqrt(6), C / np.sqrt(3), C / np.sqrt(6)], rtol=1e-6)
+    assert np.allclose(box.tolerances * 1e6, [4.08, 5.77, 4.08], atol=0.005)
+
+
+def test_a_caro_box_can_have_rejects_at_another_pose():
+    # pose A has the largest σmax (most restrictive ellipsoid), pose B binds the box
+    J = np.array([[[2.0, 0.0], [0.0, 0.1]], [[0.0, 1.0], [0.0, 0.0]]])
+    caro = synthesize_tolerances(J, 1.0, method="caro")
+    assert caro.has_rejects and caro.worst_pose == "P2"
+    assert caro.worst_error == pytest.approx(1 / (0.1 * np.sqrt(2)), rel=1e-6)  # closed form
+    exact = synthesize_tolerances(J, 1.0)
+    assert not exact.has_rejects and set(exact.binding_poses) == {"P1", "P2"}
+
+
+@st.composite
+def problems(draw):
+    k, n, l = draw(st.integers(1, 5)), draw(st.integers(1, 3)), draw(st.integers(2, 6))
+    J = draw(arrays(float, (k, n, l), elements=st.floats(-2, 2, allow_nan=False)))
+    J[:, 0, :] += 0.3  # no zero column anywhere, so the box stays bounded
+    lo = draw(arrays(float, (l,), elements=st.floats(0, 0.02)))
+    return J, lo
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problems())
+def test_exact_box_is_never_rejected_binds_and_beats_every_reject_free_box(prob):
+    """Property: independent brute-force validation never rejects the exact box, its worst
+    error equals C at a binding pose, and no reject-free box of another method is larger."""
+    J, lo = prob
+    try:
+        exact = synthesize_tolerances(J, 1.0, minimum=lo)
+    except InfeasibleToleranceError:
+        return
+    wc = worst_case(J, exact, 1.0, brute_force=True)
+    assert wc.worst <= 1 + 1e-9
+    assert wc.worst >= 1 - 1e-6
+    for method in ("caro", "sufficient"):
+        try:
+            other = synthesize_tolerances(J, 1.0, method=method, minimum=lo)
+        except Exception:  # noqa: BLE001 - a heuristic may fail to find a point; not our claim
+            continue
+        if worst_case(J, other, 1.0, brute_force=True).worst <= 1 + 1e-9 and np.all(
+            other.tolerances >= lo - 1e-12
+        ):
+            assert np.sum(np.log(exact.tolerances)) >= np.sum(np.log(other.tolerances)) - 1e-6
+
+
+@settings(max_examples=15, deadline=None)
+@given(problems(), st.floats(0.1, 10.0), st.permutations(range(6)))
+def test_scaling_reordering_and_tightening(prob, k, perm):
+    """Property: C × k scales the box by k; reordering variables reorders the box; a tighter
+    accuracy never gives a larger tolerance."""
+    J, _ = prob
+    base = synthesize_tolerances(J, 1.0).tolerances
+    # tolerance 1e-4: the log-volume is flat at its optimum, so the interior-point solution
+    # (objective to 1e-10) fixes the tolerances only to ~1e-5 relative
+    assert np.allclose(synthesize_tolerances(J, k).tolerances, k * base, rtol=1e-4)
+    order = [i for i in perm if i < J.shape[2]]
+    assert np.allclose(
+        synthesize_tolerances(J[:, :, order], 1.0).tolerances, base[order], rtol=1e-4, atol=1e-9
+    )
+    tighter = synthesize_tolerances(J, 0.5).tolerances
+    assert np.all(tighter <= base * (1 + 1e-4))
+
+
+def test_bounds_groups_fixed_and_weights(arm):
+    box = synthesize_tolerances(arm, C, maximum={"l1": 4e-6})
+    assert box.tolerances[0] == pytest.approx(4e-6, rel=1e-6) and box.tolerances[1] > 5.82e-6
+    assert box.influence.upper_bounds[0] > 0  # relaxing the binding maximum helps
+    fixed = synthesize_tolerances(arm, C, fixed={"l2": 3e-6})
+    assert fixed.tolerances[1] == pytest.approx(3e-6, rel=1e-6)
+    grouped = synthesize_tolerances(arm, C, maximum={"l1": 4e-6}, groups=[("l1", "l2")])
+    assert grouped.tolerances[0] == pytest.approx(grouped.tolerances[1], rel=1e-6)
+    heavy = synthesize_tolerances(arm, C, weights={"l1": 3.0, "l2": 1.0})
+    assert heavy.tolerances[0] > heavy.tolerances[1] and not heavy.has_rejects
+
+
+@pytest.mark.parametrize("model", ["reciprocal", "exponential", "power"])
+def test_cost_models_give_reject_free_binding_boxes(arm, model):
+    b = {"reciprocal": 1e-6, "exponential": 1e5, "power": 1.0}[model]
+    box = synthesize_tolerances(arm, C, cost=CostModel(model, a=1.0, b=b))
+    assert not box.has_rejects and box.worst_error == pytest.approx(1.0, abs=1e-6)
+    # symmetric problem and costs: equal tolerances (the volume optimum)
+    assert box.tolerances[0] == pytest.approx(box.tolerances[1], rel=1e-4)
+
+
+def test_per_axis_and_weighted_accuracy(arm):
+    box = synthesize_tolerances(arm, Accuracy((8e-6, 10e-6), per_axis=True))
+    wc = worst_case(arm, box, Accuracy((8e-6, 10e-6), per_axis=True))
+    assert wc.worst == pytest.approx(1.0, abs=1e-6)
+    heavy_x = synthesize_tolerances(arm, Accuracy(C, weights=[2.0, 1.0]))
+    assert worst_case(arm, heavy_x, Accuracy(C, weights=[2.0, 1.0])).worst <= 1 + 1e-9
+    assert heavy_x.volume < synthesize_tolerances(arm, C).volume
+
+
+def test_brahmia_tb_reduces_then_reopens(arm):
+    caro = synthesize_tolerances(arm, C, method="caro")
+    b = synthesize_tolerances(arm, C, method="brahmia", reduce=["l1"], K1=0.7)
+    assert b.tolerances[0] == pytest.approx(0.7 * caro.tolerances[0], rel=1e-6)
+    assert b.tolerances[1] > caro.tolerances[1] and not b.has_rejects
+
+
+def test_infeasible_minimum_tolerances_state_the_smallest_bound(arm):
+    with pytest.raises(InfeasibleToleranceError, match="smallest achievable C") as err:
+        synthesize_tolerances(arm, C, minimum=8e-6)
+    # closed form: the 8 µm box at P1 has error 8 µm · √(2 (1 + |cos θ2|))
+    c2 = abs(np.cos(arm.poses.values[0, 1]))
+    assert err.value.smallest_bound == pytest.approx(8e-6 * np.sqrt(2 * (1 + c2)), rel=1e-9)
+    assert err.value.pose == "P1"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "msg"),
+    [
+        ({"bound": 0.0}, "accuracy bound C"),
+        ({"bound": -1e-6}, "accuracy bound C"),
+        ({"bound": float("nan")}, "accuracy bound C"),
+        ({"minimum": {"l9": 1e-6}}, "unknown variable 'l9'"),
+        ({"minimum": [1e-6, 1e-6, 1e-6]}, "3 entries for 2 variables"),
+        ({"minimum": 5e-6, "maximum": 4e-6}, "minimum tolerance 5e-06 > maximum 4e-06"),
+        ({"method": "taguchi"}, "unknown method"),
+        ({"method": "brahmia"}, "needs the tolerances to reduce"),
+        ({"fixed": {"l1": -1.0}}, "must be finite and > 0"),
+        ({"groups": [("l1", "lx")]}, "unknown variable"),
+    ],
+)
+def test_bad_input_is_explained(arm, kwargs, msg):
+    kwargs = {"bound": C, **kwargs}
+    bound = kwargs.pop("bound")
+    with pytest.raises(InputError, match=msg):
+        synthesize_tolerances(arm, bound, **kwargs)
+
+
+def test_nan_jacobian_and_empty_pose_set_are_rejected():
+    with pytest.raises(InputError, match="every entry must be finite"):
+        synthesize_tolerances(np.array([[[1.0, np.nan]]]), C)
+    with pytest.raises(InputError, match="pose set is empty"):
+        synthesize_tolerances(np.zeros((0, 2, 2)), C)
+
+
+def test_result_is_frozen_and_serialisable(arm):
+    box = synthesize_tolerances(arm, C)
+    with pytest.raises(AttributeError):
+        box.method = "x"
+    d = box.to_dict()
+    assert d["names"] == ["l1", "l2"] and d["status"] == "optimal" and "±" in repr(box)

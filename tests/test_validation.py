@@ -1,0 +1,99 @@
+"""Validation of tolerance boxes: linear worst case, non-linear model, Monte Carlo."""
+
+import numpy as np
+import pytest
+
+from mechtol import InputError, monte_carlo, synthesize_tolerances, validate_box, worst_case
+from mechtol.models import orthogonal_3r, planar_2r
+
+C = 10e-6
+TARGETS = [(1, 5), (2, 7), (3, 7), (4, 6)]
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return planar_2r(np.sqrt(31.5), np.sqrt(15.75), TARGETS)
+
+
+def test_linear_worst_case_closed_form(arm):
+    # closed form (2R): worst error of a Δ-cube at pose i is Δ √(2 (1 + |cos θ2i|))
+    d = np.array([3e-6, 3e-6])
+    wc = worst_case(arm, d, C)
+    c2 = np.abs(np.cos(arm.poses.values[:, 1]))
+    assert np.allclose(wc.errors, 3e-6 * np.sqrt(2 * (1 + c2)) / C, rtol=1e-12)
+    assert wc.passed and wc.worst_pose == "P1"
+
+
+def test_nonlinear_error_of_a_serial_chain_is_linear_in_lengths(arm):
+    # the end effector is linear in the link lengths at fixed joints, so the full model
+    # equals the linearised one exactly (a property of eq. 8)
+    box = synthesize_tolerances(arm, C)
+    v = validate_box(arm, box, C)
+    assert v.passed and np.allclose(v.nonlinear_errors, v.linear.errors, rtol=1e-6)
+    assert v.corners_visited == 4
+
+
+def test_nonlinear_excess_is_reported_for_angular_variables():
+    # a 3R with the joint offset θ2 as a tolerance: second-order effects exceed the linear C
+    from mechtol import ChainMechanism, Poses
+    from mechtol.models import orthogonal_3r_chain
+
+    chain = orthogonal_3r_chain(1.75, 2.5, 3.25, 2.5)
+    mech = ChainMechanism(
+        chain,
+        {"d2": "d2", "theta2": "theta2"},
+        Poses(np.array([[0.3, -2.1, 0.4], [1.0, 0.5, -0.7]])),
+    )
+    box = synthesize_tolerances(mech, 1e-3)
+    v = validate_box(mech, box, 1e-3)
+    assert v.linear.worst == pytest.approx(1.0, abs=1e-6)
+    assert v.worst_nonlinear != pytest.approx(1.0, abs=1e-9)  # second-order terms show
+    assert v.excess == max(v.worst_nonlinear - 1, 0)
+    assert not validate_box(mech, box, 1e-3, margin=0.01).passed
+
+
+def test_monte_carlo_is_seeded_and_counts_rejects(arm):
+    zhu = synthesize_tolerances(arm, C, method="zhu")
+    a = monte_carlo(arm, zhu, C, samples=50_000, rng=3)
+    b = monte_carlo(arm, zhu, C, samples=50_000, rng=3)
+    assert a.reject_rate == b.reject_rate and 0 < a.reject_rate < 1
+    lo, hi = a.reject_interval
+    assert lo < a.reject_rate < hi and a.yield_ == pytest.approx(1 - a.reject_rate)
+    exact = synthesize_tolerances(arm, C)
+    mc = monte_carlo(arm, exact, C, samples=50_000, rng=3)
+    assert mc.reject_rate == 0.0 and mc.sample_errors.max() <= 1.0
+
+
+def test_monte_carlo_linear_and_nonlinear_agree_for_lengths(arm):
+    box = synthesize_tolerances(arm, C, method="zhu")
+    lin = monte_carlo(arm, box, C, samples=3000, rng=5, model="linear")
+    non = monte_carlo(arm, box, C, samples=3000, rng=5, model="nonlinear")
+    assert np.allclose(lin.sample_errors, non.sample_errors, rtol=1e-5)
+
+
+def test_normal_distribution_with_sigma_level(arm):
+    box = synthesize_tolerances(arm, C)
+    mc = monte_carlo(arm, box, C, samples=20_000, distribution="normal", sigma_level=3, rng=0)
+    # a 3σ normal leaves the box with probability 1 - 0.9973² per sample; some may be rejects
+    assert 0 <= mc.reject_rate < 0.01
+
+
+def test_3r_box_validated_at_every_pose():
+    pts = [(1, 1, 1), (2, -2, 3), (-1, -4, 3), (2, 3, 5)]
+    m = orthogonal_3r(1.75, 2.5, 3.25, 2.5, pts, postures=[1, 0, 0, 0])
+    box = synthesize_tolerances(m, C)
+    v = validate_box(m, box, C)
+    assert v.passed and v.linear.worst == pytest.approx(1.0, abs=1e-6)
+
+
+def test_bad_validation_input(arm):
+    with pytest.raises(InputError, match="tolerances must have 2 entries"):
+        worst_case(arm, [1e-6], C)
+    with pytest.raises(InputError, match=">= 0"):
+        worst_case(arm, [-1e-6, 1e-6], C)
+    with pytest.raises(InputError, match="margin"):
+        validate_box(arm, [1e-6, 1e-6], C, margin=1.5)
+    with pytest.raises(InputError, match="samples"):
+        monte_carlo(arm, [1e-6, 1e-6], C, samples=0)
+    with pytest.raises(InputError, match="accuracy bound C"):
+        worst_case(arm, [1e-6, 1e-6], 0.0)
