@@ -101,7 +101,7 @@ def test_exact_box_is_never_rejected_binds_and_beats_every_reject_free_box(prob)
     for method in ("caro", "sufficient"):
         try:
             other = synthesize_tolerances(J, 1.0, method=method, minimum=lo)
-        except Exception:  # noqa: BLE001 - a heuristic may fail to find a point; not our claim
+        except Exception:  # a heuristic may fail to find a point; that is not our claim
             continue
         if worst_case(J, other, 1.0, brute_force=True).worst <= 1 + 1e-9 and np.all(
             other.tolerances >= lo - 1e-12

@@ -1,6 +1,7 @@
 """mechtol: robust design and tolerance synthesis of mechanisms and robot manipulators."""
 
 from .accuracy import Accuracy
+from .comparison import MethodResult, compare_methods
 from .corners import candidate_corners
 from .dimensioning import DesignGrid, RobustDesign, evaluate_grid, robust_dimensions
 from .errors import InputError, MechtolError, SingularPoseWarning, UnreachableTargetError
@@ -49,6 +50,7 @@ __all__ = [
     "MDHRow",
     "Mechanism",
     "MechtolError",
+    "MethodResult",
     "MonteCarlo",
     "Output",
     "Poses",
@@ -64,6 +66,7 @@ __all__ = [
     "__version__",
     "candidate_corners",
     "check_jacobian",
+    "compare_methods",
     "evaluate_grid",
     "monte_carlo",
     "numerical_jacobian",

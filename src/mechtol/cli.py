@@ -68,6 +68,40 @@ def _report_table(report) -> Table:
     return table
 
 
+def _comparison_table(report, rows) -> Table:
+    """Every method's box on the case, validated the same way (tolerances in µm)."""
+    names = next((r.box.names for r in rows if r.box is not None), ())
+    table = Table(title=f"{report.name}: tolerance synthesis methods compared (C = 10 µm)")
+    for col in (
+        "method",
+        *(f"Δ{n} (µm)" for n in names),
+        "volume (µm^l)",
+        "worst lin./C",
+        "worst non-lin./C",
+        "rejects",
+        "time (s)",
+        "note",
+    ):
+        table.add_column(col, overflow="fold")
+    for r in rows:
+        if r.box is None:
+            table.add_row(
+                r.method, *("—" for _ in names), "—", "—", "—", "—", f"{r.time:.3f}", r.note
+            )
+            continue
+        table.add_row(
+            r.method,
+            *(f"{v * 1e6:.4f}" for v in r.tolerances),
+            f"{r.volume * 1e6 ** len(names):.4g}",
+            f"{r.worst_linear:.6f}",
+            f"{r.worst_nonlinear:.6f}",
+            "[red]yes[/]" if r.rejects else "[green]no[/]",
+            f"{r.time:.3f}",
+            r.note,
+        )
+    return table
+
+
 def _reproduce(args: argparse.Namespace, console: Console) -> int:
     from .cases import CASES, get_case
 
@@ -83,10 +117,19 @@ def _reproduce(args: argparse.Namespace, console: Console) -> int:
         with console.status(f"reproducing {mod.NAME} …") if not args.json else _null():
             report = mod.reproduce()
             figs = [] if args.no_figures else [str(p) for p in mod.figures(report, args.out)]
+        comparison = report.data.get("comparison", ())
         if args.json:
-            out.append({**report.to_dict(), "figures": figs})
+            out.append(
+                {
+                    **report.to_dict(),
+                    "figures": figs,
+                    "comparison": [m.to_dict() for m in comparison],
+                }
+            )
         else:
             console.print(_report_table(report))
+            if comparison:
+                console.print(_comparison_table(report, comparison))
             c = report.counts
             console.print(
                 f"{c['match']} match, {c['differs']} differ (reason given), "

@@ -18,7 +18,16 @@ from numpy.typing import ArrayLike, NDArray
 
 from .dimensioning import DesignGrid
 
-__all__ = ["plot_design_grid", "plot_ellipses", "plot_index_curve", "plot_planar_arms", "save"]
+__all__ = [
+    "plot_box_projections",
+    "plot_design_grid",
+    "plot_ellipses",
+    "plot_error_per_sample",
+    "plot_index_curve",
+    "plot_planar_arms",
+    "plot_tolerance_boxes",
+    "save",
+]
 
 
 def _axes(ax: Axes | None, size: tuple[float, float] = (5.5, 4.2)) -> Axes:
@@ -132,4 +141,100 @@ def plot_planar_arms(
     ax.set(xlabel="x", ylabel="y", title=title, aspect="equal")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
+    return ax
+
+
+def _box_outline(d: NDArray) -> NDArray:
+    return np.array([[d[0], d[1]], [-d[0], d[1]], [-d[0], -d[1]], [d[0], -d[1]], [d[0], d[1]]])
+
+
+def plot_tolerance_boxes(
+    jacobians: Mapping[str, NDArray],
+    boxes: Mapping[str, ArrayLike],
+    *,
+    bound: float,
+    labels: Sequence[str] = ("δx1", "δx2"),
+    scale: float = 1.0,
+    unit: str = "",
+    title: str = "",
+    ax: Axes | None = None,
+) -> Axes:
+    """Sensitivity ellipses of two variables and tolerance boxes (Caro 2005, figs 8 and 13).
+
+    ``scale`` multiplies every length for display (1e6 to draw in µm).
+    """
+    ax = _axes(ax, (5.8, 5.4))
+    for name, J in jacobians.items():
+        pts = _ellipse_points(np.asarray(J), bound) * scale
+        ax.plot(pts[:, 0], pts[:, 1], lw=1, label=f"ellipse {name}")
+    for i, (name, d) in enumerate(boxes.items()):
+        b = _box_outline(np.asarray(d, dtype=float) * scale)
+        ax.plot(
+            b[:, 0], b[:, 1], lw=2, ls=("-", "--", ":", "-.")[i % 4], color=f"C{i + 5}", label=name
+        )
+    u = f" ({unit})" if unit else ""
+    ax.set(xlabel=labels[0] + u, ylabel=labels[1] + u, title=title, aspect="equal")
+    ax.axhline(0, color="0.8", lw=0.6)
+    ax.axvline(0, color="0.8", lw=0.6)
+    ax.legend(fontsize=7, loc="upper right")
+    return ax
+
+
+def plot_box_projections(
+    J: NDArray,
+    boxes: Mapping[str, ArrayLike],
+    *,
+    bound: float,
+    names: Sequence[str],
+    scale: float = 1.0,
+    unit: str = "",
+    title: str = "",
+) -> Axes:
+    """Projections of a 3-variable ellipsoid and boxes on the coordinate planes (figs 15, 17).
+
+    The projection of ``{δx : δxᵀ S δx ≤ C²}`` on a plane is the ellipse of matrix
+    ``(P S⁻¹ Pᵀ)⁻¹``; for a singular S the ellipsoid is replaced by its regularisation
+    ``S + 1e-12 tr(S) I`` (a cylindroid projects to a band).
+    """
+    S = np.asarray(J).T @ np.asarray(J)
+    S = S + 1e-12 * np.trace(S) * np.eye(len(S))
+    Sinv = np.linalg.inv(S)
+    fig, axes = plt.subplots(1, 3, figsize=(12, 4.2), layout="constrained")
+    u = f" ({unit})" if unit else ""
+    for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2))):
+        P = Sinv[np.ix_([i, j], [i, j])]
+        Jp = np.linalg.cholesky(np.linalg.inv(P)).T  # ‖Jp v‖ ≤ C is the projected ellipse
+        pts = _ellipse_points(Jp, bound) * scale
+        ax.plot(pts[:, 0], pts[:, 1], "k-", lw=1, label="ellipsoid (projection)")
+        for k, (name, d) in enumerate(boxes.items()):
+            dd = np.asarray(d, dtype=float)[[i, j]] * scale
+            b = _box_outline(dd)
+            ax.plot(
+                b[:, 0], b[:, 1], lw=2, ls=("-", "--", ":", "-.")[k % 4], color=f"C{k}", label=name
+            )
+        ax.set(xlabel=names[i] + u, ylabel=names[j] + u, aspect="equal")
+        ax.axhline(0, color="0.8", lw=0.6)
+        ax.axvline(0, color="0.8", lw=0.6)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(title)
+    return axes[0]
+
+
+def plot_error_per_sample(
+    pose_errors: NDArray,
+    poses: Sequence[str],
+    *,
+    title: str = "",
+    ax: Axes | None = None,
+) -> Axes:
+    """Error / C of each sampled mechanism at each pose, with the bound (Caro 2005, fig. 16)."""
+    ax = _axes(ax, (6.5, 4.0))
+    E = np.asarray(pose_errors)
+    for k, label in enumerate(poses):
+        ax.plot(np.arange(1, len(E) + 1), E[:, k], ".", ms=2, label=label)
+    ax.axhline(1.0, color="C3", lw=1.5, label="C")
+    ax.set(
+        xlabel="sample", ylabel="error / C", title=title, ylim=(0, max(1.1, float(E.max()) * 1.05))
+    )
+    ax.legend(fontsize=7, ncol=min(len(poses) + 1, 6), loc="lower right")
     return ax

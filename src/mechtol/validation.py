@@ -297,10 +297,13 @@ class MonteCarlo:
         ``linear`` or ``nonlinear``.
     distribution : str
         ``uniform`` over the box or ``normal`` with Δ = k σ.
+    pose_errors : ndarray, shape (keep, k)
+        Error / C at every pose for the first ``keep`` samples (for plots like Caro fig. 16).
     """
 
     sample_errors: NDArray[np.float32] = field(repr=False)
     pose_max: NDArray[np.float64] = field(repr=False)
+    pose_errors: NDArray[np.float32] = field(repr=False)
     reject_rate: float
     reject_interval: tuple[float, float]
     model: str
@@ -344,6 +347,7 @@ def monte_carlo(
     model: Literal["linear", "nonlinear"] = "linear",
     rng: np.random.Generator | int | None = None,
     chunk: int = 20_000,
+    keep: int = 0,
 ) -> MonteCarlo:
     """Sample manufactured mechanisms in the box and count the rejects.
 
@@ -367,6 +371,8 @@ def monte_carlo(
         Seed or generator.
     chunk : int
         Samples per batch: memory stays bounded by ``chunk × poses × outputs``.
+    keep : int
+        Keep the per-pose errors of the first ``keep`` samples.
     """
     if samples < 1:
         raise InputError(f"samples must be >= 1, got {samples}")
@@ -386,6 +392,7 @@ def monte_carlo(
     d = _tolerances(tolerances, l)
     out = np.empty(samples, dtype=np.float32)
     pose_max = None
+    kept: list[NDArray] = []
     for start in range(0, samples, chunk):
         m = min(chunk, samples - start)
         if distribution == "uniform":
@@ -397,11 +404,20 @@ def monte_carlo(
         else:
             E = _nonlinear_batch(mechanism, dx, acc)
         out[start : start + m] = E.max(axis=1)
+        if start < keep:
+            kept.append(E[: keep - start].astype(np.float32))
         pm = E.max(axis=0)
         pose_max = pm if pose_max is None else np.maximum(pose_max, pm)
     rejects = int(np.sum(out > 1.0))
+    pose_errors = np.concatenate(kept) if kept else np.zeros((0, len(pose_max)), np.float32)
     return MonteCarlo(
-        out, _frozen(pose_max), rejects / samples, _wilson(rejects, samples), model, distribution
+        out,
+        _frozen(pose_max),
+        pose_errors,
+        rejects / samples,
+        _wilson(rejects, samples),
+        model,
+        distribution,
     )
 
 

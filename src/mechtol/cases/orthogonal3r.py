@@ -18,12 +18,14 @@ from mechtol import (
     SerialChain,
     UnreachableTargetError,
     check_jacobian,
+    compare_methods,
     robust_dimensions,
     sensitivity,
     stacked_robustness_indices,
+    synthesize_tolerances,
 )
 from mechtol.models import orthogonal_3r, orthogonal_3r_chain, orthogonal_3r_inverse
-from mechtol.reproduction import CaseReport, compare_claim, info
+from mechtol.reproduction import CaseReport, compare_claim, compare_number, info
 
 NAME = "3r"
 TITLE = "Orthogonal 3R: robust dimensioning (Caro et al. 2005, sec. 5.2)"
@@ -34,6 +36,10 @@ POINTS = np.array([(1, 1, 1), (2, -2, 3), (5, 6, 2), (-1, -4, 3), (2, 3, 5)], dt
 #: The robust design the paper reports: d2, r2, d3, d4 (sec. 5.2).
 PAPER_DESIGN = (1.75, 2.5, 3.25, 2.5)
 DIMENSIONS = ("d2", "r2", "d3", "d4")
+ACCURACY = 10e-6  # m: ε_E below 10 µm (sec. 5.2)
+#: The optimal tolerance box the paper prints, µm (sec. 5.2): Δd2, Δr2, Δd3.
+PAPER_BOX = ("4.08", "5.77", "4.08")
+PAPER = {"box_sum": "13.9"}  # µm, sec. 5.2
 BOUNDS = ((0.5, 5.0),) * 4
 
 
@@ -195,7 +201,7 @@ def reproduce() -> CaseReport:
             mr,
             mr == "P1",
             source="sec. 5.2, fig. 15",
-            note="P1 is most restrictive only for postures using its second IK solution",
+            note=_p1_note(sub, counts, reach_ok),
         )
     )
     swap = (PAPER_DESIGN[1], PAPER_DESIGN[0], PAPER_DESIGN[2], PAPER_DESIGN[3])
@@ -206,9 +212,125 @@ def reproduce() -> CaseReport:
             note="a possible mislabelling in the paper; a guess, not a finding",
         )
     )
-    return CaseReport(NAME, TITLE, REFERENCE, tuple(rows), {"opt": opt})
+    arm = orthogonal_3r(*PAPER_DESIGN, sub, postures=combo, labels=[f"P{i + 1}" for i in reach_ok])
+    p1_arm = orthogonal_3r(
+        *PAPER_DESIGN, sub, postures=[1, *combo[1:]], labels=[f"P{i + 1}" for i in reach_ok]
+    )
+    synth_rows, comparison = _synthesis(arm, p1_arm)
+    data = {"opt": opt, "arm": arm, "comparison": comparison}
+    return CaseReport(NAME, TITLE, REFERENCE, (*rows, *synth_rows), data)
+
+
+def _p1_note(sub, counts, reach_ok) -> str:
+    """For which IK solution of P1 is P1 the most restrictive pose?  (Over all postures.)"""
+    solutions = set()
+    for combo in itertools.product(*[range(c) for c in np.array(counts)[reach_ok]]):
+        s = sensitivity(orthogonal_3r(*PAPER_DESIGN, sub, postures=combo))
+        if s.most_restrictive_pose == 0:
+            solutions.add(combo[0] + 1)
+    which = ", ".join(str(i) for i in sorted(solutions)) or "none"
+    return f"P1 is most restrictive exactly when it uses IK solution {which}"
+
+
+def minimum_tolerances(design=PAPER_DESIGN) -> dict[str, float]:
+    """Sec. 5.2: Δd2,min = 1 µm, Δr2,min = (r2/d2) 1 µm, Δd3,min = (d3/d2) 1 µm."""
+    d2, r2, d3, _ = design
+    return {"d2": 1e-6, "r2": r2 / d2 * 1e-6, "d3": d3 / d2 * 1e-6}
+
+
+def _synthesis(arm, p1_arm) -> tuple[tuple, tuple]:
+    """Tolerance synthesis for C = 10 µm at the reachable points (sec. 5.2, figs 15-17)."""
+    lo = minimum_tolerances()
+    caro = synthesize_tolerances(arm, ACCURACY, method="caro", minimum=lo)
+    caro_p1 = synthesize_tolerances(p1_arm, ACCURACY, method="caro", minimum=lo)
+    exact = synthesize_tolerances(arm, ACCURACY, minimum=lo)
+    # the assumption that recovers the printed box: the 3R Jacobian (eq. 15) with cos θ2 = 1
+    J1 = eq15(np.zeros(1), np.zeros(1))
+    recovered = (
+        synthesize_tolerances(J1, ACCURACY, method="caro", minimum=list(lo.values())).tolerances
+        * 1e6
+    )
+    why = (
+        "the printed box is C/√6, C/√3, C/√6: Caro-TB at a pose with |cos θ2| = 1; P1 of the "
+        f"paper design has cos θ2 = {np.cos(p1_arm.poses.values[0, 1]):.4f}"
+    )
+    rows = []
+    for i, name in enumerate(DIMENSIONS[:3]):
+        rows.append(
+            compare_number(
+                f"Δ{name} (Caro-TB, P1 as most restrictive)",
+                PAPER_BOX[i],
+                caro_p1.tolerances[i] * 1e6,
+                unit="µm",
+                source="sec. 5.2, fig. 15",
+                why_differs=why,
+            )
+        )
+    rows.append(
+        compare_number(
+            "Δd2 + Δr2 + Δd3 (above the octahedron bound 10 µm, eq. 16)",
+            PAPER["box_sum"],
+            float(caro_p1.tolerances.sum() * 1e6),
+            unit="µm",
+            source="sec. 5.2, eq. 16",
+            why_differs="follows from the row above",
+        )
+    )
+    rows.append(
+        compare_claim(
+            "Caro-TB box at cos θ2 = 1 (the recovered assumption)",
+            "4.08, 5.77, 4.08",
+            ", ".join(f"{v:.4f}" for v in recovered),
+            bool(np.allclose(recovered, [float(v) for v in PAPER_BOX], atol=0.005)),
+            unit="µm",
+            source="sec. 5.2",
+            note="Caro-TB on eq. 15 with θ2 = 0: the paper's numbers follow",
+        )
+    )
+    rows.append(
+        info(
+            "Caro-TB with the least-RI2 postures",
+            ", ".join(f"{v * 1e6:.4f}" for v in caro.tolerances)
+            + f" µm (ellipsoid of {arm.poses.labels[sensitivity(arm).most_restrictive_pose]})",
+            unit="µm",
+            note=f"worst error / C = {caro.worst_error:.6f} at {caro.worst_pose}",
+        )
+    )
+    rows.append(
+        info(
+            "exact method, least-RI2 postures, all 4 reachable points",
+            ", ".join(f"{v * 1e6:.4f}" for v in exact.tolerances) + " µm",
+            unit="µm",
+            note=f"{exact.status}, gap {exact.duality_gap:.1e}; binding "
+            f"{', '.join(exact.binding_poses)}; "
+            f"volume ×{exact.volume / caro.volume:.3f} of Caro-TB",
+        )
+    )
+    comparison = compare_methods(arm, ACCURACY, minimum=lo, options={"brahmia": {"reduce": ["r2"]}})
+    return tuple(rows), comparison
 
 
 def figures(report: CaseReport, out_dir) -> list:
-    """The 3R study has no figure to reproduce here (figs 15-17 belong to tolerance synthesis)."""
-    return []
+    """Figs 15-17: box projections on the most restrictive ellipsoid, error per sample."""
+    from mechtol import monte_carlo, plots
+
+    arm = report.data["arm"]
+    s = sensitivity(arm)
+    k = s.most_restrictive_pose
+    boxes = {r.method: r.tolerances for r in report.data["comparison"] if r.box is not None}
+    ax = plots.plot_box_projections(
+        s.jacobians[k],
+        boxes,
+        bound=ACCURACY,
+        names=("δd2", "δr2", "δd3"),
+        scale=1e6,
+        unit="µm",
+        title=f"3R: most restrictive ellipsoid ({s.poses.labels[k]}) and boxes (figs 15, 17)",
+    )
+    paths = [plots.save(ax, out_dir, "3r_box_projections.png")]
+    mc = monte_carlo(arm, boxes["exact"], ACCURACY, samples=2000, rng=0, keep=2000)
+    ax = plots.plot_error_per_sample(
+        mc.pose_errors, s.poses.labels, title="3R: exact box, uniform samples (fig. 16)"
+    )
+    paths.append(plots.save(ax, out_dir, "3r_error_per_sample.png"))
+    return paths

@@ -12,11 +12,13 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from mechtol import (
+    compare_methods,
     evaluate_grid,
     robust_dimensions,
     robustness_indices,
     sensitivity,
     stacked_robustness_indices,
+    synthesize_tolerances,
 )
 from mechtol.models import planar_2r, planar_2r_chain, planar_2r_inverse, planar_2r_reach_margin
 from mechtol.reproduction import CaseReport, compare_claim, compare_number, info
@@ -28,7 +30,15 @@ REFERENCE = "Caro, Bennis & Wenger, J. Mech. Des. 127 (2005) 86-94, sec. 5.1, eq
 #: Target points P1..P4 of S_T (sec. 5.1.1).
 TARGETS = np.array([(1.0, 5.0), (2.0, 7.0), (3.0, 7.0), (4.0, 6.0)])
 #: Published values, as printed (sec. 5.1.1).
-PAPER = {"C_rob_radius": "6.87", "l1_opt": "5.61", "l2_opt": "3.97"}
+PAPER = {
+    "C_rob_radius": "6.87",
+    "l1_opt": "5.61",
+    "l2_opt": "3.97",
+    "dl1": "5.82",  # µm, sec. 5.1.2
+    "dl2": "5.82",  # µm, sec. 5.1.2
+    "dl_sum": "11.64",  # µm, sec. 5.1.2
+}
+ACCURACY = 10e-6  # m: positioning error below 10 µm (sec. 5.1.2)
 BOUNDS = ((0.5, 10.0), (0.5, 10.0))
 
 
@@ -166,8 +176,65 @@ def reproduce() -> CaseReport:
             source="sec. 5.1.1",
         ),
     )
-    data = {"opt": opt, "dex": dex, "task": task, "r_exact": r_exact}
-    return CaseReport(NAME, TITLE, REFERENCE, rows, data)
+    arm = planar_2r(dex.x[0], dex.x[1], TARGETS)
+    synth_rows, comparison = _synthesis(arm)
+    data = {
+        "opt": opt,
+        "dex": dex,
+        "task": task,
+        "r_exact": r_exact,
+        "arm": arm,
+        "comparison": comparison,
+    }
+    return CaseReport(NAME, TITLE, REFERENCE, rows + synth_rows, data)
+
+
+def _synthesis(arm) -> tuple[tuple, tuple]:
+    """Tolerance synthesis of the dexterous robust arm for C = 10 µm (sec. 5.1.2, fig. 13)."""
+    caro = synthesize_tolerances(arm, ACCURACY, method="caro")
+    exact = synthesize_tolerances(arm, ACCURACY)
+    s = sensitivity(arm)
+    theta2 = np.abs(arm.poses.values[:, 1])
+    mr = s.poses.labels[s.most_restrictive_pose]
+    um = caro.tolerances * 1e6
+    rows = (
+        compare_claim(
+            "most restrictive ellipse (smallest semi-axis)",
+            "the one at θ2max",
+            f"{mr} (|θ2| = {np.degrees(theta2.max()):.2f}°, the largest)",
+            mr == s.poses.labels[int(np.argmax(theta2))],
+            source="sec. 5.1.2",
+        ),
+        compare_number(
+            "Δl1 (Caro-TB)", PAPER["dl1"], um[0], unit="µm", source="sec. 5.1.2, fig. 13"
+        ),
+        compare_number(
+            "Δl2 (Caro-TB)", PAPER["dl2"], um[1], unit="µm", source="sec. 5.1.2, fig. 13"
+        ),
+        compare_number(
+            "Δl1 + Δl2 (above the sufficient bound 10 µm of eq. 14)",
+            PAPER["dl_sum"],
+            float(um.sum()),
+            unit="µm",
+            source="sec. 5.1.2, eq. 14",
+        ),
+        compare_claim(
+            "Caro-TB box has no reject at any pose",
+            "yes",
+            f"worst error / C = {caro.worst_error:.6f} at {caro.worst_pose}",
+            not caro.has_rejects,
+            source="sec. 5.1.2",
+        ),
+        info(
+            "exact method (certified global optimum, every pose)",
+            f"Δl1 = {exact.tolerances[0] * 1e6:.4f}, Δl2 = {exact.tolerances[1] * 1e6:.4f} µm; "
+            f"{exact.status}, gap {exact.duality_gap:.1e}",
+            unit="µm",
+            note="equals Caro-TB here: with two variables the worst corner is sign(V)",
+        ),
+    )
+    comparison = compare_methods(arm, ACCURACY, options={"brahmia": {"reduce": ["l1"]}})
+    return rows, comparison
 
 
 def _feasible_arc(radius: float) -> tuple[float, float]:
@@ -216,4 +283,30 @@ def figures(report: CaseReport, out_dir) -> list:
             "2r_robust_manipulators.png",
         )
     )
+    paths += _synthesis_figures(report, out_dir)
+    return paths
+
+
+def _synthesis_figures(report: CaseReport, out_dir) -> list:
+    """Fig. 13 (ellipses of every pose and the boxes) and an error-per-sample plot (fig. 16)."""
+    from mechtol import monte_carlo, plots
+
+    arm = report.data["arm"]
+    s = sensitivity(arm)
+    boxes = {r.method: r.tolerances for r in report.data["comparison"] if r.box is not None}
+    ax = plots.plot_tolerance_boxes(
+        dict(zip(s.poses.labels, s.jacobians)),
+        boxes,
+        bound=ACCURACY,
+        labels=("δl1", "δl2"),
+        scale=1e6,
+        unit="µm",
+        title="2R: ellipses for C = 10 µm and tolerance boxes (fig. 13)",
+    )
+    paths = [plots.save(ax, out_dir, "2r_tolerance_boxes.png")]
+    mc = monte_carlo(arm, boxes["exact"], ACCURACY, samples=2000, rng=0, keep=2000)
+    ax = plots.plot_error_per_sample(
+        mc.pose_errors, s.poses.labels, title="2R: exact box, uniform samples (cf. fig. 16)"
+    )
+    paths.append(plots.save(ax, out_dir, "2r_error_per_sample.png"))
     return paths

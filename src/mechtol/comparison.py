@@ -1,0 +1,126 @@
+"""Side-by-side comparison of tolerance-synthesis methods on one problem."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .accuracy import Accuracy
+from .errors import MechtolError
+from .model import Mechanism
+from .synthesis import ToleranceBox, synthesize_tolerances
+from .validation import validate_box
+
+__all__ = ["MethodResult", "compare_methods"]
+
+
+@dataclass(frozen=True)
+class MethodResult:
+    """One row of the comparison: a method's box and how it validates.
+
+    Attributes
+    ----------
+    method : str
+        Method name.
+    box : ToleranceBox or None
+        The box (None when the method failed; see ``note``).
+    worst_linear, worst_nonlinear : float
+        Worst error / C over every pose, linearised (exact oracle) and full model.
+    worst_pose : str
+        Pose of the worst non-linear error.
+    rejects : bool
+        Whether the box has rejects under either model (beyond 1e-6 relative).
+    time : float
+        Synthesis time (s).
+    note : str
+        Why a method failed, or what it assumes.
+    """
+
+    method: str
+    box: ToleranceBox | None
+    worst_linear: float
+    worst_nonlinear: float
+    worst_pose: str
+    rejects: bool
+    time: float
+    note: str = ""
+
+    @property
+    def tolerances(self) -> NDArray[np.float64]:
+        """The tolerances (empty when the method failed)."""
+        return np.array([]) if self.box is None else self.box.tolerances
+
+    @property
+    def volume(self) -> float:
+        """Box volume ``Π 2Δ_i`` (NaN when the method failed)."""
+        return float("nan") if self.box is None else self.box.volume
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-JSON form."""
+        return {
+            "method": self.method,
+            "tolerances": self.tolerances.tolist(),
+            "volume": self.volume,
+            "worst_linear": self.worst_linear,
+            "worst_nonlinear": self.worst_nonlinear,
+            "worst_pose": self.worst_pose,
+            "rejects": self.rejects,
+            "time": self.time,
+            "note": self.note,
+        }
+
+
+def compare_methods(
+    mechanism: Mechanism,
+    bound: float | Accuracy,
+    *,
+    methods: Sequence[str] = ("exact", "caro", "brahmia", "zhu", "sufficient"),
+    options: Mapping[str, Mapping[str, object]] | None = None,
+    **common: object,
+) -> tuple[MethodResult, ...]:
+    """Synthesise with every method and validate each box the same way.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+        The mechanism at its poses.
+    bound : float or Accuracy
+        The requirement C.
+    methods : sequence of str
+        Methods to run (see :data:`mechtol.METHODS`).
+    options : mapping, optional
+        Per-method keyword arguments, e.g. ``{"brahmia": {"reduce": ["Lb1"]}}``.
+    **common
+        Keyword arguments for every method (``minimum=...``).
+    """
+    rows = []
+    for method in methods:
+        kw = {**common, **(options or {}).get(method, {})}
+        t0 = time.perf_counter()
+        try:
+            box = synthesize_tolerances(mechanism, bound, method=method, **kw)
+        except MechtolError as exc:
+            rows.append(
+                MethodResult(
+                    method, None, np.nan, np.nan, "", False, time.perf_counter() - t0, str(exc)
+                )
+            )
+            continue
+        v = validate_box(mechanism, box, bound)
+        rows.append(
+            MethodResult(
+                method,
+                box,
+                v.linear.worst,
+                v.worst_nonlinear,
+                v.worst_nonlinear_pose,
+                bool(v.linear.worst > 1 + 1e-6 or v.worst_nonlinear > 1 + 1e-6),
+                box.solve_time,
+                box.note,
+            )
+        )
+    return tuple(rows)
