@@ -208,3 +208,55 @@ def test_result_is_frozen_and_serialisable(arm):
         box.method = "x"
     d = box.to_dict()
     assert d["names"] == ["l1", "l2"] and d["status"] == "optimal" and "±" in repr(box)
+
+
+def test_zhu_box_reports_its_reject_fraction(arm):
+    from mechtol import monte_carlo
+
+    box = synthesize_tolerances(arm, C, method="zhu")
+    mc = monte_carlo(arm, box, C, samples=100_000, rng=1)
+    lo, hi = mc.reject_interval
+    assert lo - 0.01 < box.reject_fraction < hi + 0.01 and "% rejects" in box.note
+
+
+def test_caro_tb_on_cylindroids():
+    # 2 outputs, 3 variables: S = JᵀJ has rank 2 (Brahmia appendix, eq. 24).  The null
+    # direction (1, -2, 1) leaves the orthant of sign(V): Caro-TB stays bounded
+    J = np.array([[1.0, 0.5, 0.0], [0.0, 0.5, 1.0]])
+    assert synthesize_tolerances(J, 1.0, method="caro").volume > 0
+    # a variable with no effect (zero column) lies in every orthant: Caro-TB is unbounded
+    with pytest.raises(InputError, match="hyper-cylindroid"):
+        synthesize_tolerances(np.array([[1.0, 0.0, 0.5], [0.0, 0.0, 1.0]]), 1.0, method="caro")
+    mod = synthesize_tolerances(J, 1.0, method="caro-modified", K2=0.03)
+    # eq. 26 with Y_r = C = 1 and ‖Ŷ‖² = 3 (unit nominal values): λ̂ = max(λ, 1/(0.03·3))
+    lam, P = np.linalg.eigh(J.T @ J)
+    S_hat = (P * np.maximum(lam, 1 / (0.03 * 3))) @ P.T
+    V = np.linalg.eigh(S_hat)[1][:, -1]
+    u = np.sign(V) * mod.tolerances
+    assert u @ S_hat @ u == pytest.approx(1.0, rel=1e-8)  # the corner lies on Ŝ's ellipsoid
+    exact = synthesize_tolerances(J, 1.0)
+    assert not exact.has_rejects and exact.volume > 0
+
+
+def test_exact_synthesis_at_scale_is_certified_by_brute_force():
+    # 300 poses x 12 variables of rank 3: the corner oracle replaces 4,096 corners per pose
+    rng = np.random.default_rng(7)
+    J = rng.normal(size=(300, 3, 12))
+    box = synthesize_tolerances(J, 1.0)
+    assert box.status == "optimal" and box.constraints < 300 * 67
+    wc = worst_case(J, box, 1.0, brute_force=True)
+    assert wc.worst <= 1 + 1e-9 and wc.worst >= 1 - 1e-6
+
+
+@pytest.mark.parametrize(
+    ("kw", "msg"),
+    [
+        ({"K2": 0.0}, "K2 must be > 0"),
+        ({"K1": 1.5}, "K1 must be in"),
+        ({"contraction": 2.0}, "contraction must be"),
+    ],
+)
+def test_paper_method_coefficients_are_checked(arm, kw, msg):
+    method = "zhu" if "contraction" in kw else "caro-modified"
+    with pytest.raises(InputError, match=msg):
+        synthesize_tolerances(arm, C, method=method, **kw)

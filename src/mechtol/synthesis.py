@@ -166,8 +166,11 @@ class ToleranceBox:
         Wall time in seconds.
     influence : Influence or None
         Dual-value sensitivities (exact method).
+    reject_fraction : float or None
+        Zhu-TB: the fraction of mechanisms uniform in the box that are rejects
+        (linearised model, every pose, 20,000 seeded samples).
     note : str
-        Anything the method wants to say (e.g. the reject fraction of Zhu-TB).
+        Anything the method wants to say.
     """
 
     method: str
@@ -187,6 +190,7 @@ class ToleranceBox:
     constraints: int = 0
     solve_time: float = 0.0
     influence: Influence | None = field(default=None, repr=False)
+    reject_fraction: float | None = None
     note: str = ""
 
     @property
@@ -225,6 +229,7 @@ class ToleranceBox:
             "iterations": self.iterations,
             "constraints": self.constraints,
             "solve_time": self.solve_time,
+            "reject_fraction": self.reject_fraction,
             "note": self.note,
         }
 
@@ -609,6 +614,38 @@ def _caro_box(
     return best
 
 
+def _unbounded_orthant(S: NDArray) -> bool:
+    """Does the null space of S meet the orthant ``s∘u ≥ 0`` (s = sign(V)) beyond 0?
+
+    Then Caro-TB's product grows without bound along it.  An LP feasibility test:
+    ``t ≥ 0, Σt = 1, S (s∘t) = 0``.
+    """
+    from scipy.optimize import linprog
+
+    lam = np.linalg.eigvalsh(S)
+    if lam[0] > lam[-1] * len(S) * 1e-12:
+        return False
+    signs = np.where(np.linalg.eigh(S)[1][:, -1] >= 0, 1.0, -1.0)
+    l = len(S)
+    A_eq = np.vstack([S * signs, np.ones((1, l))])
+    b_eq = np.concatenate([np.zeros(l), [1.0]])
+    res = linprog(np.zeros(l), A_eq=A_eq, b_eq=b_eq, bounds=[(0, None)] * l, method="highs")
+    return bool(res.status == 0 and np.abs(S @ (signs * res.x)).max() < 1e-9 * lam[-1])
+
+
+def _reject_fraction(M: NDArray, z: NDArray, samples: int = 20_000) -> float:
+    """Fraction of mechanisms uniform in the box with an error above C at some pose.
+
+    Seeded (the same box always reports the same fraction); 20,000 samples give a
+    standard error below 0.4 percentage points.
+    """
+    dx = np.random.default_rng(0).uniform(-1.0, 1.0, (samples, z.size)) * z
+    worst = np.zeros(samples)
+    for Mk in M:  # poses one at a time: memory stays samples × outputs
+        worst = np.maximum(worst, np.linalg.norm(dx @ Mk.T, axis=1))
+    return float(np.mean(worst > 1.0))
+
+
 def _zhu_box(S: NDArray, contraction: float) -> NDArray:
     try:
         Sinv = np.linalg.inv(S)
@@ -708,7 +745,10 @@ def synthesize_tolerances(
     label = st.data.poses[q]
     if method == "zhu":
         c = 1 / np.sqrt(l) if contraction is None else float(contraction)
+        if not 0 < c <= 1:
+            raise InputError(f"contraction must be in (0, 1], got {contraction!r}")
         d = _zhu_box(S, c) * C
+        frac = _reject_fraction(M, d / C)
         return _finish(
             "zhu",
             st,
@@ -717,7 +757,20 @@ def synthesize_tolerances(
             float(np.sum(np.log(d))),
             "heuristic",
             t0,
-            note=f"ellipsoid of pose {label}, contraction {c:.4g}",
+            reject_fraction=frac,
+            note=f"ellipsoid of pose {label}, contraction {c:.4g}; "
+            f"{100 * frac:.2f} % rejects (uniform in the box, linear model)",
+        )
+    if not np.isfinite(K2) or K2 <= 0:
+        raise InputError(f"K2 must be > 0 (0.03 to 0.05 in Brahmia et al.), got {K2!r}")
+    if not np.isfinite(K1) or not 0 < K1 <= 1:
+        raise InputError(f"K1 must be in (0, 1] (0.7 to 0.9 in Brahmia et al.), got {K1!r}")
+    if method == "caro" and _unbounded_orthant(S):
+        raise InputError(
+            f"Caro-TB: the ellipsoid of pose {label} is a hyper-cylindroid (rank "
+            f"{np.linalg.matrix_rank(S)} < {l} variables) whose infinite axes reach into the "
+            "orthant of sign(V), so the box is unbounded; use method='caro-modified' "
+            "(Brahmia eqs 25-29) or the exact method"
         )
     if method == "caro-modified" or (method == "brahmia" and np.linalg.matrix_rank(S) < l):
         S = _modified_S(S, st.data.nominal / C, K2)
