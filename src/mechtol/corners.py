@@ -92,8 +92,25 @@ def _rays(A: NDArray) -> NDArray:
     else:
         v = np.array([np.linalg.svd(N[:, s].T)[2][-1] for s in subsets])
     nv = np.linalg.norm(v, axis=1)
-    v = v[nv > 1e-12][:, :] / nv[nv > 1e-12, None]
+    v = v[nv > 1e-12] / nv[nv > 1e-12, None]
+    # three or more hyperplanes through one ray give it once per pair: keep it once
+    lead = np.argmax(np.abs(v) > 1e-9, axis=1)
+    v = v * np.sign(v[np.arange(len(v)), lead])[:, None]
+    _, first = np.unique(np.round(v, 9), axis=0, return_index=True)
+    v = v[np.sort(first)]
     return np.concatenate([v, -v])
+
+
+def _parallel_groups(J: NDArray) -> tuple[NDArray, tuple[NDArray, NDArray]]:
+    """Representatives of parallel columns: a column ``c a_i`` has the sign ``sign(c) s_i``
+    in every cell, so the arrangement is built on one column per direction."""
+    unit = J / np.linalg.norm(J, axis=0)
+    lead = np.argmax(np.abs(unit) > 1e-9, axis=0)
+    sign = np.sign(unit[lead, np.arange(unit.shape[1])])
+    key = np.round(unit * sign, 9).T
+    _, rep, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    inv = inv.ravel()
+    return rep, (inv, (sign * sign[rep[inv]]).astype(np.int8))
 
 
 def candidate_corners(J: NDArray, *, half: bool = True) -> NDArray[np.int8]:
@@ -119,10 +136,11 @@ def candidate_corners(J: NDArray, *, half: bool = True) -> NDArray[np.int8]:
     nz = norms > 1e-13 * norms.max() if norms.size and norms.max() > 0 else norms > 0
     out = np.ones((1, l), dtype=np.int8)
     if nz.any():
-        A = _basis(J[:, nz])
-        cells = _cells(A) if A.shape[0] else np.ones((1, int(nz.sum())), np.int8)
+        rep, factor = _parallel_groups(J[:, nz])
+        A = _basis(J[:, nz][:, rep])
+        cells = _cells(A) if A.shape[0] else np.ones((1, rep.size), np.int8)
         out = np.ones((cells.shape[0], l), dtype=np.int8)
-        out[:, nz] = cells
+        out[:, nz] = cells[:, factor[0]] * factor[1]
     if half:
         first = np.argmax(out != 0, axis=1)
         out = out * out[np.arange(len(out)), first][:, None]

@@ -726,6 +726,7 @@ def synthesize_tolerances(
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
     st = _setup(source, bound, minimum, maximum, groups, fixed, weights)
+    _check_bounded(st, cost, method)
     if method == "exact":
         return _exact(st, cost, max_rounds, t0)
     if st.acc.per_axis or (st.acc.weights is not None and method != "sufficient"):
@@ -787,6 +788,24 @@ def synthesize_tolerances(
         name = "brahmia"
         note += f", {', '.join(reduce)} fixed at K1 = {K1:g} of Caro-TB"
     return _finish(name, st, d, "volume", float(np.sum(np.log(d))), "heuristic", t0, note=note)
+
+
+def _check_bounded(st: _Setup, cost: CostModel | None, method: str) -> None:
+    """A variable with no effect at any pose has an unbounded tolerance unless capped."""
+    if method not in ("exact", "sufficient"):
+        return
+    col = np.linalg.norm(st.M, axis=1).max(axis=0)  # largest effect of each variable
+    free = [
+        i
+        for i in np.flatnonzero(col <= 1e-12 * max(col.max(), 1e-300))
+        if not np.isfinite(st.hi[i]) and i not in st.fixed
+    ]
+    if free and cost is None or free and cost.model != "exponential":
+        names = ", ".join(st.data.names[i] for i in free)
+        raise InputError(
+            f"{names}: no effect on the performance at any pose, so the tolerance is "
+            "unbounded; give a maximum tolerance (maximum={...}) or fix it"
+        )
 
 
 def _name_index(st: _Setup, name: str) -> int:
