@@ -120,8 +120,9 @@ def _write(rows: list[dict]) -> None:
     lines = [
         "# Synthesis benchmark",
         "",
-        f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
-        f"C = 10 µm; poses drawn uniformly in joint space (seed 2026).",
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}; C = 10 µm; poses drawn uniformly in joint space "
+        "(seed 2026).",
         "",
         "| problem | poses | method | time (s) | log10 volume | worst linear / C | "
         "worst non-linear / C | rounds | constraints |",

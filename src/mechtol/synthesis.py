@@ -800,7 +800,7 @@ def _check_bounded(st: _Setup, cost: CostModel | None, method: str) -> None:
         for i in np.flatnonzero(col <= 1e-12 * max(col.max(), 1e-300))
         if not np.isfinite(st.hi[i]) and i not in st.fixed
     ]
-    if free and cost is None or free and cost.model != "exponential":
+    if free:  # every objective (volume and all cost models) improves without end as Δ grows
         names = ", ".join(st.data.names[i] for i in free)
         raise InputError(
             f"{names}: no effect on the performance at any pose, so the tolerance is "
