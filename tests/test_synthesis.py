@@ -70,7 +70,8 @@ def test_a_caro_box_can_have_rejects_at_another_pose():
     # pose A has the largest σmax (most restrictive ellipsoid), pose B binds the box
     J = np.array([[[2.0, 0.0], [0.0, 0.1]], [[0.0, 1.0], [0.0, 0.0]]])
     caro = synthesize_tolerances(J, 1.0, method="caro")
-    assert caro.has_rejects and caro.worst_pose == "P2"
+    assert caro.has_rejects and caro.worst_pose == "P2" and "REJECTS" in repr(caro)
+    assert abs(caro.worst_corner[1]) == 1  # the corner is reported with the pose
     assert caro.worst_error == pytest.approx(1 / (0.1 * np.sqrt(2)), rel=1e-6)  # closed form
     exact = synthesize_tolerances(J, 1.0)
     assert not exact.has_rejects and set(exact.binding_poses) == {"P1", "P2"}
@@ -98,9 +99,15 @@ def test_exact_box_is_never_rejected_binds_and_beats_every_reject_free_box(prob)
     wc = worst_case(J, exact, 1.0, brute_force=True)
     assert wc.worst <= 1 + 1e-9
     assert wc.worst >= 1 - 1e-6
-    for method in ("caro", "sufficient"):
+    for method, kw in (
+        ("caro", {}),
+        ("caro-modified", {}),
+        ("sufficient", {}),
+        ("zhu", {}),
+        ("brahmia", {"reduce": ["x1"]}),
+    ):
         try:
-            other = synthesize_tolerances(J, 1.0, method=method, minimum=lo)
+            other = synthesize_tolerances(J, 1.0, method=method, minimum=lo, **kw)
         except Exception:  # a heuristic may fail to find a point; that is not our claim
             continue
         if worst_case(J, other, 1.0, brute_force=True).worst <= 1 + 1e-9 and np.all(

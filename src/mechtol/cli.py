@@ -78,6 +78,7 @@ def _comparison_table(report, rows) -> Table:
         "volume (µm^l)",
         "worst lin./C",
         "worst non-lin./C",
+        "worst pose, corner",
         "rejects",
         "time (s)",
         "note",
@@ -86,7 +87,7 @@ def _comparison_table(report, rows) -> Table:
     for r in rows:
         if r.box is None:
             table.add_row(
-                r.method, *("—" for _ in names), "—", "—", "—", "—", f"{r.time:.3f}", r.note
+                r.method, *("—" for _ in names), "—", "—", "—", "—", "—", f"{r.time:.3f}", r.note
             )
             continue
         table.add_row(
@@ -95,6 +96,7 @@ def _comparison_table(report, rows) -> Table:
             f"{r.volume * 1e6 ** len(names):.4g}",
             f"{r.worst_linear:.6f}",
             f"{r.worst_nonlinear:.6f}",
+            f"{r.box.worst_pose} {r.box.worst_corner.tolist()}",
             "[red]yes[/]" if r.rejects else "[green]no[/]",
             f"{r.time:.3f}",
             r.note,

@@ -149,6 +149,8 @@ class ToleranceBox:
         above 1 means the box has rejects).
     worst_pose : str
         Where it occurs.
+    worst_corner : ndarray of int8
+        The corner (signs of δx) of the worst error at ``worst_pose``.
     binding_poses : tuple of str
         Poses whose worst corner reaches the bound (within 1e-6).
     binding_corners : ndarray of int8, shape (m, l)
@@ -182,6 +184,7 @@ class ToleranceBox:
     objective_value: float
     worst_error: float
     worst_pose: str
+    worst_corner: NDArray[np.int8]
     binding_poses: tuple[str, ...]
     binding_corners: NDArray[np.int8]
     status: str
@@ -206,9 +209,12 @@ class ToleranceBox:
     def __repr__(self) -> str:
         tol = ", ".join(f"{n}=±{v:.6g}" for n, v in zip(self.names, self.tolerances))
         gap = "" if self.duality_gap is None else f", gap={self.duality_gap:.1e}"
+        where = f"at {self.worst_pose}"
+        if self.has_rejects:
+            where += f", corner {self.worst_corner.tolist()}: REJECTS"
         return (
             f"ToleranceBox({self.method}, {self.status}{gap}: {tol}; worst error/C = "
-            f"{self.worst_error:.6f} at {self.worst_pose})"
+            f"{self.worst_error:.6f} {where})"
         )
 
     def to_dict(self) -> dict[str, object]:
@@ -223,6 +229,7 @@ class ToleranceBox:
             "volume": self.volume,
             "worst_error": self.worst_error,
             "worst_pose": self.worst_pose,
+            "worst_corner": self.worst_corner.tolist(),
             "binding_poses": list(self.binding_poses),
             "status": self.status,
             "duality_gap": self.duality_gap,
@@ -336,6 +343,7 @@ def _finish(
         objective_value=float(value),
         worst_error=float(worst[k]),
         worst_pose=st.data.poses[k],
+        worst_corner=np.asarray(cs[k], dtype=np.int8),
         binding_poses=tuple(st.data.poses[i] for i in bind),
         binding_corners=np.array([cs[i] for i in bind], dtype=np.int8).reshape(-1, len(d)),
         status=status,
