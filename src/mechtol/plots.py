@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from .dimensioning import DesignGrid
 
 __all__ = [
+    "error_per_sample_figure",
     "plot_box_projections",
     "plot_design_grid",
     "plot_ellipses",
@@ -238,3 +239,22 @@ def plot_error_per_sample(
     )
     ax.legend(fontsize=7, ncol=min(len(poses) + 1, 6), loc="lower right")
     return ax
+
+
+def error_per_sample_figure(
+    mechanism,
+    tolerances: ArrayLike,
+    bound: float,
+    out_dir: str | Path,
+    filename: str,
+    *,
+    title: str = "",
+    samples: int = 2000,
+    rng: int = 0,
+) -> Path:
+    """Monte Carlo samples of a box and their error per pose (fig. 16), written to a file."""
+    from .validation import monte_carlo
+
+    mc = monte_carlo(mechanism, tolerances, bound, samples=samples, rng=rng, keep=samples)
+    ax = plot_error_per_sample(mc.pose_errors, mechanism.poses.labels, title=title)
+    return save(ax, out_dir, filename)

@@ -190,20 +190,7 @@ class BoxValidation:
 
 def _nonlinear_errors(mech: Mechanism, S: NDArray, d: NDArray, acc: Accuracy) -> NDArray:
     """Full-model error / C at corners ``S`` (m, l), per pose: shape (m, k)."""
-    x0 = np.array([v.nominal for v in mech.variables])
-    p0 = np.array([v.nominal for v in mech.parameters])
-    q = mech.poses.values
-    rel_x = np.array([v.variation == "relative" for v in mech.variables])
-    rel_f = np.array([o.variation == "relative" for o in mech.outputs])
-    f0 = np.asarray(mech.performance(x0, p0, q), dtype=float)
-    out = np.empty((len(S), len(q)))
-    for i, s in enumerate(S):
-        dx = s * d
-        x = np.where(rel_x, x0 * (1 + dx), x0 + dx)
-        df = np.asarray(mech.performance(x, p0, q), dtype=float) - f0
-        df = np.where(rel_f, df / np.where(rel_f, f0, 1.0), df)
-        out[i] = _norms(df, acc)
-    return out
+    return _nonlinear_batch(mech, S * d, acc)
 
 
 def validate_box(
@@ -422,6 +409,7 @@ def monte_carlo(
 
 
 def _nonlinear_batch(mech: Mechanism, dx: NDArray, acc: Accuracy) -> NDArray:
+    """Full-model error / C for deviations ``dx`` (m, l) of the variables, per pose: (m, k)."""
     x0 = np.array([v.nominal for v in mech.variables])
     p0 = np.array([v.nominal for v in mech.parameters])
     q = mech.poses.values

@@ -312,7 +312,7 @@ def _synthesis(arm, p1_arm) -> tuple[tuple, tuple]:
 
 def figures(report: CaseReport, out_dir) -> list:
     """Figs 15-17: box projections on the most restrictive ellipsoid, error per sample."""
-    from mechtol import monte_carlo, plots
+    from mechtol import plots
 
     arm = report.data["arm"]
     s = sensitivity(arm)
@@ -328,9 +328,14 @@ def figures(report: CaseReport, out_dir) -> list:
         title=f"3R: most restrictive ellipsoid ({s.poses.labels[k]}) and boxes (figs 15, 17)",
     )
     paths = [plots.save(ax, out_dir, "3r_box_projections.png")]
-    mc = monte_carlo(arm, boxes["exact"], ACCURACY, samples=2000, rng=0, keep=2000)
-    ax = plots.plot_error_per_sample(
-        mc.pose_errors, s.poses.labels, title="3R: exact box, uniform samples (fig. 16)"
+    paths.append(
+        plots.error_per_sample_figure(
+            arm,
+            boxes["exact"],
+            ACCURACY,
+            out_dir,
+            "3r_error_per_sample.png",
+            title="3R: exact box, uniform samples (fig. 16)",
+        )
     )
-    paths.append(plots.save(ax, out_dir, "3r_error_per_sample.png"))
     return paths

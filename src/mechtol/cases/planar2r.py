@@ -289,7 +289,7 @@ def figures(report: CaseReport, out_dir) -> list:
 
 def _synthesis_figures(report: CaseReport, out_dir) -> list:
     """Fig. 13 (ellipses of every pose and the boxes) and an error-per-sample plot (fig. 16)."""
-    from mechtol import monte_carlo, plots
+    from mechtol import plots
 
     arm = report.data["arm"]
     s = sensitivity(arm)
@@ -304,9 +304,14 @@ def _synthesis_figures(report: CaseReport, out_dir) -> list:
         title="2R: ellipses for C = 10 µm and tolerance boxes (fig. 13)",
     )
     paths = [plots.save(ax, out_dir, "2r_tolerance_boxes.png")]
-    mc = monte_carlo(arm, boxes["exact"], ACCURACY, samples=2000, rng=0, keep=2000)
-    ax = plots.plot_error_per_sample(
-        mc.pose_errors, s.poses.labels, title="2R: exact box, uniform samples (cf. fig. 16)"
+    paths.append(
+        plots.error_per_sample_figure(
+            arm,
+            boxes["exact"],
+            ACCURACY,
+            out_dir,
+            "2r_error_per_sample.png",
+            title="2R: exact box, uniform samples (cf. fig. 16)",
+        )
     )
-    paths.append(plots.save(ax, out_dir, "2r_error_per_sample.png"))
     return paths
