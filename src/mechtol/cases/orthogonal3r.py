@@ -99,10 +99,10 @@ def _sign_note(err: UnreachableTargetError) -> str:
             )
         )
         dists.append(chain.reach_distance(POINTS[err.index], starts=12))
-    return (
-        f"P{err.index + 1} is {min(dists):.4f} to {max(dists):.4f} out of reach "
-        "for the four sign choices of α2, α3 = ±90°"
-    )
+    span = f"{min(dists):.4f}"
+    if max(dists) - min(dists) >= 5e-5:
+        span += f" to {max(dists):.4f}"
+    return f"P{err.index + 1} is {span} out of reach for all four sign choices of α2, α3 = ±90°"
 
 
 def reproduce() -> CaseReport:
@@ -291,7 +291,7 @@ def _synthesis(arm, p1_arm) -> tuple[tuple, tuple]:
         info(
             "Caro-TB with the least-RI2 postures",
             ", ".join(f"{v * 1e6:.4f}" for v in caro.tolerances)
-            + f" µm (ellipsoid of {arm.poses.labels[sensitivity(arm).most_restrictive_pose]})",
+            + f" (ellipsoid of {arm.poses.labels[sensitivity(arm).most_restrictive_pose]})",
             unit="µm",
             note=f"worst error / C = {caro.worst_error:.6f} at {caro.worst_pose}",
         )
@@ -299,7 +299,7 @@ def _synthesis(arm, p1_arm) -> tuple[tuple, tuple]:
     rows.append(
         info(
             "exact method, least-RI2 postures, all 4 reachable points",
-            ", ".join(f"{v * 1e6:.4f}" for v in exact.tolerances) + " µm",
+            ", ".join(f"{v * 1e6:.4f}" for v in exact.tolerances),
             unit="µm",
             note=f"{exact.status}, gap {exact.duality_gap:.1e}; binding "
             f"{', '.join(exact.binding_poses)}; "

@@ -227,7 +227,7 @@ def _synthesis(arm) -> tuple[tuple, tuple]:
         ),
         info(
             "exact method (certified global optimum, every pose)",
-            f"Δl1 = {exact.tolerances[0] * 1e6:.4f}, Δl2 = {exact.tolerances[1] * 1e6:.4f} µm; "
+            f"Δl1 = {exact.tolerances[0] * 1e6:.4f}, Δl2 = {exact.tolerances[1] * 1e6:.4f}; "
             f"{exact.status}, gap {exact.duality_gap:.1e}",
             unit="µm",
             note="equals Caro-TB here: with two variables the worst corner is sign(V)",
