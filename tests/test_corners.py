@@ -54,6 +54,24 @@ def test_repeated_parallel_and_zero_columns():
 def test_rank_one_and_zero_jacobians():
     J = np.outer([1.0, 2.0], [1.0, -1.0, 0.5])
     assert len(candidate_corners(J)) == 1
-    assert worst_corner(J, np.ones(3))[0] == np.isclose(brute_force(J, np.ones(3)), 0) or True
     assert np.isclose(worst_corner(J, np.ones(3))[0], brute_force(J, np.ones(3)))
     assert worst_corner(np.zeros((2, 3)), np.ones(3))[0] == 0.0
+
+
+def test_nearly_parallel_columns_do_not_break_the_oracle():
+    # identical links whose Jacobians differ by finite-difference round-off
+    rng = np.random.default_rng(0)
+    base = rng.normal(size=(3, 1))
+    J = np.hstack(
+        [base + 1e-9 * rng.normal(size=(3, 1)) for _ in range(4)] + [rng.normal(size=(3, 3))]
+    )
+    for _ in range(5):
+        d = rng.random(7)
+        assert np.isclose(worst_corner(J, d)[0], brute_force(J, d), rtol=1e-7)
+
+
+def test_tiny_columns_with_huge_tolerances_count():
+    # the arrangement depends on directions only: a 1e-14 column with a 1e14 tolerance matters
+    J = np.array([[1.0, 1e-14, -1e-14], [1.0, 0.0, 0.0]])
+    d = np.array([1.0, 1e14, 1e14])
+    assert np.isclose(worst_corner(J, d)[0], brute_force(J, d))

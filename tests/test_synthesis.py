@@ -11,6 +11,7 @@ from mechtol import (
     CostModel,
     InfeasibleToleranceError,
     InputError,
+    MechtolError,
     synthesize_tolerances,
     worst_case,
 )
@@ -79,36 +80,76 @@ def test_a_caro_box_can_have_rejects_at_another_pose():
 
 @st.composite
 def problems(draw):
+    """Random pose sets with zero, repeated, parallel and badly scaled columns mixed in."""
     k, n, l = draw(st.integers(1, 5)), draw(st.integers(1, 3)), draw(st.integers(2, 6))
     J = draw(arrays(float, (k, n, l), elements=st.floats(-2, 2, allow_nan=False)))
-    J[:, 0, :] += 0.3  # no zero column anywhere, so the box stays bounded
+    J[0, 0, :] += 0.5  # every variable acts at some pose, so the box stays bounded
+    kind = draw(st.sampled_from(["plain", "repeated", "parallel", "scaled"]))
+    if kind == "repeated":
+        J[:, :, 1] = J[:, :, 0]
+    elif kind == "parallel":
+        J[:, :, 1] = -3.0 * J[:, :, 0]
+    elif kind == "scaled":
+        J[:, :, 0] *= 1e-6
     lo = draw(arrays(float, (l,), elements=st.floats(0, 0.02)))
     return J, lo
 
 
+def all_corner_optimum(J, lo):
+    """Independent formulation and solver: every pose and all 2^l corners, SLSQP on Δ
+    (the problem is convex in Δ, so the local optimum is the global one)."""
+    from scipy.optimize import minimize
+
+    from mechtol.corners import all_corners
+
+    k, _, l = J.shape
+    scale = np.linalg.norm(J, axis=1).max(axis=0)
+    R = np.concatenate([J[q][None] * all_corners(l)[:, None, :] / scale for q in range(k)])
+    cons = {
+        "type": "ineq",
+        "fun": lambda y: 1.0 - np.sum((R @ y) ** 2, axis=1),
+        "jac": lambda y: -2.0 * np.einsum("mn,mnl->ml", R @ y, R),
+    }
+    y0 = np.full(l, 1.0 / (2.0 * l))
+    lo_y = np.maximum(lo * scale, 1e-12)
+    res = minimize(
+        lambda y: -np.sum(np.log(y)),
+        np.maximum(y0, lo_y),
+        jac=lambda y: -1.0 / y,
+        bounds=[(b, None) for b in lo_y],
+        constraints=[cons],
+        method="SLSQP",
+        options={"ftol": 1e-14, "maxiter": 2000},
+    )
+    return float(-res.fun - np.sum(np.log(scale)))
+
+
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(problems())
-def test_exact_box_is_never_rejected_binds_and_beats_every_reject_free_box(prob):
+def test_exact_box_is_never_rejected_binds_and_is_the_global_optimum(prob):
     """Property: independent brute-force validation never rejects the exact box, its worst
-    error equals C at a binding pose, and no reject-free box of another method is larger."""
+    error equals C at a binding pose, its log-volume equals an independent all-corner
+    optimum, and no reject-free box of another method is larger."""
     J, lo = prob
     try:
         exact = synthesize_tolerances(J, 1.0, minimum=lo)
     except InfeasibleToleranceError:
         return
+    assert exact.status == "optimal" and exact.duality_gap <= 1e-6
     wc = worst_case(J, exact, 1.0, brute_force=True)
     assert wc.worst <= 1 + 1e-9
     assert wc.worst >= 1 - 1e-6
+    assert np.sum(np.log(exact.tolerances)) == pytest.approx(all_corner_optimum(J, lo), abs=1e-5)
     for method, kw in (
-        ("caro", {}),
-        ("caro-modified", {}),
-        ("sufficient", {}),
+        ("caro", {"minimum": lo}),
+        ("caro-modified", {"minimum": lo}),
+        ("sufficient", {"minimum": lo}),
         ("zhu", {}),
-        ("brahmia", {"reduce": ["x1"]}),
+        ("brahmia", {"minimum": lo, "reduce": ["x1"]}),
     ):
         try:
-            other = synthesize_tolerances(J, 1.0, method=method, minimum=lo, **kw)
-        except Exception:  # a heuristic may fail to find a point; that is not our claim
+            other = synthesize_tolerances(J, 1.0, method=method, **kw)
+        except MechtolError:  # e.g. Caro-TB unbounded, K1 Δ below the minimum: said, not hidden
             continue
         if worst_case(J, other, 1.0, brute_force=True).worst <= 1 + 1e-9 and np.all(
             other.tolerances >= lo - 1e-12
@@ -267,3 +308,40 @@ def test_paper_method_coefficients_are_checked(arm, kw, msg):
     method = "zhu" if "contraction" in kw else "caro-modified"
     with pytest.raises(InputError, match=msg):
         synthesize_tolerances(arm, C, method=method, **kw)
+
+
+def test_badly_scaled_variables_keep_the_global_optimum():
+    # effects spread over 8 orders of magnitude (lengths in m beside angles in µrad, say)
+    rng = np.random.default_rng(5)
+    J = rng.normal(size=(3, 2, 4)) * np.array([1.0, 1.0, 1e-8, 1e-8])
+    box = synthesize_tolerances(J, 1.0)
+    assert box.status == "optimal" and worst_case(J, box, 1.0, brute_force=True).worst <= 1 + 1e-9
+    assert np.sum(np.log(box.tolerances)) == pytest.approx(
+        all_corner_optimum(J, np.zeros(4)), abs=1e-5
+    )
+
+
+def test_per_axis_with_weights_against_brute_force():
+    # per-axis bound on W δf: the worst corner of row i is sign((W J)_i), not sign(J_i)
+    J = np.array([[[1.0, 0.0], [0.0, 1.0]]])
+    acc = Accuracy((1.0, 1.0), weights=np.array([[1.0, -1.0], [0.0, 1.0]]), per_axis=True)
+    assert worst_case(J, [1.0, 1.0], acc).worst == pytest.approx(2.0)  # closed form: |1 + 1|
+    assert worst_case(J, [1.0, 1.0], acc, brute_force=True).worst == pytest.approx(2.0)
+    box = synthesize_tolerances(J, acc)
+    assert worst_case(J, box, acc, brute_force=True).worst == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("method", "kwargs", "msg"),
+    [
+        ("caro", {"groups": [("l1", "l2")]}, "does not support groups"),
+        ("zhu", {"minimum": 1e-6}, "does not support minimum/maximum"),
+        ("sufficient", {"weights": [1, 2]}, "does not support weights"),
+        ("exact", {"fixed": {"l1": 1e-6}, "minimum": 2e-6}, "outside its bounds"),
+        ("exact", {"weights": [0, 0]}, "one at least > 0"),
+        ("brahmia", {"reduce": ["l1"], "minimum": 5e-6}, "below its minimum tolerance"),
+    ],
+)
+def test_options_a_method_cannot_honour_are_refused(arm, method, kwargs, msg):
+    with pytest.raises(InputError, match=msg):
+        synthesize_tolerances(arm, C, method=method, **kwargs)

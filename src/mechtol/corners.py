@@ -34,10 +34,17 @@ def all_corners(l: int) -> NDArray[np.int8]:
     return np.array(list(itertools.product((1, -1), repeat=l)), dtype=np.int8).reshape(-1, l)
 
 
+_MERGE = 1e-9  # one tolerance for "parallel", "same ray" and "rank": directions closer merge
+
+
 def _basis(J: NDArray) -> NDArray:
-    """Columns of ``J`` in coordinates of its column space: ``(r, l)`` with ``r = rank J``."""
+    """Unit columns of ``J`` in coordinates of its column space: ``(r, l)``, ``r = rank J``.
+
+    The rank uses the same relative tolerance as the merging of parallel columns, so the
+    arrangement never has fewer distinct normals than its dimension needs.
+    """
     _, s, vt = np.linalg.svd(J, full_matrices=False)
-    r = int(np.sum(s > s[0] * max(J.shape) * np.finfo(float).eps)) if s.size and s[0] > 0 else 0
+    r = int(np.sum(s > s[0] * _MERGE)) if s.size and s[0] > 0 else 0
     return s[:r, None] * vt[:r]
 
 
@@ -49,6 +56,8 @@ def _cells(A: NDArray) -> NDArray[np.int8]:
         s = np.where(A[0] >= 0, 1, -1).astype(np.int8)
         return np.stack([s, -s])
     rays = _rays(A)
+    if len(rays) == 0:  # numerically degenerate beyond the merge tolerance: enumerate all
+        return _all_cells(A)
     d = rays @ A  # (rays, m)
     through = np.abs(d) <= _REL * norms * np.linalg.norm(rays, axis=1)[:, None]
     fixed = np.where(d > 0, 1, -1).astype(np.int8)
@@ -75,6 +84,13 @@ def _cells(A: NDArray) -> NDArray[np.int8]:
     return np.unique(np.concatenate(out), axis=0)
 
 
+def _all_cells(A: NDArray) -> NDArray[np.int8]:
+    """Every sign vector (for the rare arrangements the ray construction cannot resolve)."""
+    if A.shape[1] > 20:
+        raise ValueError(f"cannot enumerate 2^{A.shape[1]} corners of a degenerate arrangement")
+    return all_corners(A.shape[1])
+
+
 def _rays(A: NDArray) -> NDArray:
     """One direction (both signs) for every intersection of ``r - 1`` independent hyperplanes."""
     r, m = A.shape
@@ -83,6 +99,8 @@ def _rays(A: NDArray) -> NDArray:
     key = np.round(unit * np.sign(unit[np.argmax(np.abs(unit), axis=0), np.arange(m)]), 9)
     _, keep = np.unique(key.T, axis=0, return_index=True)
     N = unit[:, np.sort(keep)]
+    if N.shape[1] < r - 1:
+        return np.zeros((0, r))
     subsets = np.array(list(itertools.combinations(range(N.shape[1]), r - 1)))
     if r == 2:
         n = N[:, subsets[:, 0]].T
@@ -107,7 +125,8 @@ def _parallel_groups(J: NDArray) -> tuple[NDArray, tuple[NDArray, NDArray]]:
     unit = J / np.linalg.norm(J, axis=0)
     lead = np.argmax(np.abs(unit) > 1e-9, axis=0)
     sign = np.sign(unit[lead, np.arange(unit.shape[1])])
-    key = np.round(unit * sign, 9).T
+    key = np.round(unit * sign / _MERGE) * _MERGE
+    key = key.T
     _, rep, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
     inv = inv.ravel()
     return rep, (inv, (sign * sign[rep[inv]]).astype(np.int8))
@@ -131,13 +150,14 @@ def candidate_corners(J: NDArray, *, half: bool = True) -> NDArray[np.int8]:
     J = np.asarray(J, dtype=float)
     l = J.shape[1]
     norms = np.linalg.norm(J, axis=0)
-    # columns below 1e-13 of the largest change the worst error by less than that, relatively;
-    # their sign is immaterial and they would make the arrangement numerically degenerate
-    nz = norms > 1e-13 * norms.max() if norms.size and norms.max() > 0 else norms > 0
+    # the arrangement depends only on the column directions: normalise, so that a tiny column
+    # (which may carry a huge tolerance) counts like any other; only exact zeros are dropped
+    nz = norms > 0
     out = np.ones((1, l), dtype=np.int8)
     if nz.any():
-        rep, factor = _parallel_groups(J[:, nz])
-        A = _basis(J[:, nz][:, rep])
+        U = J[:, nz] / norms[nz]
+        rep, factor = _parallel_groups(U)
+        A = _basis(U[:, rep])
         cells = _cells(A) if A.shape[0] else np.ones((1, rep.size), np.int8)
         out = np.ones((cells.shape[0], l), dtype=np.int8)
         out[:, nz] = cells[:, factor[0]] * factor[1]

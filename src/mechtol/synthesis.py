@@ -31,7 +31,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -111,10 +111,12 @@ class Influence:
     Attributes
     ----------
     poses : ndarray, shape (k,)
-        ``∂ objective / ∂ ln C_k``: gain per relative relaxation of the bound at pose k
+        Gain per relative relaxation of the bound at pose k, ``∂ benefit / ∂ ln C_k``,
+        where the benefit is the log-volume, or the cost saved for a cost objective
         (zero at poses that do not bind).
     lower_bounds, upper_bounds : ndarray, shape (l,)
-        ``∂ objective / ∂ ln Δ_min,i`` (a cost, ≤ 0) and ``∂ objective / ∂ ln Δ_max,i`` (a gain).
+        Gain per relative increase of each binding minimum (≤ 0: a loss) and maximum
+        (≥ 0), log-volume objective; zero for bounds that do not bind.
     contributions : ndarray, shape (l,)
         Percent contribution of each tolerance to the worst-case error at the most
         binding pose (projections on the error vector; they sum to 100).
@@ -291,8 +293,8 @@ def _setup(source, bound, minimum, maximum, groups, fixed, weights) -> _Setup:
         i = bad[0]
         raise InputError(f"{names[i]}: minimum tolerance {lo[i]:g} > maximum {hi[i]:g}")
     w = _per_variable(weights, names, "volume weights", 1.0)
-    if np.any(w < 0):
-        raise InputError(f"volume weights must be >= 0, got {w.tolist()}")
+    if np.any(w < 0) or not np.any(w > 0):
+        raise InputError(f"volume weights must be >= 0 with one at least > 0, got {w.tolist()}")
     idx_groups = []
     for g in groups:
         idx = [names.index(n) if n in names else -1 for n in g]
@@ -305,7 +307,20 @@ def _setup(source, bound, minimum, maximum, groups, fixed, weights) -> _Setup:
             raise InputError(f"fixed tolerance for unknown variable {key!r}")
         if not np.isfinite(v) or v <= 0:
             raise InputError(f"fixed tolerance of {key!r} must be finite and > 0, got {v!r}")
-        fix[names.index(key)] = float(v)
+        i = names.index(key)
+        if not lo[i] <= v <= hi[i]:
+            raise InputError(
+                f"fixed tolerance of {key!r} ({v:g}) is outside its bounds [{lo[i]:g}, {hi[i]:g}]"
+            )
+        fix[i] = float(v)
+    for g in idx_groups:
+        gl, gh = max(lo[g]), min(hi[g])
+        fixed_in = {fix[i] for i in g if i in fix}
+        if gl > gh or len(fixed_in) > 1 or any(not gl <= v <= gh for v in fixed_in):
+            raise InputError(
+                f"group {[names[i] for i in g]} cannot have one tolerance: bounds "
+                f"[{gl:g}, {gh:g}], fixed {sorted(fixed_in)}"
+            )
     return _Setup(data, acc, M, lo, hi, w, idx_groups, fix)
 
 
@@ -369,29 +384,34 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
     import cvxpy as cp  # the optimiser stays in this module
 
     C = st.acc.scale
-    M = st.M * C  # requirement ‖M_k z‖ ≤ 1 with Δ = C z (well-scaled variables)
+    M = st.M * C  # requirement ‖M_k z‖ ≤ 1 with Δ = C z
     k, n, l = M.shape
     lo, hi = st.lo / C, st.hi / C
     corners = (
         [np.ones((1, l), np.int8)] * k if st.acc.per_axis else [candidate_corners(m) for m in M]
     )
     _check_minimum(st, M, corners, lo)
-
-    z = cp.Variable(l, pos=True)
-    base = [z >= np.maximum(lo, 1e-12)]
+    # the solver works on y = c ∘ z with c_j the largest effect of variable j: columns whose
+    # effects differ by orders of magnitude would otherwise stall the interior-point method
+    c = np.linalg.norm(M, axis=1).max(axis=0)
+    c = np.where(c > 0, c, 1.0)
+    y = cp.Variable(l, pos=True)
+    z = cp.multiply(1.0 / c, y)
+    base = [y >= np.maximum(lo, 1e-12) * c]
     finite_hi = np.isfinite(hi)
     if finite_hi.any():
-        base.append(z[finite_hi] <= hi[finite_hi])
+        base.append(y[finite_hi] <= (hi * c)[finite_hi])
     for g in st.groups:
-        base += [z[g[0]] == z[j] for j in g[1:]]
+        base += [c[j] * y[g[0]] == c[g[0]] * y[j] for j in g[1:]]
     for i, v in st.fixed.items():
-        base.append(z[i] == v / C)
+        base.append(y[i] == v / C * c[i])
     ref = 1.0
     if cost is None:
-        # max Σ w log z as max geo_mean(z, w): second-order cones only, which Clarabel solves
-        # reliably at scale (the exponential-cone form stalls on some 1,000-pose problems)
+        # max Σ w log z as max geo_mean(y, w) (a constant apart): second-order cones only,
+        # which Clarabel solves reliably at scale (the exponential-cone form stalled on
+        # some 1,000-pose problems)
         obj = cp.Maximize(
-            cp.geo_mean(z, p=list(st.weights)) if np.any(st.weights != 1) else cp.geo_mean(z)
+            cp.geo_mean(y, p=list(st.weights)) if np.any(st.weights != 1) else cp.geo_mean(y)
         )
     else:
         # normalised by the cost of the box Δ = C (a constant: same argmin, sane magnitudes)
@@ -400,26 +420,16 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
 
     if st.acc.per_axis:
         A = np.abs(M).reshape(k * n, l)
-        cons = [A @ z <= 1]
-        prob = cp.Problem(obj, base + cons)
+        lin = (A / c) @ y <= 1
+        prob = cp.Problem(obj, [*base, lin])
         _solve(prob)
-        if z.value is None:
+        if y.value is None:
             raise MechtolError(f"the convex solver failed: status {prob.status}")
-        zv = np.asarray(z.value)
+        zv = np.asarray(y.value) / c
         zv = zv / max(1.0, float((A @ zv).max()) * (1 + 1e-12))
-        d = zv * C
-        return _finish(
-            "exact",
-            st,
-            d,
-            _objective_text(st, cost),
-            _obj_value(st, cost, d),
-            _status(prob),
-            t0,
-            corners,
-            iterations=1,
-            constraints=k * n,
-        )
+        unit = ref if cost is not None else float(st.weights.sum()) / float(prob.value)
+        lam = np.clip(np.asarray(lin.dual_value).ravel(), 0, None) * unit
+        return _certified(st, cost, prob, corners, zv, lam, A, 1, k * n, t0, ref, None)
 
     active: dict[int, set[int]] = {}
     s1 = [int(np.argmax(np.abs(S @ np.linalg.svd(M[q])[2][0]))) for q, S in enumerate(corners)]
@@ -432,19 +442,22 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
         stack = np.stack([M[q] * corners[q][i] for q, i in pairs])  # (m, n, l) = J diag(s)
         soc = cp.SOC(
             np.ones(len(pairs)),
-            cp.reshape(stack.reshape(-1, l) @ z, (len(pairs), n), order="C"),
+            cp.reshape((stack / c).reshape(-1, l) @ y, (len(pairs), n), order="C"),
             axis=1,
         )
         prob = cp.Problem(obj, [*base, soc])
         _solve(prob)
-        if z.value is None:
+        if y.value is None:
             raise MechtolError(f"the convex solver failed: status {prob.status}")
-        zv = np.asarray(z.value)
+        zv = np.asarray(y.value) / c
         added = 0
         for q, S in enumerate(corners):
             err = np.linalg.norm((S * zv) @ M[q].T, axis=1)
+            # the most violated corner not yet in the program (the worst may already be in
+            # it and still be violated by an inaccurate solve)
+            err[list(active[q])] = -np.inf
             i = int(np.argmax(err))
-            if err[i] > 1 + _FEAS and i not in active[q]:
+            if err[i] > 1 + _FEAS:
                 active[q].add(i)
                 added += 1
         if added == 0 or rounds >= max_rounds:
@@ -454,16 +467,40 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
         # the solver meets the cones to ~1e-8; shrink uniformly (errors are homogeneous of
         # degree 1 in Δ) so that the exact oracle certifies the box, never above C
         zv = zv / (worst.max() * (1 + 1e-12))
-    d = zv * C
     # duals are in units of the solved objective; express them in objective units
     # (log-volume: d(Σ w ln z) = Σw · dG / G for the geometric mean G)
     unit = ref if cost is not None else float(st.weights.sum()) / float(prob.value)
-    lam = np.asarray(soc.dual_variables[0].value).ravel() * unit
-    influence = _influence(st, M, corners, pairs, lam, base, zv, unit)
-    gap = _gap(pairs, lam, M, corners, zv, base, lo, hi, finite_hi, unit)
-    status = _status(prob) if added == 0 else "not converged"
+    lam = np.clip(np.asarray(soc.dual_variables[0].value).ravel(), 0, None) * unit
+    box = _certified(st, cost, prob, corners, zv, lam, stack, rounds, len(pairs), t0, ref, pairs)
+    if added:
+        return replace(box, status="not converged")
+    return box
+
+
+def _certified(st, cost, prob, corners, zv, lam, rows, rounds, ncons, t0, ref, pairs):
+    """The box with its certificate: a Lagrangian dual bound and the influences."""
+    C = st.acc.scale
+    M = st.M * C
+    d = zv * C
     value = _obj_value(st, cost, d)
-    gap = gap / max(1.0, abs(value))  # relative for large costs, absolute for log-volumes
+    if pairs is None:  # per-axis: linear rows a ≥ 0 with ‖·‖ = a·z
+        grad = lam @ rows
+        poses = lam.reshape(len(M), -1).sum(axis=1)
+    else:
+        v = np.einsum("mnl,l->mn", rows, zv)
+        v /= np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-300)
+        grad = np.einsum("m,mn,mnl->l", lam, v, rows)  # Σ λ_m M̃_mᵀ v_m
+        poses = np.zeros(len(M))
+        np.add.at(poses, [q for q, _ in pairs], lam)
+    bound = _dual_bound(st, cost, grad, float(lam.sum()), ref)
+    gap = (bound - value) if cost is None else (value - bound)
+    gap = max(gap, 0.0) / max(1.0, abs(value))
+    # the certificate decides: a feasible box (checked by the exact oracle) whose value is
+    # within 1e-6 of a Lagrangian bound is optimal, whatever the solver's own flag says
+    status = "optimal" if gap <= 1e-6 else "optimal (inaccurate)"
+    if prob.status not in ("optimal", "optimal_inaccurate"):
+        status = _status(prob)
+    influence = _influence(st, M, corners, zv, poses)
     return _finish(
         "exact",
         st,
@@ -475,9 +512,92 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
         corners,
         duality_gap=gap,
         iterations=rounds,
-        constraints=len(pairs),
+        constraints=ncons,
         influence=influence,
     )
+
+
+def _blocks(st: _Setup) -> list[tuple[list[int], float, float, float | None]]:
+    """Variables tied together (groups, fixed values): (indices, low, high, fixed z or None)."""
+    C = st.acc.scale
+    parent = list(range(len(st.lo)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    for g in st.groups:
+        for j in g[1:]:
+            parent[root(j)] = root(g[0])
+    members: dict[int, list[int]] = {}
+    for i in range(len(parent)):
+        members.setdefault(root(i), []).append(i)
+    out = []
+    for idx in members.values():
+        fix = [st.fixed[i] / C for i in idx if i in st.fixed]
+        out.append(
+            (
+                idx,
+                float(np.max(st.lo[idx])) / C,
+                float(np.min(st.hi[idx])) / C,
+                fix[0] if fix else None,
+            )
+        )
+    return out
+
+
+def _dual_bound(
+    st: _Setup, cost: CostModel | None, grad: NDArray, lam_sum: float, ref: float
+) -> float:
+    """Lagrangian bound from the multipliers: ≥ the optimum (volume) or ≤ it (cost).
+
+    With ``u_m = -λ_m v_m`` (``v_m`` the unit error direction) every cone term is bounded
+    by ``λ_m - λ_m v_mᵀ M̃_m z``, so ``D = Σλ + sup_z [f(z) - gᵀz]`` over the bounds,
+    groups and fixed values, which separates into one-dimensional problems.
+    """
+    from scipy.optimize import minimize_scalar
+
+    C = st.acc.scale
+    total = lam_sum if cost is None else -lam_sum
+    for idx, low, high, fix in _blocks(st):
+        G = float(grad[idx].sum())
+        low = max(low, 1e-12)
+        if cost is None:
+            W = float(st.weights[idx].sum())
+            t = fix if fix is not None else (np.clip(W / G, low, high) if G > 0 else high)
+            if not np.isfinite(t):
+                return np.inf
+            total += W * np.log(C * t) - G * t  # in SI units, as the objective value
+        else:
+
+            def f(logt: float, idx=idx, G=G) -> float:
+                t = np.exp(logt)
+                return sum(_unit_cost(cost, i, C * t) for i in idx) / ref + G * t
+
+            if fix is not None:
+                total += f(np.log(fix))
+                continue
+            hi_t = high if np.isfinite(high) else 1e8
+            res = minimize_scalar(
+                f, bounds=(np.log(low), np.log(hi_t)), method="bounded", options={"xatol": 1e-12}
+            )
+            total += min(float(res.fun), f(np.log(low)), f(np.log(hi_t)))
+    return total * (ref if cost is not None else 1.0)
+
+
+def _unit_cost(cost: CostModel, i: int, d: float) -> float:
+    a = (
+        float(np.broadcast_to(np.asarray(cost.a, float), (i + 1,))[i])
+        if np.ndim(cost.a)
+        else float(cost.a)
+    )
+    b = float(np.asarray(cost.b, float).ravel()[i]) if np.ndim(cost.b) else float(cost.b)
+    if cost.model == "reciprocal":
+        return a + b / d
+    if cost.model == "exponential":
+        return a * np.exp(-b * d)
+    return a * d ** (-b)
 
 
 def _cost_expr(cp, cost: CostModel, z, C: float, l: int):
@@ -528,35 +648,22 @@ def _check_minimum(st: _Setup, M: NDArray, corners: list[NDArray], lo: NDArray) 
         raise InfeasibleToleranceError(worst[k] * st.acc.scale, st.data.poses[k], st.acc.scale)
 
 
-def _gap(pairs, lam, M, corners, z, base, lo, hi, finite_hi, unit: float) -> float:
-    """Complementary slackness Σ λ (1 - ‖M z‖) + bound terms: the duality gap at a KKT point."""
-    g = sum(
-        max(float(lv), 0.0) * (1 - np.linalg.norm(M[q] @ (corners[q][i] * z)))
-        for (q, i), lv in zip(pairs, lam)
-    )
-    mu = np.asarray(base[0].dual_value).ravel() * unit
-    g += float(mu @ (z - np.maximum(lo, 1e-12)))
-    if finite_hi.any():
-        nu = np.asarray(base[1].dual_value).ravel() * unit
-        g += float(nu @ (hi[finite_hi] - z[finite_hi]))
-    return abs(g)
-
-
-def _influence(st, M, corners, pairs, lam, base, z, unit: float) -> Influence:
-    k = M.shape[0]
-    poses = np.zeros(k)
-    for (q, _), lv in zip(pairs, lam):
-        poses[q] += max(float(lv), 0.0)
-    low = -np.asarray(base[0].dual_value).ravel() * unit * z
-    up = np.zeros_like(z)
-    if np.isfinite(st.hi).any():
-        fin = np.isfinite(st.hi)
-        up[fin] = np.asarray(base[1].dual_value).ravel() * unit * z[fin]
-    worst, cs = _exact_errors(M, corners, z, False)
+def _influence(st, M, corners, z, poses) -> Influence:
+    """Pose gains from the multipliers; bound gains by the same Lagrangian reasoning."""
+    worst, cs = _exact_errors(M, corners, z, st.acc.per_axis)
     q = int(np.argmax(worst))
     parts = M[q] * (cs[q] * z)  # (n, l): contribution vectors a_j s_j z_j
     e = parts.sum(axis=1)
     contrib = 100.0 * (parts.T @ e) / float(e @ e) if e @ e > 0 else np.zeros_like(z)
+    # a binding bound's gain follows from the stationarity of the box variable: the gain of
+    # relaxing it equals the net marginal value w_j - Σ_k (pose gain share) at that variable
+    w = st.weights
+    share = (parts.T @ e) / float(e @ e) if e @ e > 0 else np.zeros_like(z)
+    net = w - poses.sum() * share
+    lo_bind = np.isclose(z * st.acc.scale, st.lo, rtol=1e-6) & (st.lo > 0)
+    hi_bind = np.isfinite(st.hi) & np.isclose(z * st.acc.scale, st.hi, rtol=1e-6)
+    low = np.where(lo_bind, np.minimum(net, 0.0), 0.0)
+    up = np.where(hi_bind, np.maximum(net, 0.0), 0.0)
     return Influence(_frozen(poses), _frozen(low), _frozen(up), _frozen(contrib))
 
 
@@ -733,6 +840,7 @@ def synthesize_tolerances(
     t0 = time.perf_counter()
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
+    _check_options(method, groups, fixed, weights, cost, minimum, maximum)
     st = _setup(source, bound, minimum, maximum, groups, fixed, weights)
     _check_bounded(st, cost, method)
     if method == "exact":
@@ -792,10 +900,32 @@ def synthesize_tolerances(
             raise InputError("Brahmia-TB needs the tolerances to reduce: reduce=['Lb1', ...]")
         idx = [_name_index(st, r) for r in reduce]
         fix = {i: K1 * d[i] / C for i in idx}
+        low = [st.data.names[i] for i in idx if K1 * d[i] < st.lo[i] * (1 - 1e-12)]
+        if low:  # Brahmia sec. 4.1: K1 Δ must not fall below the minimum tolerance
+            raise InputError(
+                f"K1 = {K1:g} takes {', '.join(low)} below its minimum tolerance; "
+                "choose a larger K1"
+            )
         d = _caro_box(S, lo, hi, fix, signs) * C
         name = "brahmia"
         note += f", {', '.join(reduce)} fixed at K1 = {K1:g} of Caro-TB"
     return _finish(name, st, d, "volume", float(np.sum(np.log(d))), "heuristic", t0, note=note)
+
+
+def _check_options(method, groups, fixed, weights, cost, minimum, maximum) -> None:
+    """Refuse the options a method cannot honour instead of silently dropping them."""
+    given = {
+        "groups": bool(groups),
+        "fixed": bool(fixed),
+        "weights": weights is not None,
+        "cost": cost is not None,
+    }
+    supported = {"exact": set(given), "sufficient": {"groups", "fixed"}}
+    bad = [k for k, v in given.items() if v and k not in supported.get(method, set())]
+    if method == "zhu" and (minimum is not None or maximum is not None):
+        bad += ["minimum/maximum"]
+    if bad:
+        raise InputError(f"method {method!r} does not support {', '.join(bad)}; use method='exact'")
 
 
 def _check_bounded(st: _Setup, cost: CostModel | None, method: str) -> None:

@@ -112,10 +112,13 @@ def worst_case(
         raise InputError(f"brute force over 2^{J.shape[2]} corners is too many; use the oracle")
     errs, cs = np.empty(len(J)), np.empty((len(J), J.shape[2]), np.int8)
     for k, Jk in enumerate(J):
-        if acc.per_axis:
-            S = np.sign(Jk + (Jk == 0)).astype(np.int8)  # row i's worst corner is sign(a_i)
+        WJ = _weighted(Jk, acc)
+        if brute_force:
+            S = all_corners(J.shape[2])
+        elif acc.per_axis:
+            S = np.sign(WJ + (WJ == 0)).astype(np.int8)  # row i's worst corner: sign((W J)_i)
         else:
-            S = all_corners(J.shape[2]) if brute_force else candidate_corners(_weighted(Jk, acc))
+            S = candidate_corners(WJ)
         e = _norms((S * d) @ Jk.T, acc)
         i = int(np.argmax(e))
         errs[k], cs[k] = e[i], S[i]
@@ -380,6 +383,7 @@ def monte_carlo(
     out = np.empty(samples, dtype=np.float32)
     pose_max = None
     kept: list[NDArray] = []
+    rejects = 0
     for start in range(0, samples, chunk):
         m = min(chunk, samples - start)
         if distribution == "uniform":
@@ -390,12 +394,14 @@ def monte_carlo(
             E = _norms(np.einsum("knl,ml->mkn", J, dx), acc)  # (m, k)
         else:
             E = _nonlinear_batch(mechanism, dx, acc)
-        out[start : start + m] = E.max(axis=1)
+        worst = E.max(axis=1)
+        rejects += int(np.sum(worst > 1.0))  # counted in float64, before the float32 store
+        out[start : start + m] = worst
         if start < keep:
             kept.append(E[: keep - start].astype(np.float32))
         pm = E.max(axis=0)
         pose_max = pm if pose_max is None else np.maximum(pose_max, pm)
-    rejects = int(np.sum(out > 1.0))
+
     pose_errors = np.concatenate(kept) if kept else np.zeros((0, len(pose_max)), np.float32)
     return MonteCarlo(
         out,
