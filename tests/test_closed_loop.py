@@ -82,3 +82,98 @@ def test_closed_loop_sensitivity_and_indices():
     assert s.jacobians.shape == (12, 1, 4)
     assert all(e.is_cylindroid for e in s.ellipsoids(1e-3))  # 1 output, 4 variables
     assert s.global_ri2 == pytest.approx(np.linalg.norm(s.stacked_jacobian, 2))
+
+
+# ----------------------------------------------------------------- the general closed-loop API
+from mechtol import (  # noqa: E402
+    MechtolError,
+    SingularPoseWarning,
+    synthesize_tolerances,
+    validate_box,
+    worst_case,
+)
+from mechtol.models import five_bar  # noqa: E402
+
+Q = np.array([[2.0, 1.0], [1.8, 0.9], [2.4, 1.3], [2.1, 0.6]])
+
+
+def circle_intersection(q, y, mode=1):
+    """Independent forward model: the upper intersection of the two distal circles."""
+    D, La1, Lb1, La2, Lb2 = y
+    A1 = np.stack([-D / 2 + La1 * np.cos(q[:, 0]), La1 * np.sin(q[:, 0])], axis=1)
+    A2 = np.stack([D / 2 + La2 * np.cos(q[:, 1]), La2 * np.sin(q[:, 1])], axis=1)
+    d = np.linalg.norm(A2 - A1, axis=1)
+    a = (Lb1**2 - Lb2**2 + d**2) / (2 * d)
+    h = np.sqrt(Lb1**2 - a**2)
+    u = (A2 - A1) / d[:, None]
+    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    return A1 + a[:, None] * u + mode * h[:, None] * n
+
+
+def test_five_bar_forward_model_equals_the_circle_intersection():
+    mech = five_bar(Q)
+    y = np.array([v.nominal for v in mech.variables])
+    assert np.allclose(mech.forward(), circle_intersection(Q, y), atol=1e-12)
+
+
+def test_implicit_function_sensitivity_matches_finite_differences_of_the_fkm():
+    # issue 4 "done when": the closed-loop sensitivity matches finite differences of the
+    # non-linear FKM to 1e-6 relative; the FKM here is the independent circle intersection
+    mech = five_bar(Q)
+    y = np.array([v.nominal for v in mech.variables])
+    J = sensitivity(mech).jacobians
+    h = 1e-6
+    fd = np.stack(
+        [
+            (circle_intersection(Q, y + h * e) - circle_intersection(Q, y - h * e)) / (2 * h)
+            for e in np.eye(5)
+        ],
+        axis=-1,
+    )
+    assert np.max(np.abs(J - fd)) <= 1e-6 * np.max(np.abs(fd))
+    assert check_jacobian(mech, rtol=1e-6).passed
+
+
+def test_near_singular_pose_is_flagged_and_a_singular_one_refused():
+    # Type 2 (parallel) singularity: distal links aligned.  At q = (π/2, π/2) the elbows are
+    # 0.2 apart; with Lb just above 0.1 the distal links are nearly collinear
+    from mechtol import sensitivity_jacobian
+
+    near = five_bar(
+        np.array([[np.pi / 2, np.pi / 2], [np.pi / 2 - 0.05, np.pi / 2 + 0.05]]),
+        D=0.2,
+        La=0.25,
+        Lb=0.1 + 1e-14,
+    )
+    with pytest.warns(SingularPoseWarning, match="near a Type 2 singularity at P1"):
+        sensitivity_jacobian(near)
+    s = near.singularities()
+    assert s.kind(0) == "type 2" and s.kind(1) is None and s.flagged == (("P1", "type 2"),)
+    with pytest.raises(MechtolError, match="does not close at pose"):
+        five_bar(np.array([[np.pi / 2, np.pi / 2]]), D=0.2, La=0.25, Lb=0.09).forward()
+
+
+def test_type_1_singularity_is_detected():
+    # Type 1 (serial): a distal link aligned with its proximal link (arm stretched)
+    D, La, Lb = 0.2, 0.25, 0.3
+    E = np.array([0.0, np.sqrt((La + Lb) ** 2 - (D / 2) ** 2)])  # both arms stretched
+    q1 = np.arctan2(E[1], E[0] + D / 2)
+    q2 = np.arctan2(E[1], E[0] - D / 2)
+    s = five_bar([[q1, q2], [2.0, 1.0]], D=D, La=La, Lb=Lb).singularities()
+    assert s.kind(0) in ("type 1", "type 3") and s.kind(1) is None
+
+
+def test_five_bar_tolerance_synthesis_validated_with_the_full_model():
+    mech = five_bar(Q)
+    box = synthesize_tolerances(mech, 10e-6, groups=[("La1", "La2"), ("Lb1", "Lb2")])
+    assert box.status == "optimal" and box.tolerances[1] == pytest.approx(box.tolerances[3])
+    assert worst_case(mech, box, 10e-6, brute_force=True).worst <= 1 + 1e-9
+    v = validate_box(mech, box, 10e-6)
+    assert v.linear.worst == pytest.approx(1.0, abs=1e-6)
+    assert abs(v.worst_nonlinear - 1.0) < 1e-3  # second order in 10 µm / 0.3 m
+
+
+def test_inverse_model_recovers_the_actuated_joints():
+    mech = five_bar(Q)
+    X = mech.forward()
+    assert np.allclose(mech.inverse(X, Q + 0.05), Q, atol=1e-10)

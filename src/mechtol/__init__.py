@@ -1,6 +1,7 @@
 """mechtol: robust design and tolerance synthesis of mechanisms and robot manipulators."""
 
 from .accuracy import Accuracy
+from .closedloop import LoopMechanism, Singularities
 from .comparison import MethodResult, compare_methods
 from .corners import candidate_corners
 from .dimensioning import DesignGrid, RobustDesign, evaluate_grid, robust_dimensions
@@ -47,6 +48,7 @@ __all__ = [
     "Influence",
     "InputError",
     "JacobianCheck",
+    "LoopMechanism",
     "MDHRow",
     "Mechanism",
     "MechtolError",
@@ -59,6 +61,7 @@ __all__ = [
     "SensitivityEllipsoid",
     "SerialChain",
     "SingularPoseWarning",
+    "Singularities",
     "ToleranceBox",
     "UnreachableTargetError",
     "Variable",

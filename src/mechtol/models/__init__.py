@@ -2,11 +2,13 @@
 
 * :func:`damper` — mass-damper under harmonic excitation (Caro et al. 2005, sec. 3).
 * :func:`planar_2r` — planar 2R manipulator (Caro et al. 2005, sec. 5.1).
+* :func:`five_bar` — planar five-bar parallel robot, a :class:`~mechtol.LoopMechanism`.
 * :func:`orthogonal_3r` — orthogonal 3R positioning manipulator, modified DH
   parameters d2, r2, d3, d4 (Caro et al. 2005, sec. 5.2; Wenger 1998).
 """
 
 from .damper import Damper, damper, damper_max_mass
+from .fivebar import five_bar, five_bar_closure
 from .orthogonal3r import orthogonal_3r, orthogonal_3r_chain, orthogonal_3r_inverse
 from .planar2r import (
     planar_2r,
@@ -19,6 +21,8 @@ __all__ = [
     "Damper",
     "damper",
     "damper_max_mass",
+    "five_bar",
+    "five_bar_closure",
     "orthogonal_3r",
     "orthogonal_3r_chain",
     "orthogonal_3r_inverse",

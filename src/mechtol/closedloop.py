@@ -1,0 +1,270 @@
+"""Closed-loop mechanisms given by loop-closure equations ``g(X, q, y) = 0``.
+
+``X`` is the end-effector pose (the performance), ``q`` the actuated joints (the
+pose of the mechanism) and ``y`` the dimensions (the design variables).  The
+forward model solves ``g = 0`` for ``X`` by Newton's method from a chosen
+assembly mode; the inverse model solves it for ``q`` from a chosen working mode.
+Differentiating ``g(X(y), q, y) = 0`` at fixed ``q`` gives the sensitivity
+(implicit-function theorem)
+
+    δX = -(∂g/∂X)⁻¹ (∂g/∂y) δy,
+
+which is what the sensitivity, synthesis and validation verbs use.  With
+``A = ∂g/∂X`` and ``B = -∂g/∂q`` (so that ``A Ẋ = B q̇``) the singularities are
+Type 1 (``B`` singular, serial), Type 2 (``A`` singular, parallel) and Type 3
+(both) (Brahmia et al. 2022, sec. 2.5).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._validation import finite_array
+from .errors import InputError, MechtolError, SingularPoseWarning
+from .jacobians import numerical_jacobian
+from .model import Output, Poses, Variable, nominal_values
+
+__all__ = ["LoopMechanism", "Singularities"]
+
+Closure = Callable[[NDArray, NDArray, NDArray], NDArray]
+# condition number of ∂g/∂X (or ∂g/∂q) above which a pose is flagged as near-singular: the
+# sensitivity is amplified ten-thousand-fold there, which no micrometre tolerancing survives
+_NEAR_SINGULAR = 1e4
+
+
+def _fd_batched(fun: Callable[[NDArray], NDArray], z: NDArray) -> NDArray:
+    """Central differences of ``fun`` (k, m) with respect to each column of ``z`` (k, c)."""
+    cols = []
+    for j in range(z.shape[1]):
+        h = np.finfo(float).eps ** (1 / 3) * np.maximum(np.abs(z[:, j]), 1.0)
+        e = np.zeros_like(z)
+        e[:, j] = h
+        cols.append((fun(z + e) - fun(z - e)) / (2 * h[:, None]))
+    return np.stack(cols, axis=-1)
+
+
+def _cond(A: NDArray) -> NDArray:
+    """Condition numbers of a stack, ``inf`` for singular (or zero) matrices."""
+    s = np.linalg.svd(A, compute_uv=False)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = s[:, 0] / s[:, -1]
+    singular = ~np.isfinite(c) | (s[:, -1] <= s[:, 0] * 1e-14) | (s[:, 0] == 0)
+    return np.where(singular, np.inf, c)
+
+
+@dataclass(frozen=True)
+class Singularities:
+    """Condition numbers of ``A = ∂g/∂X`` and ``B = -∂g/∂q`` at every pose.
+
+    Attributes
+    ----------
+    poses : tuple of str
+        Pose labels.
+    cond_A : ndarray, shape (k,)
+        Condition number of ``A = ∂g/∂X`` (``inf`` when singular): Type 2 when large.
+    cond_B : ndarray, shape (k,)
+        ``σmax(A) · max|y| / σmin(B)``: a scale-free measure of how close ``B`` is to losing
+        rank (``inf`` when it has): Type 1 when large.
+    threshold : float
+        Above it a pose is reported as (near-)singular.
+    """
+
+    poses: tuple[str, ...]
+    cond_A: NDArray[np.float64]
+    cond_B: NDArray[np.float64]
+    threshold: float = _NEAR_SINGULAR
+
+    def kind(self, i: int) -> str | None:
+        """``"type 1"``, ``"type 2"``, ``"type 3"`` or None for pose ``i``."""
+        t1, t2 = self.cond_B[i] > self.threshold, self.cond_A[i] > self.threshold
+        return "type 3" if t1 and t2 else "type 2" if t2 else "type 1" if t1 else None
+
+    @property
+    def flagged(self) -> tuple[tuple[str, str], ...]:
+        """``(pose, kind)`` of every (near-)singular pose."""
+        return tuple((p, k) for i, p in enumerate(self.poses) if (k := self.kind(i)))
+
+    def __repr__(self) -> str:
+        f = ", ".join(f"{p} ({k})" for p, k in self.flagged) or "none"
+        return f"Singularities({len(self.poses)} poses; near-singular: {f})"
+
+
+@dataclass(frozen=True)
+class LoopMechanism:
+    """A closed-loop mechanism as a :class:`~mechtol.Mechanism`.
+
+    Parameters
+    ----------
+    name : str
+        Name shown in results.
+    variables : tuple of Variable
+        The dimensions ``y``.
+    outputs : tuple of Output
+        Components of the end-effector pose ``X``.
+    poses : Poses
+        Actuated joint values ``q``, one row per pose.
+    closure : callable
+        ``closure(X, q, y) -> (k, m)`` with ``X`` (k, nX), ``q`` (k, nq), ``y`` (ny,);
+        vectorised over poses, ``m = nX`` equations.
+    assembly : array_like
+        Initial guess of ``X`` for Newton's method, ``(nX,)`` or ``(k, nX)``: it selects
+        the assembly mode.
+    closure_jacobians : callable, optional
+        ``(X, q, y) -> (∂g/∂X, ∂g/∂q, ∂g/∂y)`` with shapes (k, m, nX), (k, m, nq), (k, m, ny);
+        central differences of ``closure`` otherwise.
+    tol, max_iter : float, int
+        Newton tolerance on ``‖g‖`` (relative to the dimensions) and iteration limit.
+    """
+
+    name: str
+    variables: tuple[Variable, ...]
+    outputs: tuple[Output, ...]
+    poses: Poses
+    closure: Closure = field(repr=False)
+    assembly: NDArray[np.float64] = field(repr=False)
+    closure_jacobians: Callable | None = field(default=None, repr=False)
+    tol: float = 1e-13
+    max_iter: int = 50
+
+    def __post_init__(self) -> None:
+        if not self.outputs:
+            raise InputError(f"{self.name}: a closed-loop mechanism needs at least one output")
+        object.__setattr__(self, "variables", tuple(self.variables))
+        object.__setattr__(self, "outputs", tuple(self.outputs))
+        guess = np.asarray(self.assembly, dtype=float)
+        k, nX = len(self.poses), len(self.outputs)
+        if guess.shape not in ((nX,), (k, nX)):
+            raise InputError(f"{self.name}: assembly guess must have shape ({nX},) or ({k}, {nX})")
+        object.__setattr__(self, "assembly", np.broadcast_to(guess, (k, nX)).copy())
+
+    @property
+    def parameters(self) -> tuple[Variable, ...]:
+        """No design parameters: everything uncertain is a dimension here."""
+        return ()
+
+    def _y(self, y: ArrayLike | None) -> NDArray:
+        return nominal_values(self.variables, y, f"{self.name} dimensions y")
+
+    def _q(self, q: ArrayLike | None) -> NDArray:
+        return self.poses.values if q is None else finite_array(np.atleast_2d(q), "q", 2)
+
+    def _partials(self, X: NDArray, q: NDArray, y: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        if self.closure_jacobians is not None:
+            gX, gq, gy = (np.asarray(a, dtype=float) for a in self.closure_jacobians(X, q, y))
+            return gX, gq, gy
+        gX = _fd_batched(lambda Z: self.closure(Z, q, y), X)
+        gq = _fd_batched(lambda Z: self.closure(X, Z, y), q)
+        gy = numerical_jacobian(lambda v: self.closure(X, q, v), y)
+        return gX, gq, gy
+
+    def forward(self, y: ArrayLike | None = None, q: ArrayLike | None = None) -> NDArray:
+        """End-effector pose ``X`` solving ``g(X, q, y) = 0`` at every pose, shape (k, nX).
+
+        Raises
+        ------
+        MechtolError
+            If Newton's method does not converge at some pose (out of the workspace, or
+            a Type 2 singularity), naming the pose.
+        """
+        yv, qv = self._y(y), self._q(q)
+        X = (
+            self.assembly.copy()
+            if q is None
+            else np.broadcast_to(self.assembly[0], (len(qv), self.assembly.shape[1])).copy()
+        )
+        scale = max(1.0, float(np.abs(yv).max()))
+        for _ in range(self.max_iter):
+            g = self.closure(X, qv, yv)
+            if np.all(np.abs(g) <= self.tol * scale * scale):
+                return X
+            gX = self._partials(X, qv, yv)[0]
+            try:
+                X = X - np.linalg.solve(gX, g[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                break
+        g = self.closure(X, qv, yv)
+        bad = np.flatnonzero(~np.all(np.abs(g) <= 1e-9 * scale * scale, axis=1))
+        if bad.size == 0:
+            return X
+        labels = self.poses.labels if q is None else tuple(f"P{i + 1}" for i in range(len(qv)))
+        raise MechtolError(
+            f"{self.name}: the loop does not close at pose(s) "
+            f"{', '.join(labels[i] for i in bad[:5])} (no assembly there, or a Type 2 singularity)"
+        )
+
+    def inverse(self, X: ArrayLike, q0: ArrayLike, y: ArrayLike | None = None) -> NDArray:
+        """Actuated joints ``q`` reaching ``X`` (k, nX), Newton from the working mode ``q0``."""
+        yv = self._y(y)
+        Xv = finite_array(np.atleast_2d(X), "X", 2)
+        q = np.asarray(q0, dtype=float)
+        q = np.broadcast_to(q, (len(Xv), q.shape[-1])).copy()  # one working mode, or one per X
+        for _ in range(self.max_iter):
+            g = self.closure(Xv, q, yv)
+            if np.all(np.abs(g) <= self.tol * max(1.0, float(np.abs(yv).max())) ** 2):
+                return q
+            gq = _fd_batched(lambda Z: self.closure(Xv, Z, yv), q)
+            q = q - np.linalg.solve(gq, g[..., None])[..., 0]
+        raise MechtolError(f"{self.name}: the inverse model did not converge (unreachable X?)")
+
+    def performance(self, x: NDArray, p: NDArray, poses: NDArray) -> NDArray:
+        """The end-effector pose (the forward model) for dimensions ``x``."""
+        return self.forward(x, None if poses is self.poses.values else poses)
+
+    def jacobian(self, x: NDArray, p: NDArray, poses: NDArray, wrt: str) -> NDArray | None:
+        """``∂X/∂y = -(∂g/∂X)⁻¹ ∂g/∂y`` (implicit-function theorem), shape (k, nX, ny).
+
+        Warns
+        -----
+        SingularPoseWarning
+            At a near-singular pose (cond ∂g/∂X above 1e4), naming it.
+
+        Raises
+        ------
+        MechtolError
+            At a Type 2 singularity, where the sensitivity is not defined.
+        """
+        if wrt != "variables":
+            return None
+        q = poses
+        X = self.forward(x, None if q is self.poses.values else q)
+        gX, _, gy = self._partials(X, q, x)
+        cond = _cond(gX)
+        labels = self.poses.labels
+        if np.any(~np.isfinite(cond)):
+            bad = [labels[i] for i in np.flatnonzero(~np.isfinite(cond))]
+            raise MechtolError(
+                f"{self.name}: Type 2 singularity at {', '.join(bad)}: "
+                "the sensitivity is not defined there"
+            )
+        if np.any(cond > _NEAR_SINGULAR):
+            bad = [labels[i] for i in np.flatnonzero(cond > _NEAR_SINGULAR)]
+            warnings.warn(
+                f"{self.name}: near a Type 2 singularity at {', '.join(bad)} "
+                "(cond ∂g/∂X > 1e4): the linearised sensitivity is unreliable",
+                SingularPoseWarning,
+                stacklevel=3,
+            )
+        return -np.linalg.solve(gX, gy)
+
+    def singularities(
+        self, y: ArrayLike | None = None, *, threshold: float = _NEAR_SINGULAR
+    ) -> Singularities:
+        """Condition numbers of ``A = ∂g/∂X`` and ``B = -∂g/∂q`` at every pose."""
+        yv = self._y(y)
+        X = self.forward(yv)
+        gX, gq, _ = self._partials(X, self.poses.values, yv)
+        cA = _cond(gX)
+        # Type 1: B = -∂g/∂q loses rank.  B may be small everywhere (B = 0 when an arm is
+        # fully stretched), so its smallest singular value is compared with the natural
+        # scale of B, σmax(A) times the largest dimension, not with its own largest one
+        sA = np.linalg.svd(gX, compute_uv=False)[:, 0]
+        sB = np.linalg.svd(-gq, compute_uv=False)[:, -1]
+        ref = sA * max(float(np.abs(yv).max()), 1e-300)
+        with np.errstate(divide="ignore"):
+            cB = np.where(sB > ref * 1e-14, ref / sB, np.inf)
+        return Singularities(self.poses.labels, cA, cB, threshold)
