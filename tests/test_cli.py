@@ -78,3 +78,11 @@ def test_repeated_case_names_run_once(tmp_path, capsys):
     assert main(["reproduce", "damper", "DAMPER", "--json", "--no-figures"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert [c["name"] for c in doc["cases"]] == ["damper"]
+
+
+def test_json_never_contains_nan():
+    from mechtol.cli import _json_safe
+
+    doc = _json_safe({"a": float("nan"), "b": [1.0, float("inf")], "c": {"d": 2.0}})
+    assert doc == {"a": None, "b": [1.0, None], "c": {"d": 2.0}}
+    json.dumps(doc, allow_nan=False)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from collections.abc import Sequence
@@ -138,8 +139,20 @@ def _reproduce(args: argparse.Namespace, console: Console) -> int:
                 f"{c['info']} info" + (f"; figures: {', '.join(figs)}" if figs else "")
             )
     if args.json:
-        print(json.dumps({"mechtol": __version__, "cases": out}, indent=2, ensure_ascii=False))
+        doc = _json_safe({"mechtol": __version__, "cases": out})
+        print(json.dumps(doc, indent=2, ensure_ascii=False, allow_nan=False))
     return EXIT_OK
+
+
+def _json_safe(obj):
+    """NaN and infinities (a failed method, an infinite axis) become null: valid JSON."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    return obj
 
 
 def _check_out_dir(out: Path) -> None:
