@@ -1,6 +1,7 @@
 """A catalogue of mechanism models, each citing where its definition comes from.
 
 * :func:`damper` — mass-damper under harmonic excitation (Caro et al. 2005, sec. 3).
+* :func:`par2` — PAR2 planar parallel robot, 8 per-branch lengths (Brahmia et al. 2022).
 * :func:`planar_2r` — planar 2R manipulator (Caro et al. 2005, sec. 5.1).
 * :func:`five_bar` — planar five-bar parallel robot, a :class:`~mechtol.LoopMechanism`.
 * :func:`orthogonal_3r` — orthogonal 3R positioning manipulator, modified DH
@@ -10,6 +11,7 @@
 from .damper import Damper, damper, damper_max_mass
 from .fivebar import five_bar, five_bar_closure
 from .orthogonal3r import orthogonal_3r, orthogonal_3r_chain, orthogonal_3r_inverse
+from .par2 import PAR2_NAMES, par2, par2_circle_fkm, par2_fkm_printed, par2_jy_printed
 from .planar2r import (
     planar_2r,
     planar_2r_chain,
@@ -18,6 +20,7 @@ from .planar2r import (
 )
 
 __all__ = [
+    "PAR2_NAMES",
     "Damper",
     "damper",
     "damper_max_mass",
@@ -26,6 +29,10 @@ __all__ = [
     "orthogonal_3r",
     "orthogonal_3r_chain",
     "orthogonal_3r_inverse",
+    "par2",
+    "par2_circle_fkm",
+    "par2_fkm_printed",
+    "par2_jy_printed",
     "planar_2r",
     "planar_2r_chain",
     "planar_2r_inverse",

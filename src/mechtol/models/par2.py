@@ -1,0 +1,138 @@
+"""PAR2 planar parallel manipulator (Brahmia et al. 2022, secs 2 and 4), a LoopMechanism.
+
+Geometry from eqs 15-16: motors at ``P1 = (D1, 0)`` and ``P2 = (-D2, 0)``; arm ``i`` of
+length ``La_i`` at angle ``q_i`` (``u_i = cos q_i x - sin q_i z``); forearm ``Lb_i`` to
+``B_i``; the platform centre ``C = (x, z)`` with ``B1 = C + d1 x`` and ``B2 = C - d2 x``.
+Loop closure, one equation per branch:
+
+    g_i = ‖B_i - A_i‖² - Lb_i²,   A1 = (D1 + La1 cos q1, -La1 sin q1),
+                                   A2 = (-D2 + La2 cos q2, -La2 sin q2).
+
+The paper's nominal lengths are per branch: ``D_i = 0.275 m`` (half the motor distance
+D), ``La = 0.4 m``, ``Lb = 0.6 m``, ``d_i = 0.055 m`` (half the platform width d), so
+``D - d = 0.44 m`` (Table 1).  The end effector works below the motors (``z < 0``, the
+sign taken in eq. 4).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import finite_array
+from ..closedloop import LoopMechanism
+from ..model import Output, Poses, Variable
+
+__all__ = [
+    "PAR2_NAMES",
+    "par2",
+    "par2_circle_fkm",
+    "par2_closure",
+    "par2_fkm_printed",
+    "par2_jy_printed",
+]
+
+PAR2_NAMES = ("D1", "La1", "Lb1", "d1", "D2", "La2", "Lb2", "d2")
+
+
+def _points(q: NDArray, y: NDArray) -> tuple[NDArray, NDArray]:
+    D1, La1, _, _, D2, La2, _, _ = y
+    A1 = np.stack([D1 + La1 * np.cos(q[:, 0]), -La1 * np.sin(q[:, 0])], axis=1)
+    A2 = np.stack([-D2 + La2 * np.cos(q[:, 1]), -La2 * np.sin(q[:, 1])], axis=1)
+    return A1, A2
+
+
+def par2_closure(X: NDArray, q: NDArray, y: NDArray) -> NDArray:
+    """``g(X, q, y)`` (eqs 2-3 in the geometry of eqs 15-16), vectorised over poses."""
+    A1, A2 = _points(q, y)
+    off1 = np.array([y[3], 0.0])
+    off2 = np.array([y[7], 0.0])
+    e1 = X + off1 - A1  # B1 - A1
+    e2 = X - off2 - A2  # B2 - A2
+    return np.stack([np.sum(e1**2, axis=1) - y[2] ** 2, np.sum(e2**2, axis=1) - y[6] ** 2], axis=1)
+
+
+def par2_circle_fkm(q: ArrayLike, y: ArrayLike) -> NDArray:
+    """Independent forward model: the lower intersection of the two circles that C must lie on
+    (centres ``A1 - d1 x`` and ``A2 + d2 x``, radii ``Lb1``, ``Lb2``); NaN where they do not
+    meet."""
+    qv = np.atleast_2d(np.asarray(q, dtype=float))
+    yv = np.asarray(y, dtype=float)
+    A1, A2 = _points(qv, yv)
+    c1 = A1 - np.array([yv[3], 0.0])
+    c2 = A2 + np.array([yv[7], 0.0])
+    r1, r2 = yv[2], yv[6]
+    dist = np.linalg.norm(c2 - c1, axis=1)
+    a = (r1**2 - r2**2 + dist**2) / (2 * dist)
+    with np.errstate(invalid="ignore"):
+        h = np.sqrt(r1**2 - a**2)  # NaN where the circles do not meet: no assembly
+    u = (c2 - c1) / dist[:, None]
+    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    p1, p2 = c1 + a[:, None] * u + h[:, None] * n, c1 + a[:, None] * u - h[:, None] * n
+    return np.where((p1[:, 1] < p2[:, 1])[:, None], p1, p2)
+
+
+def par2_fkm_printed(q: ArrayLike, D: float, d: float, La: float, Lb: float) -> NDArray:
+    """Eqs 4-5 exactly as printed (with the printed definitions of a, b, c, α, β, γ).
+
+    Kept to document that they do not give the forward model (see docs/par2.md).
+    """
+    qv = np.atleast_2d(np.asarray(q, dtype=float))
+    q1, q2 = qv[:, 0], qv[:, 1]
+    den = D - d + La * (np.cos(q1) + np.cos(q2))
+    a = La * (np.sin(q1) - np.sin(q2)) / den
+    b = La * (np.cos(q1) - np.cos(q2)) * (D - d) / den
+    c = b - La * np.cos(q1) - (D - d) / 2
+    alpha, beta, gamma = a + 1, 2 * a * c + 2 * La * np.cos(q1), c**2 + (La * np.cos(q1)) ** 2
+    with np.errstate(invalid="ignore"):
+        z = (-beta - np.sqrt(beta**2 - 4 * alpha * gamma)) / (2 * alpha)
+    return np.stack([a * z + b, z], axis=1)
+
+
+def par2(
+    q: ArrayLike,
+    *,
+    D: float = 0.55,
+    d: float = 0.11,
+    La: float = 0.4,
+    Lb: float = 0.6,
+    labels: tuple[str, ...] = (),
+) -> LoopMechanism:
+    """PAR2 at the actuated poses ``q`` (k, 2), with the 8 per-branch lengths as variables.
+
+    Defaults are the dimensions of Brahmia et al. 2022, sec. 4 (D_i = D/2 = 0.275 m,
+    d_i = d/2 = 0.055 m, La = 0.4 m, Lb = 0.6 m).
+    """
+    qv = finite_array(np.atleast_2d(np.asarray(q, dtype=float)), "q", 2)
+    y = np.array([D / 2, La, Lb, d / 2, D / 2, La, Lb, d / 2])
+    guess = par2_circle_fkm(qv, y)  # the z < 0 assembly mode
+    guess = np.where(np.isfinite(guess), guess, np.array([0.0, -Lb]))
+    return LoopMechanism(
+        name="PAR2",
+        variables=tuple(Variable(n, float(v), "m", (0.0, np.inf)) for n, v in zip(PAR2_NAMES, y)),
+        outputs=(Output("x", "m"), Output("z", "m")),
+        poses=Poses(qv, labels, ("q1", "q2")),
+        closure=par2_closure,
+        assembly=guess,
+    )
+
+
+def par2_jy_printed(q: ArrayLike, y: ArrayLike) -> NDArray:
+    """Eq. 18 as printed: rows (x, z), columns δD1, δLa1, δLb1, δd1, δD2, δLa2, δLb2, δd2,
+    with the forearm angles ψ_i of ``v_i = -cos ψ_i x - sin ψ_i z`` taken from the geometry.
+
+    It differentiates each branch's vector loop (eq. 17) at fixed angles; the closed-loop
+    sensitivity lets the forearm angles move (see docs/par2.md).
+    """
+    qv = np.atleast_2d(np.asarray(q, dtype=float))
+    yv = np.asarray(y, dtype=float)
+    X = par2_circle_fkm(qv, yv)
+    A1, A2 = _points(qv, yv)
+    v1 = (X + np.array([yv[3], 0.0]) - A1) / yv[2]
+    v2 = (X - np.array([yv[7], 0.0]) - A2) / yv[6]
+    psi1, psi2 = np.arctan2(-v1[:, 1], -v1[:, 0]), np.arctan2(-v2[:, 1], -v2[:, 0])
+    c1, s1, c2, s2 = np.cos(qv[:, 0]), np.sin(qv[:, 0]), np.cos(qv[:, 1]), np.sin(qv[:, 1])
+    one, zero = np.ones_like(c1), np.zeros_like(c1)
+    row_x = [one, c1, -np.cos(psi1), -one, -one, -c2, np.cos(psi2), one]
+    row_z = [zero, -s1, -np.sin(psi1), zero, zero, -s2, -np.sin(psi2), zero]
+    return np.stack([np.stack(row_x, -1), np.stack(row_z, -1)], axis=1)
