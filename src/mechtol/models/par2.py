@@ -1,12 +1,14 @@
 """PAR2 planar parallel manipulator (Brahmia et al. 2022, secs 2 and 4), a LoopMechanism.
 
 Geometry from eqs 15-16: motors at ``P1 = (D1, 0)`` and ``P2 = (-D2, 0)``; arm ``i`` of
-length ``La_i`` at angle ``q_i`` (``u_i = cos q_i x - sin q_i z``); forearm ``Lb_i`` to
-``B_i``; the platform centre ``C = (x, z)`` with ``B1 = C + d1 x`` and ``B2 = C - d2 x``.
-Loop closure, one equation per branch:
+length ``La_i`` at angle ``q_i``; forearm ``Lb_i`` to ``B_i``; the platform centre
+``C = (x, z)`` with ``B1 = C + d1 x`` and ``B2 = C - d2 x``.  Loop closure, one equation
+per branch:
 
-    g_i = ‖B_i - A_i‖² - Lb_i²,   A1 = (D1 + La1 cos q1, -La1 sin q1),
-                                   A2 = (-D2 + La2 cos q2, -La2 sin q2).
+    g_i = ‖B_i - A_i‖² - Lb_i²,   A1 = (D1 + La1 cos q1, La1 sin q1),
+                                   A2 = (-D2 + La2 cos q2, La2 sin q2).
+
+The sign of ``z_Ai`` is the opposite of the printed one (see ``_points``).
 
 The paper's nominal lengths are per branch: ``D_i = 0.275 m`` (half the motor distance
 D), ``La = 0.4 m``, ``Lb = 0.6 m``, ``d_i = 0.055 m`` (half the platform width d), so
@@ -37,8 +39,11 @@ PAR2_NAMES = ("D1", "La1", "Lb1", "d1", "D2", "La2", "Lb2", "d2")
 
 def _points(q: NDArray, y: NDArray) -> tuple[NDArray, NDArray]:
     D1, La1, _, _, D2, La2, _, _ = y
-    A1 = np.stack([D1 + La1 * np.cos(q[:, 0]), -La1 * np.sin(q[:, 0])], axis=1)
-    A2 = np.stack([-D2 + La2 * np.cos(q[:, 1]), -La2 * np.sin(q[:, 1])], axis=1)
+    # z_Ai = +La_i sin q_i: with the printed -La_i sin q_i (eq. 16, sec. 2.2) the joint ranges
+    # of sec. 3 put the elbows above the motors with the forearms folded back (0-22°);
+    # this sign gives arms pointing down and out, elbow angles 11-132° (docs/par2.md)
+    A1 = np.stack([D1 + La1 * np.cos(q[:, 0]), La1 * np.sin(q[:, 0])], axis=1)
+    A2 = np.stack([-D2 + La2 * np.cos(q[:, 1]), La2 * np.sin(q[:, 1])], axis=1)
     return A1, A2
 
 
