@@ -61,3 +61,17 @@ def test_eq18_is_not_the_physical_sensitivity_but_explains_the_eigenvalues(poses
     ev = np.linalg.eigvalsh(np.einsum("kin,kjn->kij", Jy, Jy))
     assert np.allclose(ev.sum(axis=1), 8.0)
     assert 0.5607 + 7.4393 == pytest.approx(8.0)
+
+
+def test_eq12_jacobians_agree_with_the_loop_closure_and_give_kappa(poses):
+    from mechtol.models import par2_kappa, par2_kinematic_jacobians
+
+    mech = par2(poses)
+    X = mech.forward()
+    gX, gq, _ = mech._partials(X, poses, Y)  # ∂g/∂X = 2 J_x, ∂g/∂q = -2 J_q (eq. 10's sign)
+    Jx, Jq = par2_kinematic_jacobians(poses, Y)
+    assert np.allclose(gX, 2 * Jx, atol=1e-8)
+    assert np.allclose(np.abs(gq), np.abs(2 * Jq), atol=1e-8)  # equal up to the sign convention
+    kappa = par2_kappa(poses, Y)
+    assert np.allclose(kappa, np.linalg.cond(np.linalg.solve(gq, gX)), rtol=1e-8)
+    assert np.all(kappa >= 1)

@@ -11,7 +11,15 @@
 from .damper import Damper, damper, damper_max_mass
 from .fivebar import five_bar, five_bar_closure
 from .orthogonal3r import orthogonal_3r, orthogonal_3r_chain, orthogonal_3r_inverse
-from .par2 import PAR2_NAMES, par2, par2_circle_fkm, par2_fkm_printed, par2_jy_printed
+from .par2 import (
+    PAR2_NAMES,
+    par2,
+    par2_circle_fkm,
+    par2_fkm_printed,
+    par2_jy_printed,
+    par2_kappa,
+    par2_kinematic_jacobians,
+)
 from .planar2r import (
     planar_2r,
     planar_2r_chain,
@@ -33,6 +41,8 @@ __all__ = [
     "par2_circle_fkm",
     "par2_fkm_printed",
     "par2_jy_printed",
+    "par2_kappa",
+    "par2_kinematic_jacobians",
     "planar_2r",
     "planar_2r_chain",
     "planar_2r_inverse",

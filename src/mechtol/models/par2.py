@@ -32,6 +32,8 @@ __all__ = [
     "par2_closure",
     "par2_fkm_printed",
     "par2_jy_printed",
+    "par2_kappa",
+    "par2_kinematic_jacobians",
 ]
 
 PAR2_NAMES = ("D1", "La1", "Lb1", "d1", "D2", "La2", "Lb2", "d2")
@@ -141,3 +143,33 @@ def par2_jy_printed(q: ArrayLike, y: ArrayLike) -> NDArray:
     row_x = [one, c1, -np.cos(psi1), -one, -one, -c2, np.cos(psi2), one]
     row_z = [zero, -s1, -np.sin(psi1), zero, zero, -s2, -np.sin(psi2), zero]
     return np.stack([np.stack(row_x, -1), np.stack(row_z, -1)], axis=1)
+
+
+def par2_kinematic_jacobians(q: ArrayLike, y: ArrayLike) -> tuple[NDArray, NDArray]:
+    """``J_x`` and ``J_q`` of eq. 12 (equiprojectivity), from the geometry: shapes (k, 2, 2).
+
+    ``J_x`` rows are ``A_iB_i`` (x, z components); ``J_q`` is diagonal with
+    ``(A1B1 × P1A1)·e_y`` and ``(A2B2 × P2A2)·(-e_y)``.
+    """
+    qv = np.atleast_2d(np.asarray(q, dtype=float))
+    yv = np.asarray(y, dtype=float)
+    X = par2_circle_fkm(qv, yv)
+    A1, A2 = _points(qv, yv)
+    P1, P2 = np.array([yv[0], 0.0]), np.array([-yv[4], 0.0])
+    e1 = X + np.array([yv[3], 0.0]) - A1
+    e2 = X - np.array([yv[7], 0.0]) - A2
+
+    def cross_y(a: NDArray, b: NDArray) -> NDArray:  # (a × b)·e_y for vectors in the xz plane
+        return a[:, 1] * b[:, 0] - a[:, 0] * b[:, 1]
+
+    Jx = np.stack([e1, e2], axis=1)
+    Jq = np.zeros((len(qv), 2, 2))
+    Jq[:, 0, 0] = cross_y(e1, A1 - P1)
+    Jq[:, 1, 1] = -cross_y(e2, A2 - P2)
+    return Jx, Jq
+
+
+def par2_kappa(q: ArrayLike, y: ArrayLike) -> NDArray:
+    """κ_J of eq. 9: condition number of ``J⁻¹ = -J_q⁻¹ J_x`` (eq. 11), per pose."""
+    Jx, Jq = par2_kinematic_jacobians(q, y)
+    return np.linalg.cond(np.linalg.solve(Jq, Jx))
