@@ -12,10 +12,10 @@ from mechtol.cases import CASES, get_case
 
 
 def test_every_case_has_paper_values_and_a_title():
-    assert set(CASES) == {"damper", "2r", "3r"}
+    assert set(CASES) == {"damper", "2r", "3r", "par2"}
     for mod in CASES.values():
         assert mod.TITLE and mod.REFERENCE
-    with pytest.raises(KeyError, match="known cases: damper, 2r, 3r"):
+    with pytest.raises(KeyError, match="known cases: damper, 2r, 3r, par2"):
         get_case("puma")
 
 
@@ -114,3 +114,17 @@ def test_3r_found_design_is_verified_independently(reports):
         for p in POINTS:
             assert np.allclose(chain.forward(orthogonal_3r_inverse(*x, p)), p, atol=1e-9)
         assert ri2_all_postures(x).min() == pytest.approx(np.sqrt(5), abs=1e-7)
+
+
+# ---------------------------------------------------------------- PAR2 (Brahmia et al. 2022)
+def test_par2_rows_state_the_corrections_and_the_published_boxes(reports):
+    rep = reports("par2")
+    assert row(rep, "FKM, eqs 4-5 as printed").status == "differs"
+    assert row(rep, "eq. 18 is the sensitivity").status == "differs"
+    # sec. 4: 0.5607 + 7.4393 = 8 = trace of J_yᵀJ_y (closed form: eq. 18 has unit columns)
+    assert row(rep, "eigenvalues of J_yᵀJ_y").status == "match"
+    for name in ("Table 2 box", "Table 3 box (Lb1", "Table 3 box (D1"):
+        r = row(rep, name)
+        assert r.status in ("match", "differs") and "µm full model" in r.mechtol
+    exact = rep.data["comparison"][0].box
+    assert exact.status == "optimal" and exact.worst_error == pytest.approx(1.0, abs=1e-6)

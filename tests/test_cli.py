@@ -8,14 +8,14 @@ from mechtol.cli import main
 def test_cases_lists_every_case(capsys):
     assert main(["cases"]) == 0
     out = capsys.readouterr().out
-    for name in ("damper", "2r", "3r"):
+    for name in ("damper", "2r", "3r", "par2"):
         assert name in out
 
 
 def test_unknown_case_is_a_clear_error_without_traceback(capsys):
     assert main(["reproduce", "puma560"]) == 2
     err = capsys.readouterr().err
-    assert "unknown case 'puma560'" in err and "damper, 2r, 3r" in err
+    assert "unknown case 'puma560'" in err and "damper, 2r, 3r, par2" in err
     assert "Traceback" not in err
 
 

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from . import damper, orthogonal3r, planar2r
+from . import damper, orthogonal3r, par2, planar2r
 
 __all__ = ["CASES", "get_case"]
 
 #: The case studies by name, in the paper's order.
-CASES: dict[str, ModuleType] = {m.NAME: m for m in (damper, planar2r, orthogonal3r)}
+CASES: dict[str, ModuleType] = {m.NAME: m for m in (damper, planar2r, orthogonal3r, par2)}
 
 
 def get_case(name: str) -> ModuleType:
