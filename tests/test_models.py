@@ -63,7 +63,7 @@ def test_damper_rejects_a_mass_above_m_max():
         damper(3.0)
 
 
-from hypothesis import given, settings  # noqa: E402
+from hypothesis import assume, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 
@@ -77,6 +77,9 @@ def test_orthogonal_3r_inverse_recovers_every_configuration(design, q, theta2):
     """Property: q is among IK(FK(q)), including θ2 = ±π/2 where the postures meet."""
     if theta2 is not None:
         q[1] = theta2
+    # d3 + d4 cos θ3 = 0 puts E on the axis of joint 2: θ2 is then arbitrary (a continuum of
+    # solutions, excluded here and documented in orthogonal_3r_inverse)
+    assume(abs(design[2] + design[3] * np.cos(q[2])) > 1e-6)
     chain = orthogonal_3r_chain(*design)
     p = chain.forward([q])[0]
     sols = orthogonal_3r_inverse(*design, p, measure_distance=False)

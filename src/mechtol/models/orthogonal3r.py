@@ -140,6 +140,9 @@ def orthogonal_3r_inverse(
     branches of ``cos θ2`` for each), are verified by the forward model (residual
     below 1e-8 of the reach) and sorted by ``θ3`` then ``θ2``.
 
+    Where ``d3 + d4 cos θ3 = 0`` the end effector lies on the axis of joint 2 and ``θ2`` is
+    arbitrary (a continuum of solutions, a singular posture): such roots are not returned.
+
     ``index`` is the target's position in its list (for the error message);
     ``measure_distance=False`` skips the search for the distance to the
     workspace (NaN in the error), for optimisers that only need to know.
