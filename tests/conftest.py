@@ -1,8 +1,17 @@
 """Shared fixtures: each case study is reproduced once per test session."""
 
+import os
+
 import pytest
+from hypothesis import settings
 
 from mechtol.cases import CASES
+
+# CI runs the property tests on a fixed (derandomised) set of examples, so that a red build
+# is reproducible; local runs explore new examples each time
+settings.register_profile("ci", derandomize=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 
 @pytest.fixture(scope="session")
