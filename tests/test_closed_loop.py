@@ -8,7 +8,15 @@ dφ/dy = -(∂g/∂φ)⁻¹ ∂g/∂y, checked against central differences of th
 import numpy as np
 import pytest
 
-from mechtol import FunctionMechanism, Output, Poses, Variable, check_jacobian, sensitivity
+from mechtol import (
+    FunctionMechanism,
+    Output,
+    Poses,
+    Variable,
+    check_jacobian,
+    numerical_jacobian,
+    sensitivity,
+)
 
 # ground a0, crank a1, coupler a2, rocker a3 (m); a Grashof crank-rocker
 NOMINAL = (0.4, 0.1, 0.35, 0.3)
@@ -122,14 +130,7 @@ def test_implicit_function_sensitivity_matches_finite_differences_of_the_fkm():
     mech = five_bar(Q)
     y = np.array([v.nominal for v in mech.variables])
     J = sensitivity(mech).jacobians
-    h = 1e-6
-    fd = np.stack(
-        [
-            (circle_intersection(Q, y + h * e) - circle_intersection(Q, y - h * e)) / (2 * h)
-            for e in np.eye(5)
-        ],
-        axis=-1,
-    )
+    fd = numerical_jacobian(lambda v: circle_intersection(Q, v), y)
     assert np.max(np.abs(J - fd)) <= 1e-6 * np.max(np.abs(fd))
     assert check_jacobian(mech, rtol=1e-6).passed
 

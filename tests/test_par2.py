@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mechtol import check_jacobian, sensitivity
+from mechtol import check_jacobian, numerical_jacobian, sensitivity
 from mechtol.models import par2, par2_circle_fkm, par2_fkm_printed, par2_jy_printed
 
 Y = np.array([0.275, 0.4, 0.6, 0.055] * 2)  # sec. 4: D_i, La_i, Lb_i, d_i (m)
@@ -40,14 +40,7 @@ def test_closed_loop_sensitivity_matches_finite_differences_of_the_fkm(poses):
     # to 1e-6 relative (the FKM here is the independent circle intersection)
     mech = par2(poses)
     J = sensitivity(mech).jacobians
-    h = 1e-7
-    fd = np.stack(
-        [
-            (par2_circle_fkm(poses, Y + h * e) - par2_circle_fkm(poses, Y - h * e)) / (2 * h)
-            for e in np.eye(8)
-        ],
-        axis=-1,
-    )
+    fd = numerical_jacobian(lambda y: par2_circle_fkm(poses, y), Y)
     assert np.max(np.abs(J - fd)) <= 1e-6 * np.max(np.abs(fd))
     assert check_jacobian(mech, rtol=1e-6).passed
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mechtol import compare_methods, sensitivity, validate_box
+from mechtol import compare_methods, numerical_jacobian, sensitivity, validate_box
 from mechtol.models import (
     par2,
     par2_circle_fkm,
@@ -77,14 +77,7 @@ def reproduce() -> CaseReport:
     X = mech.forward()
     printed = par2_fkm_printed(Q, 0.55, 0.11, 0.4, 0.6)
     J = sensitivity(mech).jacobians
-    h = 1e-7
-    fd = np.stack(
-        [
-            (par2_circle_fkm(Q, Y + h * e) - par2_circle_fkm(Q, Y - h * e)) / (2 * h)
-            for e in np.eye(8)
-        ],
-        axis=-1,
-    )
+    fd = numerical_jacobian(lambda y: par2_circle_fkm(Q, y), Y)  # the independent FKM
     err_closed = float(np.abs(J - fd).max() / np.abs(fd).max())
     Jy = par2_jy_printed(Q, Y)
     err_18 = float(np.abs(Jy - fd).max() / np.abs(fd).max())
