@@ -123,8 +123,46 @@ def test_par2_rows_state_the_corrections_and_the_published_boxes(reports):
     assert row(rep, "eq. 18 is the sensitivity").status == "differs"
     # sec. 4: 0.5607 + 7.4393 = 8 = trace of J_yᵀJ_y (closed form: eq. 18 has unit columns)
     assert row(rep, "eigenvalues of J_yᵀJ_y").status == "match"
-    for name in ("Table 2 box", "Table 3 box (Lb1", "Table 3 box (D1"):
+    for name in ("Table 2 box", "Table 3 box (Lb1", "Table 3 box (D1", "paper method on eq. 18"):
         r = row(rep, name)
-        assert r.status in ("match", "differs") and "µm full model" in r.mechtol
+        # designed on eq. 18, they break 10 µm under the physical model (docs/par2.md)
+        assert r.status == "differs" and "µm full model" in r.mechtol
     exact = rep.data["comparison"][0].box
     assert exact.status == "optimal" and exact.worst_error == pytest.approx(1.0, abs=1e-6)
+    dense = rep.data["exact_dense"]
+    assert dense.status == "optimal" and dense.worst_error == pytest.approx(1.0, abs=1e-6)
+    assert len(rep.data["dense"].poses) > 300
+
+
+def test_par2_workspace_and_table1_rows(reports):
+    rep = reports("par2")
+    # Table 1: S_w = 0.7477 m²; no reading of eqs 6-8 nor the numerical area gives it
+    for r in rep.rows:
+        if r.quantity.startswith(("S_w of eqs 6-8", "S_w swept", "ε-constraint optimum")):
+            assert r.status == "differs" and r.note
+    # closed form of the 'no-offset' reading: (π/6)·2·La·Lb·(cos π/6 - cos 11π/12)
+    r = row(rep, "S_w of eqs 6-8 at Table 1's dimensions, reading 'no-offset'")
+    assert r.value == pytest.approx(0.48 * np.pi / 6 * (np.cos(np.pi / 6) + np.cos(np.pi / 12)))
+    front = rep.data["design"]["front"]
+    ok = np.isfinite(front.objectives)
+    assert ok.sum() >= 5 and np.all(np.diff(front.objectives[ok]) >= -1e-9)  # a Pareto front
+    assert np.all(front.constraints[ok] <= front.epsilons[ok] + 1e-12)
+
+
+def test_par2_tables_2_and_3_rows(reports):
+    rep = reports("par2")
+    # sec. 4.1: ΔLb* = K1 ΔLb = 0.7 × 1.4611 = 1.0228 µm (eq. 14)
+    assert row(rep, "ΔLb* = K1 ΔLb").status == "match"
+    assert row(rep, "Table 3's percentage columns").status == "match"
+    # Table 3: ΔC_mean 3.729385284 → 4.105031894 µm is +10.07 %
+    assert row(rep, "ΔC_mean change, D1 and D2 reduced").status == "match"
+    # at the recovered angles Caro-TB on Ŝ has the printed eigenvalues and is within 0.01 µm
+    fit = row(rep, "Table 2: Caro-TB on Ŝ at the recovered angles")
+    assert "0.5607, 7.4393" in fit.note
+    paper = np.array([1.2507, 1.2606, 1.4611, 1.2535, 1.2549, 1.2426, 1.4611, 1.2563])
+    assert np.abs(rep.data["tables"]["fit_box"] - paper).max() < 0.01
+    # the independent Caro-TB of docs/derivations/par2_table2_angles_out.txt
+    script = [1.2518, 1.2592, 1.4601, 1.2518, 1.2518, 1.2513, 1.4601, 1.2518]
+    assert rep.data["tables"]["fit_box"] == pytest.approx(script, abs=6e-5)
+    # the physical postures with the printed eigenvalues stay ≥ 0.19 µm away (docs/par2.md)
+    assert row(rep, "Table 2: Caro-TB on Ŝ at a posture").status == "differs"

@@ -68,3 +68,26 @@ def test_eq12_jacobians_agree_with_the_loop_closure_and_give_kappa(poses):
     kappa = par2_kappa(poses, Y)
     assert np.allclose(kappa, np.linalg.cond(np.linalg.solve(gq, gX)), rtol=1e-8)
     assert np.all(kappa >= 1)
+
+
+def test_inverse_model_recovers_the_joints(poses):
+    mech = par2(poses)
+    assert np.allclose(mech.inverse(mech.forward(), poses + 0.03), poses, atol=1e-10)
+
+
+def test_par2_type_1_singularity_is_flagged():
+    # branch 1 stretched (arm and forearm aligned, elbow angle π): |P1B1| = La + Lb; branch 2
+    # reaches that C only for cos q1 < -0.22, outside the sec. 3 range (no matter here)
+    q1 = 4.0
+    B1 = np.array([0.275, 0.0]) + 1.0 * np.array([np.cos(q1), np.sin(q1)])
+    C = B1 - [0.055, 0.0]
+    B2, P2 = C - [0.055, 0.0], np.array([-0.275, 0.0])
+    dist = np.linalg.norm(B2 - P2)  # A2: intersection of circles (P2, 0.4) and (B2, 0.6)
+    a = (0.4**2 - 0.6**2 + dist**2) / (2 * dist)
+    u = (B2 - P2) / dist
+    A2 = P2 + a * u - np.sqrt(0.4**2 - a**2) * np.array([-u[1], u[0]])
+    q2 = np.arctan2(A2[1], A2[0] - P2[0]) % (2 * np.pi)
+    mech = par2([[q1, q2], [5.8, 3.5]])
+    assert np.allclose(mech.forward()[0], C, atol=1e-6)
+    s = mech.singularities()
+    assert s.kind(0) in ("type 1", "type 3") and s.kind(1) is None

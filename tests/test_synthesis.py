@@ -287,6 +287,13 @@ def test_caro_tb_on_cylindroids():
     assert u @ S_hat @ u == pytest.approx(1.0, rel=1e-8)  # the corner lies on Ŝ's ellipsoid
     exact = synthesize_tolerances(J, 1.0)
     assert not exact.has_rejects and exact.volume > 0
+    # a floor given directly (a published λ̂) builds the same Ŝ as eq. 26 with that value
+    given = synthesize_tolerances(J, 1.0, method="caro-modified", floor=1 / (0.03 * 3))
+    assert given.tolerances == pytest.approx(mod.tolerances, rel=1e-9)
+    with pytest.raises(InputError, match="floor applies to methods"):
+        synthesize_tolerances(J, 1.0, floor=0.1)
+    with pytest.raises(InputError, match="floor must be a positive eigenvalue, got -1"):
+        synthesize_tolerances(J, 1.0, method="caro-modified", floor=-1)
 
 
 def test_exact_synthesis_at_scale_is_certified_by_brute_force():

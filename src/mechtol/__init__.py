@@ -9,6 +9,7 @@ from .errors import InputError, MechtolError, SingularPoseWarning, UnreachableTa
 from .jacobians import JacobianCheck, numerical_jacobian
 from .kernels import robustness_indices, stacked_robustness_indices
 from .model import FunctionMechanism, Mechanism, Output, Poses, Variable
+from .multiobjective import EpsilonDesign, ParetoFront, epsilon_constraint, pareto_front
 from .sensitivity import (
     Sensitivity,
     SensitivityEllipsoid,
@@ -43,6 +44,7 @@ __all__ = [
     "ChainMechanism",
     "CostModel",
     "DesignGrid",
+    "EpsilonDesign",
     "FunctionMechanism",
     "InfeasibleToleranceError",
     "Influence",
@@ -55,6 +57,7 @@ __all__ = [
     "MethodResult",
     "MonteCarlo",
     "Output",
+    "ParetoFront",
     "Poses",
     "RobustDesign",
     "Sensitivity",
@@ -70,9 +73,11 @@ __all__ = [
     "candidate_corners",
     "check_jacobian",
     "compare_methods",
+    "epsilon_constraint",
     "evaluate_grid",
     "monte_carlo",
     "numerical_jacobian",
+    "pareto_front",
     "robust_dimensions",
     "robustness_indices",
     "sensitivity",

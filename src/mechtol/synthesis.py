@@ -672,13 +672,15 @@ def _most_restrictive(M: NDArray) -> int:
     return int(np.argmax(np.linalg.svd(M, compute_uv=False)[:, 0]))
 
 
-def _modified_S(S: NDArray, nominal: NDArray, K2: float) -> NDArray:
+def _modified_S(S: NDArray, nominal: NDArray, K2: float, floor: float | None = None) -> NDArray:
     """Brahmia 2022, eqs 26 and 29: ``Ŝ = P diag(max(λ_i, Y_r²/(K2 ‖Ŷ‖²))) Pᵀ``.
 
-    Normalised units: ``Y_r = C = 1`` and ``nominal`` is in units of C.
+    Normalised units: ``Y_r = C = 1`` and ``nominal`` is in units of C.  ``floor`` gives
+    the eigenvalue floor directly instead.
     """
     lam, P = np.linalg.eigh(S)
-    floor = 1.0 / (K2 * float(nominal @ nominal))
+    if floor is None:
+        floor = 1.0 / (K2 * float(nominal @ nominal))
     return (P * np.maximum(lam, floor)) @ P.T
 
 
@@ -790,6 +792,7 @@ def synthesize_tolerances(
     K1: float = 0.7,
     reduce: Sequence[str] = (),
     K2: float = 0.03,
+    floor: float | None = None,
     contraction: float | None = None,
     max_rounds: int = 100,
 ) -> ToleranceBox:
@@ -821,6 +824,9 @@ def synthesize_tolerances(
         Brahmia-TB: the most influential tolerances, reduced to ``K1 Δ``.
     K2 : float
         Eigenvalue-modification coefficient (Brahmia eq. 26), 0.03 to 0.05.
+    floor : float, optional
+        The eigenvalue floor ``λ̂`` of eq. 26 given directly, in the units of ``JᵀJ``
+        (overrides ``K2``; e.g. a published value that eq. 26 does not reproduce).
     contraction : float, optional
         Zhu-TB contraction of the circumscribing box; ``1/√l`` by default.
     max_rounds : int
@@ -841,6 +847,10 @@ def synthesize_tolerances(
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
     _check_options(method, groups, fixed, weights, cost, minimum, maximum)
+    if floor is not None and (not np.isfinite(floor) or floor <= 0):
+        raise InputError(f"floor must be a positive eigenvalue, got {floor!r}")
+    if floor is not None and method not in ("caro-modified", "brahmia"):
+        raise InputError(f"floor applies to methods 'caro-modified' and 'brahmia', not {method!r}")
     st = _setup(source, bound, minimum, maximum, groups, fixed, weights)
     _check_bounded(st, cost, method)
     if method == "exact":
@@ -890,7 +900,7 @@ def synthesize_tolerances(
             "(Brahmia eqs 25-29) or the exact method"
         )
     if method == "caro-modified" or (method == "brahmia" and np.linalg.matrix_rank(S) < l):
-        S = _modified_S(S, st.data.nominal / C, K2)
+        S = _modified_S(S, st.data.nominal / C, K2, floor)
     signs = np.where(np.linalg.eigh(S)[1][:, -1] >= 0, 1.0, -1.0)
     d = _caro_box(S, lo, hi, {}, signs) * C
     name = "caro-modified" if method == "caro-modified" else "caro"

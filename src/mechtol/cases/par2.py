@@ -1,14 +1,21 @@
-"""PAR2 case study (Brahmia et al. 2022) — partial: kinematics, sensitivity, published boxes.
+"""PAR2 case study (Brahmia et al. 2022): kinematics, workspace and Table 1, sensitivity,
+Tables 2-3, and the published boxes validated under the physical (closed-loop) model.
 
-Uses only mechtol's public API.  What is reproduced, corrected or still open is listed
-in docs/par2.md; the workspace optimisation (Table 1) and Tables 2-3 are not reproduced yet.
+Uses only mechtol's public API.  Every correction and reading is listed in docs/par2.md;
+the workspace rows are in ``par2_design``, the sec. 4 tables in ``par2_tables``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from mechtol import compare_methods, numerical_jacobian, sensitivity, validate_box
+from mechtol import (
+    compare_methods,
+    numerical_jacobian,
+    sensitivity,
+    synthesize_tolerances,
+    validate_box,
+)
 from mechtol.models import (
     par2,
     par2_circle_fkm,
@@ -18,8 +25,10 @@ from mechtol.models import (
 )
 from mechtol.reproduction import CaseReport, compare_claim, info
 
+from . import par2_design, par2_tables
+
 NAME = "par2"
-TITLE = "PAR2 parallel robot (Brahmia et al. 2022) — partial"
+TITLE = "PAR2 parallel robot (Brahmia et al. 2022)"
 REFERENCE = "Brahmia, Kelaiaia, Chemori, Company (2022), robust design of PAR2, secs 2-4"
 
 Y = np.array([0.275, 0.4, 0.6, 0.055] * 2)  # sec. 4: D_i, La_i, Lb_i, d_i (m)
@@ -70,8 +79,19 @@ def postures() -> np.ndarray:
     return Q[par2_kappa(Q, Y) <= 5][:13]
 
 
+def dense_postures(n: int = 20) -> np.ndarray:
+    """The second pose set: an ``n × n`` grid over the sec. 3 joint ranges (0.02 rad from the
+    limits), the assembled postures with κ_J ≤ 5."""
+    g1 = np.linspace(19 * np.pi / 12 + 0.02, 2 * np.pi - 0.02, n)
+    g2 = np.linspace(np.pi + 0.02, 17 * np.pi / 12 - 0.02, n)
+    Q = np.array(np.meshgrid(g1, g2, indexing="ij")).reshape(2, -1).T
+    Q = Q[np.isfinite(par2_circle_fkm(Q, Y)[:, 0])]
+    return Q[par2_kappa(Q, Y) <= 5]
+
+
 def reproduce() -> CaseReport:
-    """The PAR2 rows that mechtol can state today (see docs/par2.md for what is open)."""
+    """Every PAR2 row: secs 2-4 (docs/par2.md explains each difference)."""
+    design_rows, design_data = par2_design.rows()
     Q = postures()
     mech = par2(Q)
     X = mech.forward()
@@ -84,6 +104,7 @@ def reproduce() -> CaseReport:
     ev = np.linalg.eigvalsh(np.einsum("kin,kjn->kij", Jy, Jy))
     kappa = par2_kappa(Q, Y)
     rows = [
+        *design_rows,
         compare_claim(
             "FKM, eqs 4-5 as printed",
             "z = (-β - √(β² - 4αγ))/(2α), x = a z + b",
@@ -116,27 +137,9 @@ def reproduce() -> CaseReport:
             source="sec. 2.4",
         ),
     ]
-    for name, box in (
-        ("Table 2 box (Caro-TB, modified)", TABLE2),
-        ("Table 3 box (Lb1, Lb2 reduced)", TABLE3_LB),
-        ("Table 3 box (D1, D2 reduced)", TABLE3_D),
-    ):
-        v = validate_box(mech, box, ACCURACY)
-        rows.append(
-            compare_claim(
-                f"{name}: error ≤ 10 µm at every posture (closed-loop model)",
-                "yes",
-                f"worst {v.linear.worst * 10:.3f} µm linear, "
-                f"{v.worst_nonlinear * 10:.3f} µm full model, at {v.linear.worst_pose}",
-                v.passed,
-                unit="µm",
-                source="secs 4, 4.1",
-                note=""
-                if v.passed
-                else "the published box has rejects under the physical "
-                "model at mechtol's 13 postures (docs/par2.md)",
-            )
-        )
+    table_rows, table_data = par2_tables.rows(J, Q)
+    rows.extend(table_rows)
+    dense = par2(dense_postures())
     comparison = compare_methods(
         mech,
         ACCURACY,
@@ -145,54 +148,94 @@ def reproduce() -> CaseReport:
         options={"brahmia": {"reduce": ["Lb1", "Lb2"]}},
     )
     exact = comparison[0].box
-    rows.append(
-        info(
-            "exact box at the 13 postures (µm)",
-            ", ".join(f"{v * 1e6:.4f}" for v in exact.tolerances),
-            unit="µm",
-            note=f"{exact.status}, gap {exact.duality_gap:.1e}; volume ×"
-            f"{exact.volume / np.prod(2 * TABLE2):.3g} of Table 2's",
-        )
+    exact_dense = synthesize_tolerances(dense, ACCURACY, minimum=0.5e-6)
+    paper_jy = synthesize_tolerances(
+        Jy, ACCURACY, method="caro-modified", floor=par2_tables.FLOOR, minimum=0.5e-6
     )
+    boxes = (
+        ("Table 2 box (Caro-TB, modified)", TABLE2, "secs 4, 4.1"),
+        ("Table 3 box (Lb1, Lb2 reduced)", TABLE3_LB, "sec. 4.1, Table 3"),
+        ("Table 3 box (D1, D2 reduced)", TABLE3_D, "sec. 4.1, Table 3"),
+        ("paper method on eq. 18 at the 13 postures", paper_jy.tolerances, "sec. 4"),
+        ("paper method on the closed-loop Jacobian", comparison[1].box.tolerances, "sec. 4"),
+        ("exact box for the 13 postures", exact.tolerances, "13"),
+        (f"exact box for the {len(dense.poses)} grid postures", exact_dense.tolerances, "grid"),
+    )
+    for name, box, src in boxes:
+        rows.append(_validation_row(name, box, mech, dense, src))
+    for label, b in (("13 postures", exact), (f"{len(dense.poses)} grid postures", exact_dense)):
+        rows.append(
+            info(
+                f"exact box for the {label} (µm)",
+                ", ".join(f"{v * 1e6:.4f}" for v in b.tolerances),
+                unit="µm",
+                note=f"{b.status}, gap {b.duality_gap:.1e}; volume ×"
+                f"{b.volume / np.prod(2 * TABLE2):.3g} of Table 2's",
+            )
+        )
     return CaseReport(
-        NAME, TITLE, REFERENCE, tuple(rows), {"mech": mech, "X": X, "comparison": comparison}
+        NAME,
+        TITLE,
+        REFERENCE,
+        tuple(rows),
+        {
+            "mech": mech,
+            "X": X,
+            "comparison": comparison,
+            "dense": dense,
+            "exact_dense": exact_dense,
+            "design": design_data,
+            "tables": table_data,
+        },
+    )
+
+
+def _validation_row(name: str, box, mech, dense, source: str):
+    """Validate a box under the closed-loop model and the full FKM on both pose sets."""
+    v13 = validate_box(mech, box, ACCURACY)
+    vd = validate_box(dense, box, ACCURACY)
+    text = (
+        f"13 postures: {v13.linear.worst * 10:.3f} µm linear, "
+        f"{v13.worst_nonlinear * 10:.3f} µm full model at {v13.linear.worst_pose}; "
+        f"{len(dense.poses)} grid postures: {vd.linear.worst * 10:.3f} / "
+        f"{vd.worst_nonlinear * 10:.3f} µm"
+    )
+    quantity = f"{name}: error ≤ 10 µm at every posture (closed-loop model)"
+    if source in ("13", "grid"):  # a mechtol box designed for that pose set
+        own = v13 if source == "13" else vd
+        excess = own.worst_nonlinear - 1
+        note = f"designed for the {source} postures: linear error ≤ C there" + (
+            f", full model above C by {excess:.1e} relative (second order)" if excess > 0 else ""
+        )
+        return info(quantity, text, unit="µm", note=note)
+    ok = v13.passed and vd.passed
+    return compare_claim(
+        quantity,
+        "yes",
+        text,
+        ok,
+        unit="µm",
+        source=source,
+        note="" if ok else "rejects under the physical model (docs/par2.md)",
     )
 
 
 def figures(report: CaseReport, out_dir) -> list:
-    """Workspace coloured by κ_J (cf. fig. 7), error per sample of the exact box (cf. fig. 11)."""
-    import matplotlib.pyplot as plt
-
+    """Workspace and κ_J (fig. 7), the Pareto front, error per sample (figs 9-11)."""
     from mechtol import plots
 
-    g1 = np.linspace(19 * np.pi / 12, 2 * np.pi, 160)
-    g2 = np.linspace(np.pi, 17 * np.pi / 12, 160)
-    Q = np.array(np.meshgrid(g1, g2, indexing="ij")).reshape(2, -1).T
-    C = par2_circle_fkm(Q, Y)
-    ok = np.isfinite(C[:, 0])
-    k = par2_kappa(Q[ok], Y)
-    fig, ax = plt.subplots(figsize=(6, 4.5), layout="constrained")
-    sc = ax.scatter(C[ok, 0], C[ok, 1], c=np.minimum(k, 10), s=2, cmap="viridis")
-    X = report.data["X"]
-    ax.plot(X[:, 0], X[:, 1], "r*", ms=9, label="13 postures")
-    fig.colorbar(sc, label="κ_J (clipped at 10)")
-    ax.set(
-        xlabel="x (m)",
-        ylabel="z (m)",
-        aspect="equal",
-        title="PAR2 workspace (sec. 3 joint ranges), κ_J (cf. fig. 7)",
-    )
-    ax.legend(fontsize=8)
-    paths = [plots.save(ax, out_dir, "par2_workspace_kappa.png")]
+    paths = par2_design.figures(report.data["design"], report.data["X"], out_dir)
     exact = report.data["comparison"][0].box
-    paths.append(
-        plots.error_per_sample_figure(
-            report.data["mech"],
-            exact.tolerances,
-            ACCURACY,
-            out_dir,
-            "par2_error_per_sample.png",
-            title="PAR2: exact box, uniform samples (cf. fig. 11)",
-        )
-    )
+    for box, fname, title in (
+        (TABLE2, "par2_error_table2.png", "Table 2 box"),
+        (TABLE3_LB, "par2_error_table3_lb.png", "Table 3, Lb reduced (cf. fig. 9)"),
+        (TABLE3_D, "par2_error_table3_d.png", "Table 3, D reduced (cf. fig. 10)"),
+        (exact.tolerances, "par2_error_exact.png", "exact box (cf. fig. 11)"),
+    ):
+        paths.append(
+            plots.error_per_sample_figure(
+                report.data["mech"], box, ACCURACY, out_dir, fname,
+                title=f"PAR2, closed-loop model: {title}",
+            )
+        )  # fmt: skip
     return paths

@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validation import finite_array
 from ..closedloop import LoopMechanism
+from ..errors import InputError
 from ..model import Output, Poses, Variable
 
 __all__ = [
@@ -31,6 +32,7 @@ __all__ = [
     "par2_circle_fkm",
     "par2_closure",
     "par2_fkm_printed",
+    "par2_jy_eq18",
     "par2_jy_printed",
     "par2_kappa",
     "par2_kinematic_jacobians",
@@ -138,10 +140,18 @@ def par2_jy_printed(q: ArrayLike, y: ArrayLike) -> NDArray:
     v1 = (X + np.array([yv[3], 0.0]) - A1) / yv[2]
     v2 = (X - np.array([yv[7], 0.0]) - A2) / yv[6]
     psi1, psi2 = np.arctan2(-v1[:, 1], -v1[:, 0]), np.arctan2(-v2[:, 1], -v2[:, 0])
-    c1, s1, c2, s2 = np.cos(qv[:, 0]), np.sin(qv[:, 0]), np.cos(qv[:, 1]), np.sin(qv[:, 1])
-    one, zero = np.ones_like(c1), np.zeros_like(c1)
-    row_x = [one, c1, -np.cos(psi1), -one, -one, -c2, np.cos(psi2), one]
-    row_z = [zero, -s1, -np.sin(psi1), zero, zero, -s2, -np.sin(psi2), zero]
+    return par2_jy_eq18(np.stack([qv[:, 0], qv[:, 1], psi1, psi2], axis=1))
+
+
+def par2_jy_eq18(angles: ArrayLike) -> NDArray:
+    """Eq. 18 from the four angles ``(q1, q2, ψ1, ψ2)`` (k, 4) alone: shape (k, 2, 8)."""
+    a = np.atleast_2d(np.asarray(angles, dtype=float))
+    if a.shape[1] != 4:
+        raise InputError(f"angles must have 4 columns (q1, q2, ψ1, ψ2), got shape {a.shape}")
+    q1, q2, psi1, psi2 = a.T
+    one, zero = np.ones_like(q1), np.zeros_like(q1)
+    row_x = [one, np.cos(q1), -np.cos(psi1), -one, -one, -np.cos(q2), np.cos(psi2), one]
+    row_z = [zero, -np.sin(q1), -np.sin(psi1), zero, zero, -np.sin(q2), -np.sin(psi2), zero]
     return np.stack([np.stack(row_x, -1), np.stack(row_z, -1)], axis=1)
 
 

@@ -1,0 +1,153 @@
+"""PAR2, secs 2.3 and 3: the workspace area (eqs 6-8), Table 1 and the Pareto front.
+
+Part of the ``par2`` case; uses only mechtol's public API.  The readings compared here are
+listed in docs/par2.md.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from mechtol import epsilon_constraint, pareto_front
+from mechtol.models import par2_sw_eq6, par2_workspace
+from mechtol.reproduction import Comparison, compare_claim, compare_number, info
+
+#: Table 1 (as printed): D - d, La, Lb (m) and S_w (m²).
+TABLE1 = ("0.440", "0.400", "0.600", "0.7477")
+NAMES = ("D-d", "La", "Lb")
+#: Sec. 3: the bounds of the single-objective problem and those of the ε vector.
+BOUNDS = {
+    "problem": ((0.20, 0.70), (0.20, 0.60), (0.20, 1.00)),
+    "ε vector": ((0.07, 0.18), (0.20, 0.45), (0.20, 0.45)),
+}
+KAPPA_MAX = 5.0  # sec. 3
+GRID = 40  # joint cells per axis in the optimisation (the area is within 1 % of n = 400)
+EPSILONS = (1.5, 2.0, 2.5, 3.0, 4.0, 6.0)
+TABLE1_DESIGN = tuple(float(v) for v in TABLE1[:3])
+
+
+@lru_cache(maxsize=4096)
+def _ws(x: tuple[float, ...]):
+    return par2_workspace(*x, n=GRID)
+
+
+def _area(x) -> float:
+    return _ws(tuple(float(v) for v in x)).area
+
+
+def _max_kappa(x) -> float:
+    return _ws(tuple(float(v) for v in x)).max_kappa
+
+
+def _design_text(x, value: float) -> str:
+    return f"D-d = {x[0]:.3f}, La = {x[1]:.3f}, Lb = {x[2]:.3f} m; S_w = {value:.4f} m²"
+
+
+def rows() -> tuple[list[Comparison], dict[str, object]]:
+    """Rows for the workspace and Table 1, and the data of the figures."""
+    out: list[Comparison] = []
+    why = "eq. 8 depends on q1 too, which eq. 7 leaves open (docs/par2.md)"
+    for reading in ("no-offset", "q1-min", "q1-max", "extremes"):
+        out.append(
+            compare_number(
+                f"S_w of eqs 6-8 at Table 1's dimensions, reading '{reading}'",
+                TABLE1[3],
+                par2_sw_eq6(*TABLE1_DESIGN, reading),
+                unit="m²",
+                source="sec. 2.3, eqs 6-8; Table 1",
+                why_differs=why,
+            )
+        )
+    ws = par2_workspace(*TABLE1_DESIGN, n=160)
+    ws5 = par2_workspace(*TABLE1_DESIGN, n=160, kappa_max=KAPPA_MAX)
+    out.append(
+        compare_number(
+            "S_w swept by C over the joint ranges, elbow and θ limits (numerical)",
+            TABLE1[3],
+            ws.area,
+            unit="m²",
+            source="secs 2.3 and 3; Table 1",
+            why_differs=f"the reachable area is a third of Table 1's; {ws5.area:.4f} m² "
+            "of it has κ_J ≤ 5",
+        )
+    )
+    out.append(
+        compare_claim(
+            "Table 1's design meets κ_J ≤ 5 over its workspace",
+            "κ_J ≤ 5",
+            f"max κ_J = {ws.max_kappa:.2f} over the eq. 7 workspace",
+            ws.max_kappa <= KAPPA_MAX,
+            source="sec. 3",
+            note=f"κ_J ≤ 5 holds on {ws5.area / ws.area:.1%} of it",
+        )
+    )
+    designs = {}
+    for label, b in BOUNDS.items():
+        for crit, f in (("numerical S_w", _area), ("eq. 6 S_w ('extremes')", _eq6)):
+            d = epsilon_constraint(
+                f, _max_kappa, b, KAPPA_MAX, names=NAMES, objective_name="S_w",
+                constraint_name="max κ_J",
+            )  # fmt: skip
+            designs[(label, crit)] = d
+            at = ", ".join(d.at_bounds) or "none"
+            out.append(
+                compare_claim(
+                    f"ε-constraint optimum, {crit}, max κ_J ≤ 5, bounds of the {label}",
+                    "D-d = 0.440, La = 0.400, Lb = 0.600 m; S_w = 0.7477 m²",
+                    _design_text(d.x, d.objective),
+                    bool(np.allclose(d.x, TABLE1_DESIGN, atol=5e-4)),
+                    source="sec. 3; Table 1",
+                    note=f"variables at a bound: {at}; the area grows with the links "
+                    "until κ_J or a bound stops it",
+                )
+            )
+    front = pareto_front(
+        _area, _max_kappa, BOUNDS["problem"], EPSILONS, names=NAMES,
+        objective_name="S_w", constraint_name="max κ_J",
+    )  # fmt: skip
+    out.append(
+        info(
+            "Pareto front: numerical S_w against the bound on max κ_J",
+            "; ".join(f"κ ≤ {e:g}: {s:.3f}" for e, s in zip(front.epsilons, front.objectives)),
+            unit="m²",
+            source="sec. 3 (fig. par2_pareto.png)",
+            note="bounds of the single-objective problem",
+        )
+    )
+    return out, {"front": front, "designs": designs, "workspace": ws}
+
+
+def _eq6(x) -> float:
+    return par2_sw_eq6(*x, "extremes")
+
+
+def figures(data: dict[str, object], X13, out_dir) -> list:
+    """Workspace of Table 1's design (fig. 7), κ_J in joint space, the Pareto front."""
+    import matplotlib.pyplot as plt
+
+    from mechtol import plots
+
+    ws = data["workspace"]
+    fig, ax = plt.subplots(figsize=(6, 4.5), layout="constrained")
+    sc = ax.scatter(ws.points[:, 0], ws.points[:, 1], c=ws.kappa, s=1, cmap="viridis")
+    ax.plot(X13[:, 0], X13[:, 1], "r*", ms=9, label="13 postures")
+    fig.colorbar(sc, label="κ_J")
+    ax.set(xlabel="x (m)", ylabel="z (m)", aspect="equal",
+           title=f"PAR2 workspace of Table 1's design: {ws.area:.4f} m² (cf. fig. 7)")  # fmt: skip
+    ax.legend(fontsize=8)
+    paths = [plots.save(ax, out_dir, "par2_workspace_kappa.png")]
+    fig, ax = plt.subplots(figsize=(5.5, 4.2), layout="constrained")
+    sc = ax.scatter(np.degrees(ws.q[:, 0]), np.degrees(ws.q[:, 1]), c=ws.kappa, s=1)
+    fig.colorbar(sc, label="κ_J")
+    ax.set(xlabel="q1 (°)", ylabel="q2 (°)", title="κ_J over the admissible joint region")
+    paths.append(plots.save(ax, out_dir, "par2_kappa_map.png"))
+    front = data["front"]
+    fig, ax = plt.subplots(figsize=(5.5, 4.2), layout="constrained")
+    ax.plot(front.epsilons, front.objectives, "o-", label="mechtol (numerical S_w)")
+    ax.axhline(float(TABLE1[3]), color="r", ls="--", label="Table 1: 0.7477 m²")
+    ax.set(xlabel="bound ε on max κ_J", ylabel="S_w (m²)", title="PAR2 Pareto front (sec. 3)")
+    ax.legend(fontsize=8)
+    paths.append(plots.save(ax, out_dir, "par2_pareto.png"))
+    return paths
