@@ -143,6 +143,10 @@ class SerialChain:
         i, g = self._lookup(name)
         return float(getattr(self.rows[i], _GEOMETRY[g]))
 
+    def is_angle(self, name: str) -> bool:
+        """Whether the parameter is an angle (α or θ)."""
+        return self._lookup(name)[1] in (0, 2)
+
     def _lookup(self, name: str) -> tuple[int, int]:
         if name not in self._index:
             raise InputError(
@@ -288,8 +292,8 @@ class ChainMechanism:
 
     Parameters
     ----------
-    chain : SerialChain
-        The chain.
+    chain : SerialChain or Chain
+        The chain (a modified-DH :class:`SerialChain`, or any :class:`~mechtol.Chain`).
     variables_map : mapping of str to str
         ``{variable name: chain parameter}``, e.g. ``{"l1": "d2", "l2": "dE"}``.
     poses : Poses
@@ -298,6 +302,9 @@ class ChainMechanism:
         Which position components are performances (``"xy"`` for a planar arm).
     unit : str
         Length unit of the chain (SI: ``"m"``).
+    orientation_scale : float, optional
+        Also make the tool's small rotation a performance, as three rows ``L δω`` (m) with
+        this length ``L`` (a :class:`~mechtol.Chain` only), so that units are never mixed.
     """
 
     chain: SerialChain
@@ -305,6 +312,7 @@ class ChainMechanism:
     poses: Poses
     axes: str = "xyz"
     unit: str = "m"
+    orientation_scale: float | None = None
 
     def __post_init__(self) -> None:
         if not self.variables_map:
@@ -314,6 +322,15 @@ class ChainMechanism:
         bad = [a for a in self.axes if a not in _AXES]
         if bad or not self.axes:
             raise InputError(f"axes={self.axes!r}; use a subset of 'xyz'")
+        if self.orientation_scale is not None and (
+            not hasattr(self.chain, "pose")
+            or not np.isfinite(self.orientation_scale)
+            or self.orientation_scale <= 0
+        ):
+            raise InputError(
+                f"orientation_scale={self.orientation_scale!r}: a positive length (m), "
+                "for a mechtol.Chain"
+            )
         if self.poses.values.shape[1] != self.chain.dof:
             raise InputError(
                 f"{self.chain.name}: poses need {self.chain.dof} joint values, "
@@ -330,7 +347,7 @@ class ChainMechanism:
         """Design variables: the selected geometric parameters with their nominal values."""
         out = []
         for vname, key in self.variables_map.items():
-            unit = "rad" if key.startswith(("alpha", "theta")) else self.unit
+            unit = "rad" if self.chain.is_angle(key) else self.unit
             out.append(Variable(vname, self.chain.parameter(key), unit))
         return tuple(out)
 
@@ -341,8 +358,11 @@ class ChainMechanism:
 
     @property
     def outputs(self) -> tuple[Output, ...]:
-        """End-effector position components."""
-        return tuple(Output(f"E{a}", self.unit) for a in self.axes)
+        """End-effector position components (then ``Lωx, Lωy, Lωz`` with an orientation scale)."""
+        out = tuple(Output(f"E{a}", self.unit) for a in self.axes)
+        if self.orientation_scale is not None:
+            out += tuple(Output(f"Lω{a}", self.unit) for a in _AXES)
+        return out
 
     def _overrides(self, x: NDArray) -> dict[str, float]:
         return dict(zip(self.variables_map.values(), (float(v) for v in x)))
@@ -352,16 +372,45 @@ class ChainMechanism:
         return [_AXES.index(a) for a in self.axes]
 
     def performance(self, x: NDArray, p: NDArray, poses: NDArray) -> NDArray:
-        """End-effector position at each pose, shape ``(k, len(axes))``."""
-        return self.chain.forward(poses, self._overrides(x))[:, self._rows]
+        """End-effector position at each pose, shape ``(k, len(axes))`` (+ 3 with orientation)."""
+        if self.orientation_scale is None:
+            return self.chain.forward(poses, self._overrides(x))[:, self._rows]
+        from scipy.spatial.transform import Rotation
+
+        p, R = self.chain.pose(poses, self._overrides(x))
+        R0 = self.chain.pose(poses)[1]  # the nominal tool frame: δω is the rotation from it
+        w = Rotation.from_matrix(R @ np.swapaxes(R0, 1, 2)).as_rotvec()
+        return np.hstack([p[:, self._rows], self.orientation_scale * w])
+
+    def performance_batch(self, X: NDArray, p: NDArray, poses: NDArray) -> NDArray:
+        """Performance of many designs ``X`` (m, l) at every pose in one call: (m, k, n)."""
+        m, k = len(X), len(poses)
+        Q = np.tile(poses, (m, 1))
+        over = {key: np.repeat(X[:, j], k) for j, key in enumerate(self.variables_map.values())}
+        if self.orientation_scale is None:
+            F = self.chain.forward(Q, over)[:, self._rows]
+        else:
+            from scipy.spatial.transform import Rotation
+
+            pos, R = self.chain.pose(Q, over)
+            R0 = np.tile(self.chain.pose(poses)[1], (m, 1, 1))
+            w = Rotation.from_matrix(R @ np.swapaxes(R0, 1, 2)).as_rotvec()
+            F = np.hstack([pos[:, self._rows], self.orientation_scale * w])
+        return F.reshape(m, k, -1)
 
     def jacobian(self, x: NDArray, p: NDArray, poses: NDArray, wrt: str) -> NDArray | None:
         """Analytic ``∂E/∂x`` (the chain has no design parameters)."""
+        names = list(self.variables_map.values())
+        if self.orientation_scale is None:
+            J = self.chain.parameter_jacobian(poses, names, self._overrides(x))
+            return J[:, self._rows, :]
         J = self.chain.parameter_jacobian(
-            poses, list(self.variables_map.values()), self._overrides(x)
+            poses, names, self._overrides(x), orientation_scale=self.orientation_scale
         )
-        return J[:, self._rows, :]
+        return J[:, [*self._rows, 3, 4, 5], :]
 
     def with_poses(self, poses: Poses) -> ChainMechanism:
         """The same mechanism at other poses."""
-        return ChainMechanism(self.chain, self.variables_map, poses, self.axes, self.unit)
+        return ChainMechanism(
+            self.chain, self.variables_map, poses, self.axes, self.unit, self.orientation_scale
+        )

@@ -423,9 +423,15 @@ def _nonlinear_batch(mech: Mechanism, dx: NDArray, acc: Accuracy) -> NDArray:
     rel_f = np.array([o.variation == "relative" for o in mech.outputs])
     f0 = np.asarray(mech.performance(x0, p0, q), dtype=float)
     E = np.empty((len(dx), len(q)))
-    for i, row in enumerate(dx):  # the performance function is vectorised over poses
-        x = np.where(rel_x, x0 * (1 + row), x0 + row)
-        df = np.asarray(mech.performance(x, p0, q), dtype=float) - f0
+    X = np.where(rel_x, x0 * (1 + dx), x0 + dx)
+    batch = getattr(mech, "performance_batch", None)
+    step = max(1, 200_000 // max(len(q), 1)) if batch else 1  # rows per call stay bounded
+    for i in range(0, len(X), step):
+        if batch:
+            F = np.asarray(batch(X[i : i + step], p0, q), dtype=float)  # (m, k, n)
+        else:  # the performance function is vectorised over poses only
+            F = np.asarray(mech.performance(X[i], p0, q), dtype=float)[None]
+        df = F - f0
         df = np.where(rel_f, df / np.where(rel_f, f0, 1.0), df)
-        E[i] = _norms(df, acc)
+        E[i : i + step] = _norms(df, acc)
     return E

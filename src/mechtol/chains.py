@@ -1,0 +1,395 @@
+"""Serial chains from standard DH, modified DH (Khalil-Kleinfinger) or URDF joint origins.
+
+A chain is a sequence of elementary transforms, each a translation along or a rotation about
+a unit axis of the current frame, by ``value = parameter + q_j`` (a joint variable enters
+one transform; a fixed transform has no joint).  Every description reduces to it:
+
+* standard DH row: ``Rz(θ + q) Tz(d) Tx(a) Rx(α)`` (``d + q`` for a prismatic joint),
+  parameters ``theta{i}, d{i}, a{i}, alpha{i}``;
+* modified DH row (Khalil & Kleinfinger 1986): ``Rx(α) Tx(d) Rz(θ + q) Tz(r)``, parameters
+  ``alpha{i}, d{i}, theta{i}, r{i}``;
+* URDF joint: ``Tx(x) Ty(y) Tz(z) Rz(yaw) Ry(pitch) Rx(roll)`` (the origin's xyz and rpy,
+  ``R = Rz Ry Rx``) then the motion about or along its axis; parameters
+  ``{joint}.x, .y, .z, .roll, .pitch, .yaw``;
+* base and tool: the same six origin components, ``base.*`` and ``tool.*``.
+
+Sensitivities are analytic and vectorised over poses: with ``u`` the transform's axis in the
+base frame and ``o`` the origin of the frame it acts in,
+``∂E/∂value = u`` for a translation and ``u × (E − o)`` for a rotation; the orientation moves
+by ``u`` per radian of a rotation and not at all for a translation.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._validation import finite_array
+from .errors import InputError
+
+__all__ = ["Chain", "DHRow", "Origin", "Transform"]
+
+JointType = Literal["revolute", "prismatic"]
+_UNIT = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+_ORIGIN = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+@dataclass(frozen=True)
+class Transform:
+    """One elementary transform of a chain.
+
+    Parameters
+    ----------
+    kind : {"T", "R"}
+        Translation along ``axis`` or rotation about it.
+    axis : tuple of 3 floats
+        Unit axis in the current frame.
+    parameter : str or None
+        Name of the geometric parameter that is the transform's value (None: value 0).
+    joint : int or None
+        Index of the joint variable added to the value (None: a fixed transform).
+    """
+
+    kind: Literal["T", "R"]
+    axis: tuple[float, float, float]
+    parameter: str | None = None
+    joint: int | None = None
+
+
+@dataclass(frozen=True)
+class DHRow:
+    """One row of a standard or modified DH table (angles in rad, lengths in m).
+
+    Standard: ``theta, d, a, alpha``; modified: ``alpha, d (along x), theta, r``; the
+    unused field stays 0.  ``theta`` (revolute) or ``d`` / ``r`` (prismatic) is the
+    offset added to the joint variable.
+    """
+
+    theta: float = 0.0
+    d: float = 0.0
+    a: float = 0.0
+    alpha: float = 0.0
+    r: float = 0.0
+    joint: JointType = "revolute"
+
+
+@dataclass(frozen=True)
+class Origin:
+    """A URDF-style origin: ``xyz`` (m) and ``rpy`` (rad, ``R = Rz(y) Ry(p) Rx(r)``)."""
+
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+def _origin_ops(prefix: str, origin: Origin, values: dict[str, float]) -> list[Transform]:
+    """``Tx Ty Tz Rz(yaw) Ry(pitch) Rx(roll)``: URDF's ``R = Rz Ry Rx`` applied in the frame."""
+    for name, v in zip(_ORIGIN, (*origin.xyz, *origin.rpy)):
+        values[f"{prefix}.{name}"] = float(v)
+    order = (("x", "T", "x"), ("y", "T", "y"), ("z", "T", "z"),
+             ("yaw", "R", "z"), ("pitch", "R", "y"), ("roll", "R", "x"))  # fmt: skip
+    return [Transform(kind, _UNIT[axis], f"{prefix}.{name}") for name, kind, axis in order]
+
+
+def _rotation(axis: NDArray, angle: NDArray) -> NDArray:
+    """Rodrigues: rotations by ``angle`` (k,) about the unit ``axis`` (3,), shape (k, 3, 3)."""
+    x, y, z = axis
+    c, s = np.cos(angle), np.sin(angle)
+    C = 1 - c
+    R = np.empty((len(angle), 3, 3))
+    R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = c + x * x * C, x * y * C - z * s, x * z * C + y * s
+    R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = y * x * C + z * s, c + y * y * C, y * z * C - x * s
+    R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = z * x * C - y * s, z * y * C + x * s, c + z * z * C
+    return R
+
+
+def _cross(a: NDArray, b: NDArray) -> NDArray:
+    return np.stack(
+        [
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ],
+        axis=1,
+    )
+
+
+@dataclass(frozen=True)
+class _Sweep:
+    position: NDArray  # (k, 3) end point
+    rotation: NDArray  # (k, 3, 3) end frame
+    axes: NDArray  # (ops, k, 3) axis of each transform in the base frame
+    origins: NDArray  # (ops, k, 3) origin of the frame each transform acts in
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A serial chain of elementary transforms, vectorised over poses.
+
+    Build one with :meth:`from_dh`, :meth:`from_mdh` or :func:`mechtol.read_urdf`.
+
+    Parameters
+    ----------
+    transforms : sequence of Transform
+        Base to tip.
+    values : mapping of str to float
+        Nominal value of every geometric parameter (m or rad).
+    name : str
+        Name shown in results.
+    joint_names : sequence of str
+        One per joint variable.
+    joint_types : sequence of {"revolute", "prismatic"}
+        One per joint variable.
+    limits : array_like, shape (dof, 2), optional
+        Joint limits (rad or m); used to draw inverse-kinematics starts and reject postures.
+    source : str
+        Where the parameters come from (for catalogue robots).
+    """
+
+    transforms: tuple[Transform, ...]
+    values: Mapping[str, float]
+    name: str = "chain"
+    joint_names: tuple[str, ...] = ()
+    joint_types: tuple[str, ...] = ()
+    limits: NDArray[np.float64] | None = None
+    source: str = ""
+    _param_index: dict[str, int] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "transforms", tuple(self.transforms))
+        object.__setattr__(self, "values", dict(self.values))
+        joints = sorted({t.joint for t in self.transforms if t.joint is not None})
+        if joints != list(range(len(joints))):
+            raise InputError(f"{self.name}: joint indices must be 0..n-1, got {joints}")
+        dof = len(joints)
+        names = tuple(self.joint_names) or tuple(f"q{i + 1}" for i in range(dof))
+        types = tuple(self.joint_types) or tuple(
+            "prismatic" if t.kind == "T" else "revolute"
+            for t in sorted(
+                (t for t in self.transforms if t.joint is not None), key=lambda t: t.joint
+            )
+        )
+        if len(names) != dof or len(types) != dof:
+            raise InputError(f"{self.name}: {dof} joints but {len(names)} names given")
+        object.__setattr__(self, "joint_names", names)
+        object.__setattr__(self, "joint_types", types)
+        for key, v in self.values.items():
+            if not math.isfinite(v):
+                raise InputError(f"{self.name}: parameter {key} is {v!r}; must be finite")
+        for t in self.transforms:
+            if t.parameter is not None and t.parameter not in self.values:
+                raise InputError(f"{self.name}: transform uses unknown parameter {t.parameter!r}")
+            if not np.isclose(np.linalg.norm(t.axis), 1.0):
+                raise InputError(f"{self.name}: axis {t.axis} is not a unit vector")
+        if self.limits is not None:
+            lim = finite_array(np.asarray(self.limits, dtype=float), "joint limits", 2)
+            if lim.shape != (dof, 2) or np.any(lim[:, 0] > lim[:, 1]):
+                raise InputError(f"{self.name}: limits must be ({dof}, 2) with low ≤ high")
+            object.__setattr__(self, "limits", lim)
+        object.__setattr__(self, "_param_index", {k: i for i, k in enumerate(self.values)})
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_dh(
+        cls,
+        rows: Sequence[DHRow],
+        *,
+        modified: bool = False,
+        base: Origin | None = None,
+        tool: Origin | None = None,
+        name: str = "chain",
+        limits: ArrayLike | None = None,
+        source: str = "",
+    ) -> Chain:
+        """A chain from a standard (or, with ``modified=True``, Khalil-Kleinfinger) DH table."""
+        if not rows:
+            raise InputError(f"{name}: the DH table has no rows")
+        values: dict[str, float] = {}
+        ops = _origin_ops("base", base, values) if base else []
+        for j, row in enumerate(rows, start=1):
+            if row.joint not in ("revolute", "prismatic"):
+                raise InputError(f"{name}: row {j} joint {row.joint!r} is not revolute/prismatic")
+            rev, i = row.joint == "revolute", j - 1
+            jr, jp = (i, None) if rev else (None, i)  # joint of the rotation / translation
+            if modified:
+                spec = [("alpha", "R", "x", None), ("d", "T", "x", None),
+                        ("theta", "R", "z", jr), ("r", "T", "z", jp)]  # fmt: skip
+            else:
+                spec = [("theta", "R", "z", jr), ("d", "T", "z", jp),
+                        ("a", "T", "x", None), ("alpha", "R", "x", None)]  # fmt: skip
+            for pname, kind, axis, joint in spec:
+                values[f"{pname}{j}"] = float(getattr(row, pname))
+                ops.append(Transform(kind, _UNIT[axis], f"{pname}{j}", joint))
+        if tool:
+            ops += _origin_ops("tool", tool, values)
+        types = tuple(r.joint for r in rows)
+        return cls(tuple(ops), values, name, (), types, limits, source)
+
+    @classmethod
+    def from_mdh(cls, rows: Sequence[DHRow], **kw) -> Chain:
+        """A chain from a modified DH table (Khalil-Kleinfinger); see :meth:`from_dh`."""
+        return cls.from_dh(rows, modified=True, **kw)
+
+    @classmethod
+    def from_origins(
+        cls,
+        joints: Sequence[tuple[str, Origin, tuple[float, float, float], str]],
+        *,
+        base: Origin | None = None,
+        tool: Origin | None = None,
+        name: str = "chain",
+        limits: ArrayLike | None = None,
+        source: str = "",
+    ) -> Chain:
+        """A chain from URDF-style joints ``(name, origin, axis, type)``; type "fixed" has no
+        joint variable."""
+        values: dict[str, float] = {}
+        ops = _origin_ops("base", base, values) if base else []
+        names, types = [], []
+        for jname, origin, axis, jtype in joints:
+            if f"{jname}.x" in values:
+                raise InputError(f"{name}: two joints are named {jname!r}")
+            ops += _origin_ops(jname, origin, values)
+            if jtype == "fixed":
+                continue
+            if jtype not in ("revolute", "prismatic", "continuous"):
+                raise InputError(f"{name}: joint {jname!r} has unsupported type {jtype!r}")
+            a = np.asarray(axis, dtype=float)
+            if a.shape != (3,) or not np.linalg.norm(a) > 0:
+                raise InputError(f"{name}: joint {jname!r} axis {axis!r} is not a 3-vector")
+            a = tuple(float(v) for v in a / np.linalg.norm(a))
+            kind = "T" if jtype == "prismatic" else "R"
+            ops.append(Transform(kind, a, None, len(names)))
+            names.append(jname)
+            types.append("prismatic" if jtype == "prismatic" else "revolute")
+        if tool:
+            ops += _origin_ops("tool", tool, values)
+        return cls(tuple(ops), values, name, tuple(names), tuple(types), limits, source)
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def dof(self) -> int:
+        """Number of joint variables."""
+        return len(self.joint_names)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Every geometric parameter, base to tip."""
+        return tuple(self.values)
+
+    def parameter(self, name: str) -> float:
+        """Nominal value of a geometric parameter."""
+        self._check_names([name])
+        return float(self.values[name])
+
+    def is_angle(self, name: str) -> bool:
+        """Whether the parameter is an angle (the value of a rotation)."""
+        return any(t.parameter == name and t.kind == "R" for t in self.transforms)
+
+    def _lookup(self, name: str) -> None:  # the ChainMechanism protocol
+        self._check_names([name])
+
+    def _check_names(self, names: Sequence[str]) -> None:
+        bad = [n for n in names if n not in self.values]
+        if bad:
+            raise InputError(
+                f"{self.name}: unknown geometric parameter {bad[0]!r}; known: "
+                f"{', '.join(self.parameter_names)}"
+            )
+
+    def _check_q(self, q: ArrayLike) -> NDArray:
+        arr = finite_array(np.atleast_2d(np.asarray(q, dtype=float)), "joint values q", 2)
+        if arr.shape[1] != self.dof:
+            raise InputError(f"{self.name}: q needs {self.dof} columns, got {arr.shape[1]}")
+        return arr
+
+    def _sweep(
+        self, q: NDArray, overrides: Mapping[str, ArrayLike] | None, record: bool = True
+    ) -> _Sweep:
+        k = len(q)
+        vals = dict(self.values)
+        if overrides:
+            self._check_names(list(overrides))
+            vals.update(overrides)
+        R = np.broadcast_to(np.eye(3), (k, 3, 3)).copy()
+        o = np.zeros((k, 3))
+        axes, origins = [], []
+        for t in self.transforms:
+            v = np.zeros(k) if t.parameter is None else np.broadcast_to(vals[t.parameter], (k,))
+            if t.joint is not None:
+                v = v + q[:, t.joint]
+            u = R @ np.asarray(t.axis)
+            if record:  # the Jacobians need every axis and origin; forward() does not
+                axes.append(u)
+                origins.append(o)
+            if t.kind == "T":
+                o = o + v[:, None] * u
+            else:
+                R = R @ _rotation(np.asarray(t.axis), np.asarray(v, dtype=float))
+        if not record:
+            return _Sweep(o, R, np.empty(0), np.empty(0))
+        return _Sweep(o, R, np.stack(axes), np.stack(origins))
+
+    def forward(self, q: ArrayLike, parameters: Mapping[str, ArrayLike] | None = None) -> NDArray:
+        """Tool position at each pose, shape ``(k, 3)``; ``parameters`` override the table
+        (a value may have one entry per pose)."""
+        return self._sweep(self._check_q(q), parameters, record=False).position
+
+    def pose(self, q: ArrayLike, parameters: Mapping[str, ArrayLike] | None = None):
+        """Tool position ``(k, 3)`` and orientation ``(k, 3, 3)`` at each pose."""
+        s = self._sweep(self._check_q(q), parameters, record=False)
+        return s.position, s.rotation
+
+    def _columns(self, s: _Sweep, select) -> tuple[NDArray, NDArray]:
+        """Sum of the position and orientation sensitivities of the transforms ``select``."""
+        k = s.position.shape[0]
+        dp, dw = np.zeros((k, 3)), np.zeros((k, 3))
+        for i in select:
+            u = s.axes[i]
+            if self.transforms[i].kind == "T":
+                dp = dp + u
+            else:
+                dp = dp + _cross(u, s.position - s.origins[i])
+                dw = dw + u
+        return dp, dw
+
+    def parameter_jacobian(
+        self,
+        q: ArrayLike,
+        names: Sequence[str],
+        parameters: Mapping[str, ArrayLike] | None = None,
+        *,
+        orientation_scale: float | None = None,
+    ) -> NDArray:
+        """Analytic sensitivity of the tool to geometric parameters, ``(k, 3 or 6, len(names))``.
+
+        With ``orientation_scale = L`` (m), three rows ``L δω`` (the small rotation of the
+        tool, in m) follow the position rows, so that every row is a length.
+        """
+        self._check_names(names)
+        s = self._sweep(self._check_q(q), parameters)
+        cols = []
+        for n in names:
+            dp, dw = self._columns(
+                s, [i for i, t in enumerate(self.transforms) if t.parameter == n]
+            )
+            cols.append(
+                dp if orientation_scale is None else np.hstack([dp, orientation_scale * dw])
+            )
+        rows = 3 if orientation_scale is None else 6
+        return np.stack(cols, axis=-1) if cols else np.zeros((len(s.position), rows, 0))
+
+    def kinematic_jacobian(
+        self, q: ArrayLike, parameters: Mapping[str, ArrayLike] | None = None
+    ) -> NDArray:
+        """Position Jacobian ``∂E/∂q`` at each pose, shape ``(k, 3, dof)``."""
+        s = self._sweep(self._check_q(q), parameters)
+        cols = [
+            self._columns(s, [i for i, t in enumerate(self.transforms) if t.joint == j])[0]
+            for j in range(self.dof)
+        ]
+        return np.stack(cols, axis=-1)

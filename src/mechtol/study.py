@@ -1,0 +1,283 @@
+"""A study: a robot, its poses, the accuracy and the synthesis options, built from a spec file.
+
+:func:`load_study` turns a checked :class:`~mechtol.spec.StudySpec` into SI objects (a
+:class:`~mechtol.Chain`, a :class:`~mechtol.ChainMechanism` at the poses, tolerance bounds);
+errors found while building (an unknown parameter, a bad unit, an unreachable target) name
+the file, the key and the line.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .chains import Chain, DHRow, Origin
+from .errors import InputError, UnreachableTargetError
+from .inverse import inverse_kinematics
+from .model import Poses
+from .robots import robot
+from .serial import ChainMechanism
+from .spec import SpecError, StudySpec, locate, read_spec
+from .synthesis import CostModel
+from .units import ANGLE_UNITS, LENGTH_UNITS, parse_quantity
+from .urdf import read_urdf
+
+__all__ = ["Study", "load_study"]
+
+
+@dataclass(frozen=True, repr=False)
+class Study:
+    """Everything a study file describes, in SI units.
+
+    Attributes
+    ----------
+    name : str
+        Title of the study.
+    path : Path
+        The spec file.
+    chain : Chain
+        The robot.
+    mechanism : ChainMechanism
+        The robot at the study's poses, with the varying parameters as design variables.
+    bound : float
+        Accuracy ``C`` (m).
+    minimum, maximum : ndarray or None
+        Tolerance bounds per variable (SI).
+    groups : tuple of tuple of str
+        Variables with equal tolerances.
+    method : str
+        Synthesis method.
+    cost : CostModel or None
+        Cost objective (None: volume).
+    compare : tuple of str
+        Methods to compare with.
+    reduce : tuple of str
+        Brahmia-TB's reduced tolerances.
+    length_unit, angle_unit : str
+        Units of the report.
+    poses_note : str
+        How the poses were made.
+    """
+
+    name: str
+    path: Path
+    chain: Chain
+    mechanism: ChainMechanism
+    bound: float
+    minimum: NDArray[np.float64] | None
+    maximum: NDArray[np.float64] | None
+    groups: tuple[tuple[str, ...], ...]
+    method: str
+    cost: CostModel | None
+    compare: tuple[str, ...]
+    reduce: tuple[str, ...]
+    length_unit: str
+    angle_unit: str
+    poses_note: str
+    spec: StudySpec
+
+    @property
+    def variables(self) -> tuple[str, ...]:
+        """Names of the varying parameters."""
+        return tuple(self.mechanism.variables_map)
+
+    def is_angle(self, name: str) -> bool:
+        """Whether a variable is an angle."""
+        return self.chain.is_angle(self.mechanism.variables_map[name])
+
+    def unit_of(self, name: str) -> str:
+        """Report unit of a variable's tolerance."""
+        return self.angle_unit if self.is_angle(name) else self.length_unit
+
+    def display(self, name: str, value: float) -> float:
+        """A tolerance (SI) in its report unit."""
+        scale = (
+            ANGLE_UNITS[self.angle_unit] if self.is_angle(name) else LENGTH_UNITS[self.length_unit]
+        )
+        return value / scale
+
+    def __repr__(self) -> str:
+        return (
+            f"Study({self.name!r}: {self.chain.name}, {len(self.variables)} tolerances, "
+            f"{len(self.mechanism.poses)} poses, C = {self.bound * 1e6:g} µm)"
+        )
+
+
+def _angle(spec: StudySpec) -> float:
+    return math.pi / 180 if spec.mechanism.angle_unit == "deg" else 1.0
+
+
+def _origin(o, k: float) -> Origin | None:
+    return None if o is None else Origin(tuple(o.xyz), tuple(v * k for v in o.rpy))
+
+
+def _chain(spec: StudySpec, path: Path, text: str) -> Chain:
+    m, k = spec.mechanism, _angle(spec)
+    if m.robot is not None:
+        if m.base or m.tool or m.limits:
+            raise SpecError(f"{locate(text, path, 'mechanism', 'robot')}: base, tool and limits "
+                            "apply to dh, mdh and urdf mechanisms")  # fmt: skip
+        try:
+            return robot(m.robot)
+        except InputError as exc:
+            raise SpecError(f"{locate(text, path, 'mechanism', 'robot')}: {exc}") from None
+    lim = None
+    if m.limits is not None:
+        lim = np.array(m.limits, dtype=float)
+    if m.urdf is not None:
+        try:
+            chain = read_urdf((path.parent / m.urdf), tip=m.tip, name=m.name)
+        except InputError as exc:
+            raise SpecError(f"{locate(text, path, 'mechanism', 'urdf')}: {exc}") from None
+        if lim is None:
+            return chain
+        rev = np.array([t == "revolute" for t in chain.joint_types])
+        lim = np.where(rev[:, None], lim * k, lim) if len(lim) == chain.dof else lim
+        return Chain(chain.transforms, chain.values, chain.name, chain.joint_names,
+                     chain.joint_types, lim, chain.source)  # fmt: skip
+    rows_spec = m.dh if m.dh is not None else m.mdh
+    rows = [DHRow(r.theta * k, r.d, r.a, r.alpha * k, r.r, r.joint) for r in rows_spec]
+    if lim is not None:
+        rev = np.array([r.joint == "revolute" for r in rows])
+        if len(lim) == len(rows):
+            lim = np.where(rev[:, None], lim * k, lim)
+    try:
+        return Chain.from_dh(
+            rows, modified=m.mdh is not None, base=_origin(m.base, k),
+            tool=_origin(m.tool, k), name=m.name or "robot", limits=lim,
+        )  # fmt: skip
+    except InputError as exc:
+        raise SpecError(f"{locate(text, path, 'mechanism')}: {exc}") from None
+
+
+def _vary(spec: StudySpec, chain: Chain, path: Path, text: str) -> list[str]:
+    out: list[str] = []
+    for pattern in spec.tolerances.vary:
+        hits = fnmatch.filter(chain.parameter_names, pattern)
+        if not hits:
+            raise SpecError(
+                f"{locate(text, path, 'tolerances', 'vary')}: tolerances.vary: {pattern!r} "
+                f"matches no parameter of {chain.name}; parameters: "
+                f"{', '.join(chain.parameter_names)}"
+            )
+        out += [h for h in hits if h not in out]
+    return out
+
+
+def _bounds(which: str, spec: StudySpec, chain: Chain, names, path, text):
+    value = getattr(spec.tolerances, which)
+    if value is None:
+        return None
+    items = value.items() if isinstance(value, dict) else [("*", value)]
+    out = np.full(len(names), 0.0 if which == "minimum" else np.inf)
+    chosen: dict[int, object] = {}
+    for pattern, q in items:  # a later pattern overrides an earlier one
+        hits = [i for i, n in enumerate(names) if fnmatch.fnmatch(n, pattern)]
+        if not hits:
+            raise SpecError(f"{locate(text, path, 'tolerances', which)}: tolerances.{which}: "
+                            f"{pattern!r} matches no varying parameter")  # fmt: skip
+        chosen.update(dict.fromkeys(hits, q))
+    for i, q in chosen.items():
+        kind = "angle" if chain.is_angle(names[i]) else "length"
+        try:
+            out[i] = parse_quantity(q, kind)
+        except InputError as exc:
+            raise SpecError(f"{locate(text, path, 'tolerances', which)}: tolerances."
+                            f"{which} for {names[i]} ({kind}): {exc}") from None  # fmt: skip
+    return out
+
+
+def _poses(spec: StudySpec, chain: Chain, mech_for, path, text) -> tuple[NDArray, str]:
+    p, k = spec.poses, _angle(spec)
+    rev = np.array([t == "revolute" for t in chain.joint_types])
+    scale = np.where(rev, k, 1.0)
+    if p.joints is not None:
+        Q = np.array(p.joints, dtype=float)
+        if Q.ndim != 2 or Q.shape[1] != chain.dof:
+            raise SpecError(f"{locate(text, path, 'poses', 'joints')}: poses.joints: each pose "
+                            f"needs {chain.dof} joint values")  # fmt: skip
+        return Q * scale, f"{len(Q)} joint configurations"
+    if p.sample is not None:
+        ranges = (
+            chain.limits if p.sample.ranges is None else np.array(p.sample.ranges) * scale[:, None]
+        )
+        if ranges is None or ranges.shape != (chain.dof, 2):
+            raise SpecError(f"{locate(text, path, 'poses', 'sample')}: poses.sample needs "
+                            f"{chain.dof} ranges (the chain has no joint limits)")  # fmt: skip
+        gen = np.random.default_rng(p.sample.seed)
+        Q = ranges[:, 0] + gen.random((p.sample.count, chain.dof)) * (ranges[:, 1] - ranges[:, 0])
+        return Q, f"{p.sample.count} joint configurations sampled uniformly (seed {p.sample.seed})"
+    try:
+        sol = inverse_kinematics(chain, p.targets, axes=p.axes)
+    except UnreachableTargetError as exc:
+        raise SpecError(f"{locate(text, path, 'poses', 'targets')}: poses.targets[{exc.index}] = "
+                        f"{list(exc.point)} is unreachable: {exc.distance:.4g} m outside the "
+                        "workspace (within the joint limits)") from None  # fmt: skip
+    except InputError as exc:
+        raise SpecError(f"{locate(text, path, 'poses', 'targets')}: poses.targets: {exc}") from None
+    return _postures(
+        sol, p.posture, mech_for
+    ), f"{len(sol.postures)} target points ({p.posture} posture)"
+
+
+def _postures(sol, mode: str, mech_for) -> NDArray:
+    if mode == "all":
+        return np.vstack(sol.postures)
+    if mode == "first":
+        return np.array([s[0] for s in sol.postures])
+    from .sensitivity import sensitivity
+
+    out = []
+    for s in sol.postures:  # the posture with the largest RI2 (most sensitive) per target
+        ri2 = sensitivity(mech_for(s)).ri2
+        out.append(s[int(np.argmax(ri2))])
+    return np.array(out)
+
+
+def load_study(path: str | Path) -> Study:
+    """Read, check and build a study file (docs/spec.md).
+
+    Raises
+    ------
+    SpecError
+        With ``file:line: key: problem`` for every kind of bad input.
+    """
+    p = Path(path)
+    spec, text = read_spec(p)
+    chain = _chain(spec, p, text)
+    names = _vary(spec, chain, p, text)
+    vmap = {n: n for n in names}
+    try:
+        bound = parse_quantity(spec.accuracy.bound, "length")
+        scale = (None if spec.accuracy.orientation_length is None
+                 else parse_quantity(spec.accuracy.orientation_length, "length"))  # fmt: skip
+    except InputError as exc:
+        raise SpecError(f"{locate(text, p, 'accuracy', 'bound')}: accuracy: {exc}") from None
+    if not bound > 0:
+        raise SpecError(f"{locate(text, p, 'accuracy', 'bound')}: accuracy.bound must be > 0")
+    axes = spec.poses.axes
+
+    def mech_for(Q: NDArray) -> ChainMechanism:
+        return ChainMechanism(chain, vmap, Poses(np.asarray(Q)), axes, orientation_scale=scale)
+
+    Q, note = _poses(spec, chain, mech_for, p, text)
+    for g in spec.tolerances.groups:
+        bad = [n for n in g if n not in names]
+        if bad:
+            raise SpecError(f"{locate(text, p, 'tolerances', 'groups')}: tolerances.groups: "
+                            f"{bad[0]!r} is not a varying parameter")  # fmt: skip
+    syn = spec.synthesis
+    cost = None if syn.cost is None else CostModel(syn.cost.model, syn.cost.a, syn.cost.b)
+    return Study(
+        spec.name, p, chain, mech_for(Q), bound,
+        _bounds("minimum", spec, chain, names, p, text),
+        _bounds("maximum", spec, chain, names, p, text),
+        tuple(tuple(g) for g in spec.tolerances.groups), syn.method, cost,
+        tuple(syn.compare), tuple(syn.reduce), spec.report.length_unit, spec.report.angle_unit,
+        note, spec,
+    )  # fmt: skip

@@ -1,0 +1,60 @@
+"""Quantities with units at the edges: ``"10 um"`` → 1e-5 (SI inside mechtol).
+
+Lengths: m, mm, um (µm, micron), nm, in, mil.  Angles: rad, mrad, urad (µrad), deg,
+arcmin, arcsec.  A bare number is taken in the SI unit of its kind (m or rad).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+from .errors import InputError
+
+__all__ = ["ANGLE_UNITS", "LENGTH_UNITS", "format_quantity", "parse_quantity"]
+
+LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "micron": 1e-6, "nm": 1e-9,
+                "in": 0.0254, "mil": 2.54e-5}  # fmt: skip
+ANGLE_UNITS = {"rad": 1.0, "mrad": 1e-3, "urad": 1e-6, "µrad": 1e-6, "deg": math.pi / 180,
+               "arcmin": math.pi / 10800, "arcsec": math.pi / 648000}  # fmt: skip
+_KINDS = {"length": LENGTH_UNITS, "angle": ANGLE_UNITS}
+_RE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\s\d].*?)?\s*$")
+
+
+def parse_quantity(value: str | float | int, kind: str = "length") -> float:
+    """The SI value of ``value`` (``"10 um"``, ``"0.5 deg"``, or a bare number in SI).
+
+    Raises
+    ------
+    InputError
+        For text that is not ``number [unit]``, a unit of another kind, or an unknown unit
+        (the message lists the known ones).
+    """
+    units = _KINDS[kind]
+    if isinstance(value, bool):
+        raise InputError(f"{value!r} is not a {kind}")
+    if isinstance(value, int | float):
+        if not math.isfinite(value):
+            raise InputError(f"{value!r} is not a finite {kind}")
+        return float(value)
+    if not isinstance(value, str):
+        raise InputError(f"{value!r} is not a {kind} (give a number or text like '10 um')")
+    m = _RE.match(value)
+    if not m:
+        raise InputError(f"{value!r} is not a {kind}: write a number and a unit, e.g. '10 um'")
+    number, unit = float(m.group(1)), (m.group(2) or "").strip()
+    if not unit:
+        return number
+    if unit not in units:
+        other = next((k for k, u in _KINDS.items() if unit in u), None)
+        hint = f" ({unit!r} is {'an' if other == 'angle' else 'a'} {other} unit)" if other else ""
+        raise InputError(f"unknown {kind} unit {unit!r} in {value!r}{hint}; use {', '.join(units)}")
+    return number * units[unit]
+
+
+def format_quantity(value: float, unit: str, digits: int = 4) -> str:
+    """``value`` (SI) in ``unit``, e.g. ``format_quantity(1e-5, "um") == "10 um"``."""
+    scale = LENGTH_UNITS.get(unit) or ANGLE_UNITS.get(unit)
+    if scale is None:
+        raise InputError(f"unknown unit {unit!r}")
+    return f"{value / scale:.{digits}g} {unit}"

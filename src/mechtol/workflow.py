@@ -1,0 +1,282 @@
+"""The three verbs of a study: analyse the sensitivity, synthesise tolerances, validate a table.
+
+Each returns a frozen result with ``to_dict()`` (the JSON schema of docs/spec.md); the CLI
+prints them and the report renders them.  ``progress(step)`` is called before each stage.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .comparison import MethodResult, compare_methods
+from .errors import InputError
+from .sensitivity import Sensitivity, sensitivity
+from .spec import SpecError
+from .study import Study
+from .synthesis import ToleranceBox, synthesize_tolerances
+from .units import parse_quantity
+from .validation import BoxValidation, MonteCarlo, monte_carlo, validate_box
+
+__all__ = ["Analysis", "StudyValidation", "Synthesis", "analyze", "read_tolerances",
+           "synthesize", "validate"]  # fmt: skip
+
+Progress = Callable[[str], None]
+
+
+def _noop(step: str) -> None:
+    return None
+
+
+@dataclass(frozen=True, repr=False)
+class Analysis:
+    """Sensitivity of a study: per-pose RI1 and RI2, restrictive poses, important parameters.
+
+    ``importance`` is the largest effect of each parameter over the poses, ``max_k ‖J_k e_i‖``
+    (m per m, or m per rad), in decreasing order.
+    """
+
+    study: Study
+    sensitivity: Sensitivity
+    ranking: tuple[str, ...]
+    importance: NDArray[np.float64]
+    restrictive: tuple[int, ...]
+
+    def __repr__(self) -> str:
+        s = self.sensitivity
+        return (
+            f"Analysis({len(s.poses)} poses: RI2 {s.ri2.min():.4g} to {s.ri2.max():.4g}; "
+            f"most important {', '.join(self.ranking[:3])})"
+        )
+
+    def to_dict(self) -> dict[str, object]:
+        s = self.sensitivity
+        return {
+            "study": self.study.name,
+            "poses": list(s.poses.labels),
+            "ri1": s.ri1.tolist(),
+            "ri2": s.ri2.tolist(),
+            "global_ri2": s.global_ri2,
+            "most_restrictive": [s.poses.labels[i] for i in self.restrictive],
+            "importance": dict(zip(self.ranking, self.importance.tolist())),
+        }
+
+
+def analyze(study: Study, progress: Progress = _noop) -> Analysis:
+    """Per-pose sensitivity, RI1/RI2, the five most restrictive poses, parameter importance."""
+    progress("sensitivity")
+    s = sensitivity(study.mechanism)
+    effect = np.linalg.norm(s.jacobians, axis=1).max(axis=0)
+    order = np.argsort(-effect)
+    restrictive = tuple(int(i) for i in np.argsort(-s.ri2)[:5])
+    names = study.variables
+    return Analysis(study, s, tuple(names[i] for i in order), effect[order], restrictive)
+
+
+@dataclass(frozen=True, repr=False)
+class Synthesis:
+    """A synthesised tolerance table with its validation and, when asked, the other methods.
+
+    ``box`` is the method's box under the linear model.  ``tolerances`` is the table issued:
+    the box, shrunk by ``scale`` (≤ 1) when the full model exceeds C at the checked corners
+    (a second-order effect), so that the issued table passes the full model as well.
+    """
+
+    study: Study
+    box: ToleranceBox
+    tolerances: NDArray[np.float64]
+    scale: float
+    validation: BoxValidation
+    comparison: tuple[MethodResult, ...]
+
+    def __repr__(self) -> str:
+        return f"Synthesis({self.box.method}, scale {self.scale:.6g}: {self.validation!r})"
+
+    def to_dict(self) -> dict[str, object]:
+        st, b, v = self.study, self.box, self.validation
+        inf = b.influence
+        return {
+            "study": st.name,
+            "method": b.method,
+            "status": b.status,
+            "bound_m": st.bound,
+            "scale": self.scale,
+            "tolerances": {
+                n: {"value": float(st.display(n, t)), "unit": st.unit_of(n), "si": float(t)}
+                for n, t in zip(st.variables, self.tolerances)
+            },
+            "worst_error_per_pose_m": dict(
+                zip(v.linear.poses, (v.linear.errors * st.bound).tolist())
+            ),
+            "worst_nonlinear_m": v.worst_nonlinear * st.bound,
+            "passed": v.passed,
+            "contributions_percent": None
+            if inf is None
+            else dict(zip(st.variables, inf.contributions.tolist())),
+            "comparison": [_method_row(r) for r in self.comparison],
+        }
+
+
+def _method_row(r: MethodResult) -> dict[str, object]:
+    return {
+        "method": r.method,
+        "volume_m^l": None if r.box is None else r.box.volume,
+        "worst_linear_over_C": r.worst_linear,
+        "worst_nonlinear_over_C": r.worst_nonlinear,
+        "rejects": r.rejects,
+        "note": r.note,
+    }
+
+
+def _full_model_safe(study: Study, d: NDArray) -> tuple[NDArray, float, BoxValidation]:
+    """Shrink a linearly safe box until the full model passes too (at most 5 steps)."""
+    val = validate_box(study.mechanism, d, study.bound)
+    scale = 1.0
+    for _ in range(5):
+        if val.passed or not val.linear.passed:
+            break
+        scale *= (1 - 1e-9) / val.worst_nonlinear  # the excess is second order: one step
+        val = validate_box(study.mechanism, d * scale, study.bound)
+    return d * scale, scale, val
+
+
+def synthesize(
+    study: Study, method: str | None = None, *, compare: bool = False, progress: Progress = _noop
+) -> Synthesis:
+    """The tolerance table of the study (its method, or ``method``), validated; with
+    ``compare``, every method of the study's ``compare`` list too (all paper methods if empty)."""
+    m = method or study.method
+    opts: dict[str, object] = {"minimum": study.minimum, "maximum": study.maximum}
+    if m in ("exact", "sufficient"):
+        opts["groups"] = study.groups
+    if m == "exact" and study.cost is not None:
+        opts["cost"] = study.cost
+    if m == "brahmia":
+        opts["reduce"] = list(study.reduce)
+    progress(f"synthesis ({m})")
+    box = synthesize_tolerances(study.mechanism, study.bound, method=m, **opts)
+    progress("validation (exact worst case and full model)")
+    d, scale, val = _full_model_safe(study, box.tolerances)
+    comparison: tuple[MethodResult, ...] = ()
+    if compare:
+        progress("comparison of methods")
+        methods = study.compare or ("exact", "caro-modified", "zhu", "sufficient")
+        comparison = compare_methods(
+            study.mechanism, study.bound, methods=methods,
+            minimum=study.minimum, maximum=study.maximum,
+            options={"brahmia": {"reduce": list(study.reduce)}} if study.reduce else None,
+        )  # fmt: skip
+    return Synthesis(study, box, d, scale, val, comparison)
+
+
+def read_tolerances(study: Study, path: str | Path) -> NDArray[np.float64]:
+    """A tolerance table file (``[tolerances]`` with ``name = "5 um"``) in SI, in the study's
+    variable order.
+
+    Raises
+    ------
+    SpecError
+        Unknown or missing names, bad quantities (file and line).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+        data = tomllib.loads(text)
+    except OSError as exc:
+        raise SpecError(f"{p}: cannot read the tolerance file ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{p}: not valid TOML: {exc}") from None
+    unknown = [k for k in data if k != "tolerances"]
+    table = data.get("tolerances")
+    if unknown or not isinstance(table, dict):
+        raise SpecError(f"{p}: the file must hold one [tolerances] table (found {', '.join(data)})")
+
+    def line(key: str) -> str:
+        for n, row in enumerate(text.splitlines(), start=1):
+            if row.strip().startswith((f"{key} ", f"{key}=", f'"{key}"')):
+                return f"{p}:{n}"
+        return str(p)
+
+    out = []
+    for key in table:
+        if key not in study.variables:
+            raise SpecError(f"{line(key)}: tolerances.{key}: not a varying parameter of the "
+                            f"study; expected {', '.join(study.variables)}")  # fmt: skip
+    for name in study.variables:
+        if name not in table:
+            raise SpecError(f"{p}: tolerances.{name}: missing (the study varies it)")
+        kind = "angle" if study.is_angle(name) else "length"
+        try:
+            v = parse_quantity(table[name], kind)
+        except InputError as exc:
+            raise SpecError(f"{line(name)}: tolerances.{name} ({kind}): {exc}") from None
+        if not v > 0:
+            raise SpecError(f"{line(name)}: tolerances.{name} must be > 0, got {table[name]!r}")
+        out.append(v)
+    return np.array(out)
+
+
+@dataclass(frozen=True, repr=False)
+class StudyValidation:
+    """A given tolerance table checked three ways: exact linear worst case, full model at the
+    corners, Monte Carlo (linear and full model)."""
+
+    study: Study
+    tolerances: NDArray[np.float64]
+    box: BoxValidation
+    linear_mc: MonteCarlo
+    nonlinear_mc: MonteCarlo
+
+    @property
+    def passed(self) -> bool:
+        """No reject by any check."""
+        return (
+            self.box.passed
+            and self.nonlinear_mc.reject_rate == 0
+            and self.linear_mc.reject_rate == 0
+        )
+
+    def __repr__(self) -> str:
+        return f"StudyValidation({'passed' if self.passed else 'REJECTS'}: {self.box!r})"
+
+    def to_dict(self) -> dict[str, object]:
+        st = self.study
+        mc = {m.model: {"samples": m.samples, "reject_rate": m.reject_rate,
+                        "reject_interval": list(m.reject_interval), "yield": m.yield_}
+              for m in (self.linear_mc, self.nonlinear_mc)}  # fmt: skip
+        return {
+            "study": st.name,
+            "passed": self.passed,
+            "worst_linear_m": self.box.linear.worst * st.bound,
+            "worst_linear_pose": self.box.linear.worst_pose,
+            "worst_nonlinear_m": self.box.worst_nonlinear * st.bound,
+            "monte_carlo": mc,
+        }
+
+
+def validate(
+    study: Study,
+    tolerances: NDArray[np.float64],
+    *,
+    samples: int = 10_000,
+    seed: int = 0,
+    progress: Progress = _noop,
+) -> StudyValidation:
+    """Validate a tolerance table (SI, the study's variable order)."""
+    if int(samples) != samples or samples < 1:
+        raise InputError(f"samples must be a positive integer, got {samples!r}")
+    progress("exact worst case and full model at the corners")
+    box = validate_box(study.mechanism, tolerances, study.bound)
+    progress(f"Monte Carlo, linear model ({samples} samples)")
+    lin = monte_carlo(
+        study.mechanism, tolerances, study.bound, samples=samples, rng=seed, keep=2000
+    )
+    progress(f"Monte Carlo, full model ({samples} samples)")
+    non = monte_carlo(study.mechanism, tolerances, study.bound, samples=samples, rng=seed,
+                      model="nonlinear")  # fmt: skip
+    return StudyValidation(study, np.asarray(tolerances, float), box, lin, non)
