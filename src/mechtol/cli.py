@@ -2,7 +2,9 @@
 
 ``mechtol cases`` lists the case studies; ``mechtol reproduce`` runs them and
 prints ``quantity | paper | mechtol | status`` tables (or JSON) and writes the
-figures.  Errors are reported in one line with a non-zero exit code.
+figures; ``mechtol analyze | synthesize | validate SPEC`` run a study file
+(``cli_study``).  Errors are reported in one line with a non-zero exit code:
+1 bad input, 2 usage, 3 internal error, 4 a validated table has rejects.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from rich.console import Console
 from rich.table import Table
 
 from . import __version__
+from .cli_study import add_commands
+from .cli_study import run as run_study
 from .errors import MechtolError
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
@@ -43,6 +47,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--json", action="store_true", help="print the rows as JSON")
     rep.add_argument("--no-figures", action="store_true", help="do not write figures")
+    add_commands(sub)
     return p
 
 
@@ -177,7 +182,8 @@ class _null:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 1 bad input, 2 usage, 3 internal error)."""
+    """Run the CLI; returns the exit code (0 ok, 1 bad input, 2 usage, 3 internal error,
+    4 rejects found by ``validate``)."""
     # wide tables when piped to a file or CI log; the terminal's width otherwise
     console = Console(width=None if sys.stdout.isatty() else 180)
     err = Console(stderr=True, width=None if sys.stderr.isatty() else 180)
@@ -189,6 +195,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "cases":
             _cases_table(console)
             return EXIT_OK
+        if args.command in ("analyze", "synthesize", "validate"):
+            return run_study(args, console, err, _json_safe)
         return _reproduce(args, console)
     except MechtolError as exc:
         err.print(f"[red]mechtol: error:[/] {exc}", highlight=False)

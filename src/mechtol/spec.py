@@ -184,18 +184,37 @@ def read_spec(path: str | Path) -> tuple[StudySpec, str]:
     try:
         return StudySpec.model_validate(data), text
     except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = tuple(err["loc"])
-        key = ".".join(str(k) if not isinstance(k, int) else f"[{k}]" for k in loc).replace(
-            ".[", "["
-        )
-        line = _line_of(text, loc)
-        where = f"{p}:{line}" if line else str(p)
-        msg = {"extra_forbidden": "unknown key", "missing": "missing required key"}.get(
-            err["type"], err["msg"]
-        )
-        more = f" (and {len(exc.errors()) - 1} more)" if len(exc.errors()) > 1 else ""
-        raise SpecError(f"{where}: {key or 'file'}: {msg}{more}") from None
+        raise SpecError(_message(exc, p, text)) from None
+
+
+_TYPE_TAGS = {"str", "float", "int", "bool", "list", "dict"}
+
+
+def _clean(loc: tuple) -> tuple:
+    """Drop pydantic's union-member tags (``str``, ``list[float]``, …) from a location."""
+    return tuple(k for k in loc if not (isinstance(k, str) and (k in _TYPE_TAGS or "[" in k)))
+
+
+def _message(exc: ValidationError, p: Path, text: str) -> str:
+    errors = exc.errors()
+    loc = _clean(tuple(errors[0]["loc"]))
+    same = [e for e in errors if _clean(tuple(e["loc"])) == loc]
+    key = ".".join(f"[{k}]" if isinstance(k, int) else str(k) for k in loc).replace(".[", "[")
+    line = _line_of(text, loc)
+    where = f"{p}:{line}" if line else str(p)
+    kind = errors[0]["type"]
+    if kind == "extra_forbidden":
+        msg = "unknown key"
+    elif kind == "missing":
+        msg = "missing required key"
+    elif len(same) > 1:
+        msg = f"wrong type (got {errors[0]['input']!r}): " + "; or ".join(
+            e["msg"] for e in same
+        ).replace("Input should be ", "expected ")
+    else:
+        msg = errors[0]["msg"].replace("Value error, ", "")
+    rest = len(errors) - len(same)
+    return f"{where}: {key or 'file'}: {msg}" + (f" (and {rest} more)" if rest else "")
 
 
 def locate(text: str, path: Path, *keys) -> str:

@@ -134,15 +134,32 @@ def _method_row(r: MethodResult) -> dict[str, object]:
 
 
 def _full_model_safe(study: Study, d: NDArray) -> tuple[NDArray, float, BoxValidation]:
-    """Shrink a linearly safe box until the full model passes too (at most 5 steps)."""
+    """Shrink a linearly safe box until the full model passes too (at most 30 steps: the
+    tolerances held at their minimum do not shrink, so one step may not be enough)."""
     val = validate_box(study.mechanism, d, study.bound)
-    scale = 1.0
-    for _ in range(5):
+    lo = np.zeros_like(d) if study.minimum is None else study.minimum
+    out, scale = d, 1.0
+    for _ in range(30):
         if val.passed or not val.linear.passed:
             break
-        scale *= (1 - 1e-9) / val.worst_nonlinear  # the excess is second order: one step
-        val = validate_box(study.mechanism, d * scale, study.bound)
-    return d * scale, scale, val
+        scale *= (1 - 1e-7) / val.worst_nonlinear  # the excess is second order: one step
+        out = np.maximum(d * scale, lo)  # tolerances at their minimum stay there
+        val = validate_box(study.mechanism, out, study.bound)
+    return out, scale, val
+
+
+def _check_size(study: Study, method: str) -> None:
+    """Refuse exact problems whose corner enumeration (≈ C(l, r-1) cells per pose) would run
+    for many minutes: seen with orientation rows (r = 6) and 18 tolerances at 10 poses."""
+    from math import comb
+
+    l, r, k = len(study.variables), len(study.mechanism.outputs), len(study.mechanism.poses)
+    if method == "exact" and r >= 4 and comb(l, min(r - 1, l)) * k > 20_000:
+        raise InputError(
+            f"the exact method enumerates about C({l}, {r - 1}) × {k} = "
+            f"{comb(l, r - 1) * k:.2e} corner cells here; vary fewer parameters, use "
+            "position-only accuracy, fewer poses, or --method caro-modified / sufficient"
+        )
 
 
 def synthesize(
@@ -151,6 +168,7 @@ def synthesize(
     """The tolerance table of the study (its method, or ``method``), validated; with
     ``compare``, every method of the study's ``compare`` list too (all paper methods if empty)."""
     m = method or study.method
+    _check_size(study, m)
     opts: dict[str, object] = {"minimum": study.minimum, "maximum": study.maximum}
     if m in ("exact", "sufficient"):
         opts["groups"] = study.groups
@@ -174,6 +192,17 @@ def synthesize(
     return Synthesis(study, box, d, scale, val, comparison)
 
 
+def _flatten(table: dict, prefix: str = "") -> dict:
+    """``tool.z = …`` written without quotes is a nested table in TOML: name it ``tool.z``."""
+    out = {}
+    for k, v in table.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
 def read_tolerances(study: Study, path: str | Path) -> NDArray[np.float64]:
     """A tolerance table file (``[tolerances]`` with ``name = "5 um"``) in SI, in the study's
     variable order.
@@ -195,6 +224,7 @@ def read_tolerances(study: Study, path: str | Path) -> NDArray[np.float64]:
     table = data.get("tolerances")
     if unknown or not isinstance(table, dict):
         raise SpecError(f"{p}: the file must hold one [tolerances] table (found {', '.join(data)})")
+    table = _flatten(table)
 
     def line(key: str) -> str:
         for n, row in enumerate(text.splitlines(), start=1):

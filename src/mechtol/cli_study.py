@@ -1,0 +1,175 @@
+"""``mechtol analyze | synthesize | validate SPEC``: the study commands of the CLI.
+
+Tables go to stdout (or one JSON document with ``--json``), progress to stderr (``--quiet``
+silences it).  Exit codes: 0 done (and, for ``validate``, no reject), 1 bad input, 2 usage,
+3 internal error, 4 the tolerance table has rejects.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from contextlib import contextmanager
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+EXIT_REJECTS = 4
+
+
+def add_commands(sub) -> None:
+    """Register the three study commands on the CLI's subparsers."""
+    a = sub.add_parser("analyze", help="sensitivity, RI1/RI2 and important parameters of a study")
+    s = sub.add_parser("synthesize", help="synthesise the tolerance table of a study")
+    v = sub.add_parser("validate", help="validate a given tolerance table for a study")
+    for p in (a, s, v):
+        p.add_argument("spec", type=Path, help="study file (TOML; see docs/spec.md)")
+        p.add_argument("--json", action="store_true", help="print one JSON document")
+        p.add_argument("--quiet", action="store_true", help="no progress output")
+    s.add_argument("--method", help="override the study's method (exact, caro-modified, …)")
+    s.add_argument("--compare", action="store_true", help="also run and compare other methods")
+    s.add_argument("--report", type=Path, help="write an HTML and Markdown report to this folder")
+    v.add_argument("--tolerances", type=Path, required=True, help="tolerance table (TOML)")
+    v.add_argument("--samples", type=int, default=10_000, help="Monte Carlo samples")
+    v.add_argument("--seed", type=int, default=0, help="Monte Carlo seed")
+    v.add_argument("--report", type=Path, help="write an HTML and Markdown report to this folder")
+
+
+@contextmanager
+def _progress(quiet: bool, err: Console):
+    if quiet:
+        yield lambda step: None
+        return
+    with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
+                  console=err, transient=True) as bar:  # fmt: skip
+        task = bar.add_task("loading the study")
+
+        def step(text: str) -> None:
+            bar.update(task, description=text)
+
+        yield step
+
+
+def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> int:
+    """Run one study command; returns the exit code."""
+    from .study import load_study
+    from .workflow import analyze, read_tolerances, synthesize, validate
+
+    with _progress(args.quiet or args.json, err) as step:
+        study = load_study(args.spec)
+        if args.command == "analyze":
+            result = analyze(study, progress=step)
+        elif args.command == "synthesize":
+            result = synthesize(study, args.method, compare=args.compare, progress=step)
+        else:
+            tol = read_tolerances(study, args.tolerances)
+            result = validate(study, tol, samples=args.samples, seed=args.seed, progress=step)
+        paths = []
+        if getattr(args, "report", None):
+            from .report import write_report
+
+            step("report")
+            paths = write_report(result, args.report)
+    if args.json:
+        doc = {"command": args.command, **result.to_dict()}
+        if paths:
+            doc["report"] = [str(p) for p in paths]
+        print(json.dumps(json_safe(doc), indent=2, ensure_ascii=False, allow_nan=False))
+    else:
+        for table in tables(result):
+            console.print(table)
+        if paths:
+            console.print(f"report: {', '.join(str(p) for p in paths)}")
+    if args.command == "validate" and not result.passed:
+        return EXIT_REJECTS
+    return 0
+
+
+def tables(result) -> list[Table]:
+    """Rich tables of an analysis, synthesis or validation."""
+    from .workflow import Analysis, Synthesis
+
+    if isinstance(result, Analysis):
+        return _analysis_tables(result)
+    if isinstance(result, Synthesis):
+        return _synthesis_tables(result)
+    return _validation_tables(result)
+
+
+def _analysis_tables(a) -> list[Table]:
+    s, st = a.sensitivity, a.study
+    t = Table(title=f"{st.name}: sensitivity at {len(s.poses)} poses ({st.poses_note})")
+    for col in ("pose", "RI1", "RI2"):
+        t.add_column(col, justify="right" if col != "pose" else "left")
+    for i in a.restrictive:
+        t.add_row(s.poses.labels[i], f"{s.ri1[i]:.4g}", f"{s.ri2[i]:.4g}")
+    t.caption = (
+        f"the {len(a.restrictive)} most restrictive poses (largest RI2); "
+        f"global RI2 {s.global_ri2:.4g}"
+    )
+    imp = Table(title="parameters by largest effect on the tool position")
+    imp.add_column("parameter")
+    imp.add_column("max ‖∂E/∂p‖", justify="right")
+    imp.add_column("unit")
+    for n, v in zip(a.ranking, a.importance):
+        imp.add_row(n, f"{v:.4g}", "m/rad" if st.is_angle(n) else "m/m")
+    return [t, imp]
+
+
+def _synthesis_tables(r) -> list[Table]:
+    st, b, v = r.study, r.box, r.validation
+    t = Table(title=f"{st.name}: tolerances ({b.method}, {b.status}), C = {st.bound * 1e6:g} µm")
+    for col in ("parameter", "nominal", "± tolerance", "unit", "contribution %"):
+        t.add_column(col, justify="left" if col in ("parameter", "unit") else "right")
+    contrib = (
+        b.influence.contributions if b.influence is not None else [float("nan")] * len(st.variables)
+    )
+    for n, d, c, x in zip(st.variables, r.tolerances, contrib, st.mechanism.variables):
+        nominal = f"{x.nominal:.6g} {'rad' if st.is_angle(n) else 'm'}"
+        t.add_row(n, nominal, f"{st.display(n, d):.4g}", st.unit_of(n), f"{c:.1f}")
+    t.caption = (
+        f"worst error {v.linear.worst * st.bound * 1e6:.4f} µm (linear) at {v.linear.worst_pose}, "
+        f"{v.worst_nonlinear * st.bound * 1e6:.4f} µm (full model); "
+        + ("no rejects" if v.passed else "REJECTS")
+        + (f"; shrunk ×{r.scale:.6f} for the full model" if r.scale < 1 else "")
+    )
+    out = [t]
+    if r.comparison:
+        c = Table(title="comparison of methods")
+        for col in (
+            "method",
+            "volume ratio",
+            "worst linear / C",
+            "worst full / C",
+            "rejects",
+            "note",
+        ):
+            c.add_column(col)
+        ref = r.comparison[0].box.volume if r.comparison[0].box is not None else float("nan")
+        for m in r.comparison:
+            vol = f"{m.box.volume / ref:.4g}" if m.box is not None else "—"
+            c.add_row(m.method, vol, f"{m.worst_linear:.4f}", f"{m.worst_nonlinear:.4f}",
+                      "yes" if m.rejects else "no", m.note[:60])  # fmt: skip
+        out.append(c)
+    return out
+
+
+def _validation_tables(r) -> list[Table]:
+    st, b = r.study, r.box
+    t = Table(title=f"{st.name}: validation of the tolerance table, C = {st.bound * 1e6:g} µm")
+    t.add_column("check")
+    t.add_column("worst error (µm)", justify="right")
+    t.add_column("reject rate", justify="right")
+    t.add_column("yield", justify="right")
+    t.add_row("exact worst case, linear", f"{b.linear.worst * st.bound * 1e6:.4f}",
+              "0" if b.linear.passed else "> 0", "—")  # fmt: skip
+    t.add_row("full model at the corners", f"{b.worst_nonlinear * st.bound * 1e6:.4f}", "—", "—")
+    for mc in (r.linear_mc, r.nonlinear_mc):
+        lo, hi = mc.reject_interval
+        t.add_row(f"Monte Carlo ({mc.model}, {mc.samples} samples)",
+                  f"{float(mc.sample_errors.max()) * st.bound * 1e6:.4f}",
+                  f"{mc.reject_rate:.4%} [{lo:.2%}, {hi:.2%}]", f"{mc.yield_:.4%}")  # fmt: skip
+    t.caption = "passed: no rejects" if r.passed else "REJECTS: the table lets parts exceed C"
+    return [t]

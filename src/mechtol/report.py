@@ -1,0 +1,244 @@
+"""Self-contained study reports: one HTML page (figures embedded) and the same in Markdown.
+
+The page needs no network and no other file, so it can be opened offline and sent as is.
+Contents: the study's inputs, the tolerance table in the user's units, the worst error per
+pose, influence and contribution, the comparison of methods, and three figures (sensitivity
+and error per pose, the box against sections of the worst pose's ellipsoid, a Monte Carlo
+histogram with the accuracy line).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+
+import numpy as np
+
+from .errors import MechtolError
+from .validation import monte_carlo
+
+__all__ = ["write_report"]
+
+_CSS = (
+    "body{font-family:system-ui,sans-serif;max-width:70em;margin:2em auto;padding:0 1em}"
+    "table{border-collapse:collapse;margin:1em 0}"
+    "td,th{border:1px solid #bbb;padding:.25em .6em;text-align:right}"
+    "th{background:#eef}td:first-child,th:first-child{text-align:left}img{max-width:100%}"
+    ".pass{color:#070}.fail{color:#a00}"
+)
+
+
+def _table(head: list[str], rows: list[list[str]], cls: str = "") -> tuple[str, str]:
+    """(HTML, Markdown) of a table."""
+    h = "".join(f"<th>{html.escape(c)}</th>" for c in head)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows
+    )
+    md = "| " + " | ".join(head) + " |\n|" + "---|" * len(head) + "\n"
+    md += "".join("| " + " | ".join(r) + " |\n" for r in rows)
+    return f'<table class="{cls}"><tr>{h}</tr>{body}</table>', md
+
+
+def _figures(result, tolerances: np.ndarray, mc, out: Path) -> list[tuple[str, Path]]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plots import plot_box_projections, save
+    from .sensitivity import sensitivity
+
+    st = result.study
+    s = sensitivity(st.mechanism)
+    errs = (
+        result.validation.linear.errors
+        if hasattr(result, "validation")
+        else result.box.linear.errors
+    )
+    _, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True, layout="constrained")
+    a1.plot(s.ri2, ".-", ms=3)
+    a1.set(ylabel="RI2 (σmax)", title="sensitivity and worst error per pose")
+    a2.plot(errs * st.bound * 1e6, ".-", ms=3, color="C1")
+    a2.axhline(st.bound * 1e6, color="r", ls="--", label=f"C = {st.bound * 1e6:g} µm")
+    a2.set(xlabel="pose index", ylabel="worst error (µm)")
+    a2.legend(fontsize=8)
+    figs = [
+        (
+            "Sensitivity (RI2) and worst error of the table per pose",
+            save(a1, out, "sensitivity.png"),
+        )
+    ]
+    lengths = [i for i, n in enumerate(st.variables) if not st.is_angle(n)]
+    if len(lengths) >= 3:
+        k = int(np.argmax(errs))
+        pick = sorted(lengths, key=lambda i: -np.linalg.norm(s.jacobians[k][:, i]))[:3]
+        ax = plot_box_projections(
+            s.jacobians[k][:, pick],
+            {"tolerance box": tolerances[pick]},
+            bound=st.bound,
+            names=[st.variables[i] for i in pick],
+            scale=1e6,
+            unit="µm",
+            title=f"box against the ellipsoid of pose {s.poses.labels[k]} "
+            "(section: the other tolerances at 0)",
+        )
+        figs.append(
+            ("Box against the ellipsoid of the worst pose", save(ax, out, "box_ellipsoid.png"))
+        )
+    _, ax = plt.subplots(figsize=(7, 3.6), layout="constrained")
+    ax.hist(mc.sample_errors * st.bound * 1e6, bins=60, color="C2")
+    ax.axvline(st.bound * 1e6, color="r", ls="--", label=f"C = {st.bound * 1e6:g} µm")
+    ax.set(
+        xlabel="worst error over the poses (µm)",
+        ylabel="samples",
+        title=f"Monte Carlo, {mc.model} model, {mc.samples} uniform samples",
+    )
+    ax.legend(fontsize=8)
+    figs.append(("Monte Carlo histogram with the accuracy line", save(ax, out, "monte_carlo.png")))
+    return figs
+
+
+def _inputs(st) -> list[list[str]]:
+    robot = f"{st.chain.name} ({st.chain.dof} joints)"
+    rows = [
+        ["study", st.name],
+        ["file", str(st.path)],
+        ["robot", robot],
+        ["source", st.chain.source or "the study file"],
+        ["poses", st.poses_note],
+        ["accuracy C", f"{st.bound * 1e6:g} µm"],
+        ["method", st.method],
+        ["varying parameters", ", ".join(st.variables)],
+    ]
+    if st.minimum is not None:
+        rows.append(
+            [
+                "minimum",
+                ", ".join(
+                    f"{n} {st.display(n, v):.4g} {st.unit_of(n)}"
+                    for n, v in zip(st.variables, st.minimum)
+                ),
+            ]
+        )
+    return rows
+
+
+def write_report(result, out_dir: str | Path) -> list[Path]:
+    """Write ``report.html`` (self-contained) and ``report.md`` (+ PNGs) for a synthesis or a
+    validation; returns the paths."""
+    from .workflow import Synthesis
+
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise MechtolError(f"cannot write the report to {out}: {exc.strerror}") from None
+    st = result.study
+    synth = isinstance(result, Synthesis)
+    tol = result.tolerances
+    val = result.validation if synth else result.box
+    mc = (
+        monte_carlo(st.mechanism, tol, st.bound, samples=20_000, rng=0)
+        if synth
+        else result.nonlinear_mc
+    )
+    parts: list[tuple[str, tuple[str, str]]] = [("Inputs", _table(["item", "value"], _inputs(st)))]
+    contrib = (
+        result.box.influence.contributions if synth and result.box.influence is not None else None
+    )
+    rows = [
+        [n, f"{st.display(n, d):.4g}", st.unit_of(n)]
+        + ([f"{contrib[i]:.1f}"] if contrib is not None else [])
+        for i, (n, d) in enumerate(zip(st.variables, tol))
+    ]
+    head = ["parameter", "± tolerance", "unit"] + (
+        ["contribution to the worst error (%)"] if contrib is not None else []
+    )
+    parts.append(("Tolerance table", _table(head, rows)))
+    lin = val.linear
+    order = np.argsort(-lin.errors)[:20]
+    parts.append(
+        (
+            "Worst error per pose (20 largest)",
+            _table(
+                ["pose", "worst error, linear (µm)", "full model (µm)"],
+                [
+                    [
+                        lin.poses[i],
+                        f"{lin.errors[i] * st.bound * 1e6:.4f}",
+                        f"{val.nonlinear_errors[i] * st.bound * 1e6:.4f}",
+                    ]
+                    for i in order
+                ],
+            ),
+        )
+    )
+    if synth and result.box.influence is not None:
+        inf = result.box.influence
+        binding = np.flatnonzero(inf.poses > 1e-9)
+        parts.append(
+            (
+                "Influence of the requirement at the binding poses",
+                _table(
+                    ["pose", "gain in log-volume per relative relaxation of C"],
+                    [[lin.poses[i], f"{inf.poses[i]:.4g}"] for i in binding[:20]],
+                ),
+            )
+        )
+    if synth and result.comparison:
+        parts.append(
+            (
+                "Comparison of methods",
+                _table(
+                    ["method", "worst linear / C", "worst full model / C", "rejects", "note"],
+                    [
+                        [
+                            r.method,
+                            f"{r.worst_linear:.4f}",
+                            f"{r.worst_nonlinear:.4f}",
+                            "yes" if r.rejects else "no",
+                            r.note,
+                        ]
+                        for r in result.comparison
+                    ],
+                ),
+            )
+        )
+    verdict = "no rejects" if val.passed else "REJECTS"
+    summary = (
+        f"Worst error {lin.worst * st.bound * 1e6:.4f} µm (linear, at {lin.worst_pose}), "
+        f"{val.worst_nonlinear * st.bound * 1e6:.4f} µm (full model); Monte Carlo "
+        f"({mc.model}, {mc.samples} samples): reject rate {mc.reject_rate:.3%}, yield "
+        f"{mc.yield_:.3%}. Verdict: {verdict}."
+    )
+    figs = _figures(result, tol, mc, out)
+    cls = "pass" if val.passed else "fail"
+    h = [
+        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(st.name)}</title>",
+        f"<style>{_CSS}</style></head><body><h1>{html.escape(st.name)}</h1>",
+        f"<p class='{cls}' id='verdict'>{html.escape(summary)}</p>",
+    ]
+    md = [f"# {st.name}\n", f"{summary}\n"]
+    for title, (th, tm) in parts:
+        h.append(f"<h2>{html.escape(title)}</h2>{th}")
+        md.append(f"## {title}\n\n{tm}")
+    h.append("<h2>Figures</h2>")
+    md.append("## Figures\n")
+    for caption, path in figs:
+        data = base64.b64encode(path.read_bytes()).decode("ascii")
+        h.append(
+            f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+        )
+        md.append(f"![{caption}]({path.name})\n")
+    h.append("<p><small>mechtol report; all figures are embedded.</small></p>")
+    # lets a headless browser check that every figure decoded (tests/test_report.py)
+    h.append(
+        "<script>addEventListener('load',()=>{document.body.dataset.figures="
+        "[...document.images].filter(i=>i.complete&&i.naturalWidth>0).length})</script>"
+    )
+    h.append("</body></html>")
+    (out / "report.html").write_text("".join(h), encoding="utf-8")
+    (out / "report.md").write_text("\n".join(md), encoding="utf-8")
+    return [out / "report.html", out / "report.md"]

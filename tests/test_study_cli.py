@@ -1,0 +1,113 @@
+"""``mechtol analyze | synthesize | validate`` on the examples; the offline HTML report."""
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mechtol.cli import main
+from mechtol.study import load_study
+from mechtol.validation import worst_case
+from mechtol.workflow import synthesize
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+PUMA, UR5 = EXAMPLES / "puma560_dh.toml", EXAMPLES / "ur5_urdf.toml"
+
+
+@pytest.fixture(scope="module")
+def puma_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    code = main(["synthesize", str(PUMA), "--compare", "--report", str(out), "--quiet"])
+    return code, out
+
+
+def test_analyze_prints_indices_and_the_important_parameters(capsys):
+    assert main(["analyze", str(PUMA), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["command"] == "analyze" and len(doc["ri2"]) == 200
+    assert len(doc["most_restrictive"]) == 5
+    # a pure length along the chain moves the tool by exactly its own change: effect 1 m/m
+    assert doc["importance"]["d4"] == pytest.approx(1.0)
+
+
+def test_synthesize_the_urdf_example_gives_a_table_that_passes(capsys):
+    assert main(["synthesize", str(UR5), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["passed"] and doc["method"] == "exact" and doc["status"] == "optimal"
+    assert len(doc["tolerances"]) == 18
+    for t in doc["tolerances"].values():
+        assert t["unit"] in ("um", "arcsec") and t["value"] >= 1 - 1e-9  # the minimum, 1 um/arcsec
+    # the issued table: exact worst case ≤ C, by the independent brute-force oracle
+    st = load_study(UR5)
+    d = np.array([t["si"] for t in doc["tolerances"].values()])
+    wc = worst_case(st.mechanism, d, st.bound, brute_force=False)
+    assert wc.worst <= 1 + 1e-9 and doc["worst_nonlinear_m"] <= st.bound * (1 + 1e-9)
+
+
+def test_python_api_gives_the_same_table_as_the_cli():
+    r = synthesize(load_study(UR5))
+    assert r.validation.passed and r.scale <= 1
+    assert r.box.worst_error == pytest.approx(1.0, abs=1e-6)
+
+
+def test_report_has_the_tables_and_embedded_figures(puma_report):
+    code, out = puma_report
+    assert code == 0
+    page = (out / "report.html").read_text()
+    for heading in ("Inputs", "Tolerance table", "Worst error per pose", "Comparison of methods"):
+        assert f"<h2>{heading}" in page
+    assert page.count("data:image/png;base64,") == 3 and "src='http" not in page
+    md = (out / "report.md").read_text()
+    assert "| a2 |" in md and "(monte_carlo.png)" in md and (out / "monte_carlo.png").exists()
+
+
+@pytest.mark.skipif(not shutil.which("chromium"), reason="Debian's chromium is not installed")
+def test_report_renders_in_headless_chromium(puma_report):
+    _, out = puma_report
+    dom = subprocess.run(
+        ["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--dump-dom",
+         (out / "report.html").as_uri()],
+        capture_output=True, text=True, timeout=120, check=True,
+    ).stdout  # fmt: skip
+    assert 'data-figures="3"' in dom  # every embedded figure decoded in the browser
+    assert dom.count("<table") >= 5 and "alpha6" in dom
+
+
+def test_validate_a_drawing_table_and_exit_codes(tmp_path, capsys):
+    good = tmp_path / "good.toml"
+    good.write_text(_table(1.0))
+    assert main(["validate", str(PUMA), "--tolerances", str(good), "--samples", "500",
+                 "--json"]) == 0  # fmt: skip
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["passed"] and doc["monte_carlo"]["nonlinear"]["yield"] == 1.0
+    loose = tmp_path / "loose.toml"
+    loose.write_text(_table(3.0))  # three times the synthesised box: rejects
+    assert main(["validate", str(PUMA), "--tolerances", str(loose), "--samples", "500",
+                 "--quiet"]) == 4  # fmt: skip
+    bad = tmp_path / "bad.toml"
+    bad.write_text(_table(1.0) + 'tool.y = "1 um"\n')
+    assert main(["validate", str(PUMA), "--tolerances", str(bad), "--quiet"]) == 1
+    assert "bad.toml:13: tolerances.tool.y" in capsys.readouterr().err.replace("\n", "")
+
+
+def _table(factor: float) -> str:
+    # a drawing's table, below the synthesised one (a2 7.6 um, ..., alpha6 12.1 arcsec)
+    values = {"a2": "7 um", "a3": "8 um", "d3": "6 um", "d4": "9 um", "alpha1": "1.5 arcsec",
+              "alpha2": "2 arcsec", "alpha3": "2.5 arcsec", "alpha4": "11 arcsec",
+              "alpha5": "11 arcsec", "alpha6": "12 arcsec", '"tool.z"': "10 um"}  # fmt: skip
+    lines = ["[tolerances]"]
+    for k, v in values.items():
+        num, unit = v.split()
+        lines.append(f'{k} = "{float(num) * factor:g} {unit}"')
+    return "\n".join(lines) + "\n"
+
+
+def test_bad_spec_from_the_cli_is_one_line_with_the_place(tmp_path, capsys):
+    f = tmp_path / "s.toml"
+    f.write_text(PUMA.read_text().replace('bound = "50 um"', 'bound = "50 um"\nbonud = 1'))
+    assert main(["analyze", str(f)]) == 1
+    err = capsys.readouterr().err
+    assert "s.toml:" in err and "accuracy.bonud: unknown key" in err and "Traceback" not in err
