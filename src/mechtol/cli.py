@@ -195,7 +195,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "cases":
             _cases_table(console)
             return EXIT_OK
-        if args.command in ("analyze", "synthesize", "validate"):
+        if args.command in ("analyze", "synthesize", "validate", "sweep"):
             return run_study(args, console, err, _json_safe)
         return _reproduce(args, console)
     except MechtolError as exc:

@@ -16,6 +16,8 @@ from rich.console import Console
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from .errors import InputError
+
 EXIT_REJECTS = 4
 
 
@@ -24,7 +26,8 @@ def add_commands(sub) -> None:
     a = sub.add_parser("analyze", help="sensitivity, RI1/RI2 and important parameters of a study")
     s = sub.add_parser("synthesize", help="synthesise the tolerance table of a study")
     v = sub.add_parser("validate", help="validate a given tolerance table for a study")
-    for p in (a, s, v):
+    w = sub.add_parser("sweep", help="RI2 and tolerance volume over the designs of [sweep]")
+    for p in (a, s, v, w):
         p.add_argument("spec", type=Path, help="study file (TOML; see docs/spec.md)")
         p.add_argument("--json", action="store_true", help="print one JSON document")
         p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -35,6 +38,9 @@ def add_commands(sub) -> None:
     v.add_argument("--samples", type=int, default=10_000, help="Monte Carlo samples")
     v.add_argument("--seed", type=int, default=0, help="Monte Carlo seed")
     v.add_argument("--report", type=Path, help="write an HTML and Markdown report to this folder")
+    w.add_argument("--scheduler", help="Dask scheduler address (tcp://…; needs mechtol[dask])")
+    w.add_argument("--workers", type=int, help="local worker processes (default: the CPUs)")
+    w.add_argument("--plot", type=Path, help="write the sweep figure (PNG) here")
 
 
 @contextmanager
@@ -57,6 +63,8 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
     from .study import load_study
     from .workflow import analyze, read_tolerances, synthesize, validate
 
+    if args.command == "sweep":
+        return _sweep(args, console, err, json_safe)
     with _progress(args.quiet or args.json, err) as step:
         study = load_study(args.spec)
         if args.command == "analyze":
@@ -84,6 +92,50 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
             console.print(f"report: {', '.join(str(p) for p in paths)}")
     if args.command == "validate" and not result.passed:
         return EXIT_REJECTS
+    return 0
+
+
+def _sweep(args, console: Console, err: Console, json_safe) -> int:
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .study import load_study
+    from .sweep import dask_executor, plot_sweep, study_sweep
+
+    study = load_study(args.spec)
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be ≥ 1, got {args.workers}")
+    ex = dask_executor(args.scheduler) if args.scheduler else ProcessPoolExecutor(args.workers)
+    quiet = args.quiet or args.json
+    try:
+        with Progress(console=err, transient=True, disable=quiet) as bar:
+            task = bar.add_task("designs", total=None)
+
+            def step(done: int, total: int) -> None:
+                bar.update(task, completed=done, total=total)
+
+            result = study_sweep(study, executor=ex, progress=step)
+    finally:
+        ex.shutdown(wait=False, cancel_futures=True)
+    top = study.spec.sweep.top
+    if args.plot:
+        plot_sweep(result, args.plot)
+    if args.json:
+        doc = {"command": "sweep", "study": study.name, **result.to_dict(top)}
+        print(json.dumps(json_safe(doc), indent=2, ensure_ascii=False, allow_nan=False))
+        return 0
+    t = Table(
+        title=f"{study.name}: best of {len(result.designs)} designs (C = {study.bound * 1e6:g} µm)"
+    )
+    for n in result.names:
+        t.add_column(n, justify="right")
+    t.add_column("RI2", justify="right")
+    t.add_column("log10 volume", justify="right")
+    for i in result.best(top):
+        t.add_row(*[f"{v:.6g}" for v in result.designs[i]], f"{result.ri2[i]:.4g}",
+                  f"{result.log_volume[i]:.4f}")  # fmt: skip
+    console.print(t)
+    if args.plot:
+        console.print(f"figure: {args.plot}")
     return 0
 
 

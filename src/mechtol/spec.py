@@ -129,6 +129,20 @@ class ReportSpec(_Strict):
     angle_unit: Literal["rad", "mrad", "urad", "deg", "arcmin", "arcsec"] = "arcsec"
 
 
+class SweepSpec(_Strict):
+    parameters: dict[str, Annotated[list[float], Field(min_length=2, max_length=2)]]
+    count: int | None = Field(default=None, gt=0)
+    grid: int | None = Field(default=None, ge=2)
+    seed: int = 0
+    top: int = Field(default=5, gt=0)
+
+    @model_validator(mode="after")
+    def _one(self) -> SweepSpec:
+        if (self.count is None) == (self.grid is None):
+            raise ValueError("give either count (random designs) or grid (values per parameter)")
+        return self
+
+
 class StudySpec(_Strict):
     """The whole study file (see docs/spec.md)."""
 
@@ -139,6 +153,7 @@ class StudySpec(_Strict):
     accuracy: AccuracySpec
     synthesis: SynthesisSpec = SynthesisSpec()
     report: ReportSpec = ReportSpec()
+    sweep: SweepSpec | None = None
 
 
 def _line_of(text: str, loc: tuple) -> int | None:
