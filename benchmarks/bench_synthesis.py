@@ -1,9 +1,12 @@
-"""Benchmark: exact synthesis against the paper heuristic (Caro-TB), kept out of the tests.
+"""Benchmarks, kept out of the tests: synthesis, Monte Carlo throughput, scaling.
 
-Run: ``python benchmarks/bench_synthesis.py [--quick]``.  Prints a table and writes
-``benchmarks/RESULTS.md``.  For every problem: box volume (log10 of Π 2Δ), worst
-linearised error / C over all poses (exact oracle; > 1 means rejects), worst full-model
-error / C, and time.  Ratios are measured in the same run on the same machine.
+Run: ``python benchmarks/bench_synthesis.py [--quick]``.  Prints the rows and writes
+``benchmarks/RESULTS.md`` and ``benchmarks/scaling.png``.  Synthesis: for every problem the
+exact method, the paper heuristic (Caro-TB with SLSQP, eigenvalue-modified where the
+ellipsoid is a cylindroid) and a brute-force all-corner SLSQP (where 2^l × poses stays
+small): box volume (log10 Π 2Δ), worst linearised error / C over all poses (exact oracle;
+> 1 means rejects), worst full-model error / C, time.  Ratios are measured in the same run on
+the same machine.
 """
 
 from __future__ import annotations
@@ -25,7 +28,8 @@ from mechtol import (
     synthesize_tolerances,
     validate_box,
 )
-from mechtol.models import orthogonal_3r_chain, planar_2r_chain
+from mechtol.corners import all_corners
+from mechtol.models import orthogonal_3r_chain, par2, planar_2r_chain
 
 C = 10e-6
 
@@ -63,31 +67,85 @@ def problems(k: int, rng: np.random.Generator):
             Poses(q3),
         ),
     )
-    chain = puma560()
-    names = [f"{g}{j}" for j in range(1, 7) for g in ("alpha", "d", "theta", "r")]
+    yield "PAR2 (8 branch lengths)", par2(par2_poses(k, rng))
+    yield "PUMA 560 (24 MDH parameters)", puma_mechanism(k, rng)
+
+
+def puma_mechanism(k: int, rng: np.random.Generator, n_vars: int = 24) -> ChainMechanism:
+    names = [f"{g}{j}" for j in range(1, 7) for g in ("alpha", "d", "theta", "r")][:n_vars]
     q6 = rng.uniform(-np.pi, np.pi, (k, 6))
-    yield "PUMA 560 (24 MDH parameters)", ChainMechanism(chain, {n: n for n in names}, Poses(q6))
+    return ChainMechanism(puma560(), {n: n for n in names}, Poses(q6))
+
+
+def par2_poses(k: int, rng: np.random.Generator) -> np.ndarray:
+    """k assembled PAR2 postures with κ_J ≤ 5, uniform in the sec. 3 joint ranges."""
+    from mechtol.models import par2_circle_fkm, par2_kappa
+
+    y = np.array([0.275, 0.4, 0.6, 0.055] * 2)
+    out = np.zeros((0, 2))
+    while len(out) < k:
+        q = np.column_stack([rng.uniform(19 * np.pi / 12, 2 * np.pi, 4 * k),
+                             rng.uniform(np.pi, 17 * np.pi / 12, 4 * k)])  # fmt: skip
+        q = q[np.isfinite(par2_circle_fkm(q, y)[:, 0])]
+        out = np.vstack([out, q[par2_kappa(q, y) <= 5]])
+    return out[:k]
+
+
+def brute_force(mech) -> np.ndarray:
+    """Baseline: max Σ log Δ s.t. ‖J_k (s∘Δ)‖ ≤ C at every corner s and pose k (SLSQP)."""
+    from scipy.optimize import minimize
+
+    from mechtol import sensitivity
+
+    J = sensitivity(mech).jacobians / C  # (k, n, l), errors in units of C
+    S = all_corners(J.shape[2])[: 2 ** (J.shape[2] - 1)].astype(float)  # ± pairs are equal
+    A = np.einsum("knl,ml->kmnl", J, S).reshape(-1, J.shape[1], J.shape[2])
+
+    def g(y):
+        e = A @ np.exp(y)
+        return 1.0 - np.sum(e * e, axis=1)
+
+    def dg(y):
+        e = A @ np.exp(y)
+        return -2 * np.einsum("cn,cnl->cl", e, A) * np.exp(y)
+
+    y0 = np.full(J.shape[2], np.log(0.1 / np.abs(J).max()))
+    res = minimize(lambda y: -y.sum(), y0, jac=lambda y: -np.ones_like(y), method="SLSQP",
+                   constraints=[{"type": "ineq", "fun": g, "jac": dg}],
+                   options={"maxiter": 500, "ftol": 1e-12})  # fmt: skip
+    return np.exp(res.x)  # y is the log of the SI tolerance
 
 
 def run(method: str, mech) -> dict:
     t0 = time.perf_counter()
     # θ6 turns the tool about its own axis: no effect on the position, so it needs a cap
-    cap = {"maximum": {"theta6": 1e-3}} if "theta6" in mech.variables_map else {}
+    cap = {"maximum": {"theta6": 1e-3}} if "theta6" in getattr(mech, "variables_map", {}) else {}
     try:
-        box = synthesize_tolerances(mech, C, method=method, **cap)
+        if method == "brute-force":
+            d, rounds, cons = brute_force(mech), 0, 2 ** (len(mech.variables) - 1) * len(mech.poses)
+        else:
+            box = synthesize_tolerances(mech, C, method=method, **cap)
+            d, rounds, cons = box.tolerances, box.iterations, box.constraints
     except MechtolError as exc:
         return {"method": method, "error": str(exc).split(";")[0]}
     elapsed = time.perf_counter() - t0
-    v = validate_box(mech, box, C)
+    v = validate_box(mech, d, C)
     return {
         "method": method,
         "time": elapsed,
-        "log10_volume": float(np.sum(np.log10(2 * box.tolerances))),
+        "log10_volume": float(np.sum(np.log10(2 * d))),
         "linear": v.linear.worst,
         "nonlinear": v.worst_nonlinear,
-        "rounds": box.iterations,
-        "constraints": box.constraints,
+        "rounds": rounds,
+        "constraints": cons,
     }
+
+
+def methods_for(name: str, mech, k: int) -> tuple[str, ...]:
+    out = ["exact", "caro-modified"]
+    if 2 ** (len(mech.variables) - 1) * k <= 20_000:  # SLSQP on every corner stays tractable
+        out.append("brute-force")
+    return tuple(out)
 
 
 def main() -> None:
@@ -96,14 +154,77 @@ def main() -> None:
     args = ap.parse_args()
     rng = np.random.default_rng(2026)
     rows = []
-    for k in (100,) if args.quick else (100, 1000):
+    for k in (100,) if args.quick else (100, 1000, 10_000):
         for name, mech in problems(k, rng):
-            for method in ("exact", "caro", "caro-modified"):
+            if k == 10_000 and not name.startswith("PUMA"):
+                continue
+            for method in methods_for(name, mech, k):
                 r = run(method, mech)
                 r.update(problem=name, poses=k)
                 rows.append(r)
                 print(_line(r), flush=True)
-    _write(rows)
+    mc = monte_carlo_rows(rng, quick=args.quick)
+    scaling = scaling_rows(rng, quick=args.quick)
+    profile = profile_row(rng)
+    _write(rows, mc, scaling, profile)
+
+
+def monte_carlo_rows(rng, quick: bool) -> list[dict]:
+    """Sample-poses per second, PUMA 560 with 24 tolerances at 100 poses."""
+    from mechtol import monte_carlo
+
+    mech = puma_mechanism(100, rng)
+    d = np.full(24, 1e-6)
+    out = []
+    for model, n in (
+        ("linear", 10**5 if quick else 10**6),
+        ("nonlinear", 10**4 if quick else 10**5),
+    ):
+        t0 = time.perf_counter()
+        monte_carlo(mech, d, C, samples=n, model=model, rng=0)
+        dt = time.perf_counter() - t0
+        out.append({"model": model, "samples": n, "poses": 100, "time": dt,
+                    "rate": n * 100 / dt})  # fmt: skip
+        print(f"Monte Carlo {model}: {n} x 100 in {dt:.2f} s = {n * 100 / dt:.3g} sample-poses/s")
+    return out
+
+
+def scaling_rows(rng, quick: bool) -> list[dict]:
+    """Exact synthesis time against poses (24 variables) and variables (1,000 poses)."""
+    out = []
+    for k in (100, 300, 1000) if quick else (100, 300, 1000, 3000, 10_000):
+        out.append({"poses": k, "variables": 24, "time": _time(puma_mechanism(k, rng))})
+    for l in (6, 12, 18, 24):
+        out.append({"poses": 1000, "variables": l, "time": _time(puma_mechanism(1000, rng, l))})
+    for r in out:
+        print(f"scaling: {r['variables']} variables x {r['poses']} poses: {r['time']:.2f} s")
+    return out
+
+
+def _time(mech) -> float:
+    cap = {"maximum": {"theta6": 1e-3}} if "theta6" in getattr(mech, "variables_map", {}) else {}
+    t0 = time.perf_counter()
+    synthesize_tolerances(mech, C, **cap)
+    return time.perf_counter() - t0
+
+
+def profile_row(rng) -> dict:
+    """Where the exact method spends its time at 24 variables x 1,000 poses."""
+    import cProfile
+    import pstats
+
+    mech = puma_mechanism(1000, rng)
+    prof = cProfile.Profile()
+    prof.enable()
+    _time(mech)
+    prof.disable()
+    st = pstats.Stats(prof)
+    total = max(v[3] for v in st.stats.values())
+    part = {
+        name: sum(v[3] for (f, _, fn), v in st.stats.items() if fn == name and "mechtol" in f)
+        for name in ("candidate_corners", "_solve", "sensitivity")
+    }
+    return {"total": total, **part}
 
 
 def _line(r: dict) -> str:
@@ -116,7 +237,7 @@ def _line(r: dict) -> str:
     )
 
 
-def _write(rows: list[dict]) -> None:
+def _write(rows: list[dict], mc: list[dict], scaling: list[dict], profile: dict) -> None:
     lines = [
         "# Synthesis benchmark",
         "",
@@ -143,10 +264,54 @@ def _write(rows: list[dict]) -> None:
     lines += [
         "",
         "A worst error / C above 1 means the box has rejects at some pose: the paper "
-        "heuristics check only the most restrictive ellipsoid and the sign(V) corner.",
+        "heuristics check only the most restrictive ellipsoid and the sign(V) corner. "
+        "Brute force (SLSQP on all 2^(l-1) corners at every pose) runs where that stays "
+        "below 20,000 constraints.",
+        "",
+        f"## Monte Carlo throughput (PUMA 560, 24 tolerances; {os.cpu_count()} cores)",
+        "",
+        "| model | samples | poses | time (s) | sample-poses / s |",
+        "|---|---|---|---|---|",
+    ]
+    lines += [f"| {r['model']} | {r['samples']:,} | {r['poses']} | {r['time']:.2f} | "
+              f"{r['rate']:.3g} |" for r in mc]  # fmt: skip
+    lines += ["", f"## Scaling of the exact method ({os.cpu_count()} cores; `scaling.png`)", "",
+              "| variables | poses | time (s) |", "|---|---|---|"]  # fmt: skip
+    lines += [f"| {r['variables']} | {r['poses']} | {r['time']:.2f} |" for r in scaling]
+    t = profile["total"]
+    lines += [
+        "",
+        "## Profile at 24 variables x 1,000 poses",
+        "",
+        f"Total {t:.2f} s: corner enumeration (`candidate_corners`, once per pose) "
+        f"{profile['candidate_corners']:.2f} s ({profile['candidate_corners'] / t:.0%}), "
+        f"the conic solves {profile['_solve']:.2f} s ({profile['_solve'] / t:.0%}), "
+        f"the sensitivity {profile['sensitivity']:.2f} s ({profile['sensitivity'] / t:.0%}).",
         "",
     ]
     Path(__file__).with_name("RESULTS.md").write_text("\n".join(lines))
+    _figure(scaling)
+
+
+def _figure(scaling: list[dict]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.8), layout="constrained")
+    p = [r for r in scaling if r["variables"] == 24]
+    v = [r for r in scaling if r["poses"] == 1000]
+    a.loglog([r["poses"] for r in p], [r["time"] for r in p], "o-")
+    k = np.array([p[0]["poses"], p[-1]["poses"]])
+    a.loglog(k, p[0]["time"] * k / k[0], "k:", label="linear in poses")
+    a.set(xlabel="poses", ylabel="time (s)", title="exact method, 24 variables")
+    a.legend(fontsize=8)
+    b.loglog([r["variables"] for r in v], [r["time"] for r in v], "o-")
+    b.set(xlabel="variables", ylabel="time (s)", title="exact method, 1,000 poses")
+    fig.suptitle(f"{os.cpu_count()} cores, {platform.machine()}")
+    fig.savefig(Path(__file__).with_name("scaling.png"), dpi=120)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

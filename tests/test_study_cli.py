@@ -111,3 +111,11 @@ def test_bad_spec_from_the_cli_is_one_line_with_the_place(tmp_path, capsys):
     assert main(["analyze", str(f)]) == 1
     err = capsys.readouterr().err
     assert "s.toml:" in err and "accuracy.bonud: unknown key" in err and "Traceback" not in err
+
+
+def test_a_heuristic_box_with_rejects_is_flagged_by_the_exit_code(capsys):
+    # Caro-TB checks one ellipsoid and the sign(V) corner: over 200 poses it breaks C
+    assert main(["synthesize", str(PUMA), "--method", "caro", "--json"]) == 4
+    doc = json.loads(capsys.readouterr().out)
+    assert not doc["passed"] and doc["worst_error_per_pose_m"]["P8"] > 50e-6
+    assert main(["synthesize", str(PUMA), "--method", "nope"]) == 2  # argparse usage error

@@ -1,8 +1,8 @@
 """``mechtol analyze | synthesize | validate SPEC``: the study commands of the CLI.
 
 Tables go to stdout (or one JSON document with ``--json``), progress to stderr (``--quiet``
-silences it).  Exit codes: 0 done (and, for ``validate``, no reject), 1 bad input, 2 usage,
-3 internal error, 4 the tolerance table has rejects.
+silences it).  Exit codes: 0 done (for ``synthesize`` and ``validate``: no reject), 1 bad
+input, 2 usage, 3 internal error, 4 the tolerance table has rejects.
 """
 
 from __future__ import annotations
@@ -31,7 +31,11 @@ def add_commands(sub) -> None:
         p.add_argument("spec", type=Path, help="study file (TOML; see docs/spec.md)")
         p.add_argument("--json", action="store_true", help="print one JSON document")
         p.add_argument("--quiet", action="store_true", help="no progress output")
-    s.add_argument("--method", help="override the study's method (exact, caro-modified, …)")
+    s.add_argument(
+        "--method",
+        choices=("exact", "caro", "caro-modified", "brahmia", "zhu", "sufficient"),
+        help="override the study's method",
+    )
     s.add_argument("--compare", action="store_true", help="also run and compare other methods")
     s.add_argument("--report", type=Path, help="write an HTML and Markdown report to this folder")
     v.add_argument("--tolerances", type=Path, required=True, help="tolerance table (TOML)")
@@ -92,6 +96,8 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
             console.print(f"report: {', '.join(str(p) for p in paths)}")
     if args.command == "validate" and not result.passed:
         return EXIT_REJECTS
+    if args.command == "synthesize" and not result.validation.passed:
+        return EXIT_REJECTS  # a heuristic's box with rejects: printed, and flagged
     return 0
 
 
@@ -180,7 +186,8 @@ def _synthesis_tables(r) -> list[Table]:
     )
     for n, d, c, x in zip(st.variables, r.tolerances, contrib, st.mechanism.variables):
         nominal = f"{x.nominal:.6g} {'rad' if st.is_angle(n) else 'm'}"
-        t.add_row(n, nominal, f"{st.display(n, d):.4g}", st.unit_of(n), f"{c:.1f}")
+        share = f"{c:.1f}" if c == c else "—"  # heuristics report no contributions
+        t.add_row(n, nominal, f"{st.display(n, d):.4g}", st.unit_of(n), share)
     t.caption = (
         f"worst error {v.linear.worst * st.bound * 1e6:.4f} µm (linear) at {v.linear.worst_pose}, "
         f"{v.worst_nonlinear * st.bound * 1e6:.4f} µm (full model); "

@@ -48,6 +48,17 @@ def _basis(J: NDArray) -> NDArray:
     return s[:r, None] * vt[:r]
 
 
+def _unique_rows(S: NDArray[np.int8]) -> NDArray[np.int8]:
+    """Distinct ±1 rows, sorted; packs each row into bytes first (``np.unique(axis=0)`` on
+    small int8 rows was half of the corner enumeration's time)."""
+    if len(S) <= 1:
+        return S
+    packed = np.packbits(S > 0, axis=1)
+    keys = np.ascontiguousarray(packed).view(np.dtype((np.void, packed.shape[1]))).ravel()
+    _, first = np.unique(keys, return_index=True)
+    return S[np.sort(first)]
+
+
 def _cells(A: NDArray) -> NDArray[np.int8]:
     """Sign vectors of ``Aᵀw`` over the cells of the arrangement (A: ``(r, m)``, full row rank)."""
     r = A.shape[0]
@@ -81,7 +92,7 @@ def _cells(A: NDArray) -> NDArray[np.int8]:
             row = fixed[i].copy()
             row[z] = s
             out.append(row[None])
-    return np.unique(np.concatenate(out), axis=0)
+    return _unique_rows(np.concatenate(out))
 
 
 def _all_cells(A: NDArray) -> NDArray[np.int8]:
@@ -164,7 +175,7 @@ def candidate_corners(J: NDArray, *, half: bool = True) -> NDArray[np.int8]:
     if half:
         first = np.argmax(out != 0, axis=1)
         out = out * out[np.arange(len(out)), first][:, None]
-        out = np.unique(out, axis=0)
+        out = _unique_rows(out)
     return out
 
 
