@@ -20,11 +20,12 @@ from pathlib import Path
 import numpy as np
 
 from mechtol import (
+    Chain,
     ChainMechanism,
-    MDHRow,
+    DHRow,
     MechtolError,
+    Origin,
     Poses,
-    SerialChain,
     synthesize_tolerances,
     validate_box,
 )
@@ -34,22 +35,13 @@ from mechtol.models import orthogonal_3r_chain, par2, planar_2r_chain
 C = 10e-6
 
 
-def puma560() -> SerialChain:
+def puma560() -> Chain:
     """PUMA 560 in modified DH (Craig, Introduction to Robotics, 3rd ed., table 3.4), SI units,
-    with a 0.1 m tool along z6."""
+    with a 0.1 m tool along z6; parameters alpha{i}, d{i}, theta{i}, r{i}."""
     h = np.pi / 2
-    return SerialChain(
-        (
-            MDHRow("1"),
-            MDHRow("2", alpha=-h),
-            MDHRow("3", d=0.4318, r=0.15005),
-            MDHRow("4", alpha=-h, d=0.0203, r=0.4318),
-            MDHRow("5", alpha=h),
-            MDHRow("6", alpha=-h),
-            MDHRow("E", r=0.1, kind="fixed"),
-        ),
-        name="PUMA 560",
-    )
+    rows = [DHRow(), DHRow(alpha=-h), DHRow(d=0.4318, r=0.15005),
+            DHRow(alpha=-h, d=0.0203, r=0.4318), DHRow(alpha=h), DHRow(alpha=-h)]  # fmt: skip
+    return Chain.from_mdh(rows, tool=Origin((0.0, 0.0, 0.1)), name="PUMA 560")
 
 
 def problems(k: int, rng: np.random.Generator):
@@ -73,6 +65,8 @@ def problems(k: int, rng: np.random.Generator):
 
 def puma_mechanism(k: int, rng: np.random.Generator, n_vars: int = 24) -> ChainMechanism:
     names = [f"{g}{j}" for j in range(1, 7) for g in ("alpha", "d", "theta", "r")][:n_vars]
+    if n_vars < 24:  # keep the tool roll θ6 out of the small problems (it needs a cap)
+        names = [n for n in names if n != "theta6"]
     q6 = rng.uniform(-np.pi, np.pi, (k, 6))
     return ChainMechanism(puma560(), {n: n for n in names}, Poses(q6))
 

@@ -107,6 +107,9 @@ def _rotation(axis: NDArray, angle: NDArray) -> NDArray:
     return R
 
 
+_AXIS_INDEX = {(1.0, 0.0, 0.0): 0, (0.0, 1.0, 0.0): 1, (0.0, 0.0, 1.0): 2}
+
+
 def _cross(a: NDArray, b: NDArray) -> NDArray:
     return np.stack(
         [
@@ -315,21 +318,31 @@ class Chain:
         if overrides:
             self._check_names(list(overrides))
             vals.update(overrides)
-        R = np.broadcast_to(np.eye(3), (k, 3, 3)).copy()
+        # the frame as three contiguous column arrays: rotations about a coordinate axis
+        # then touch two of them (batched 3 × 3 products are slow for small matrices)
+        cols = [np.tile(e, (k, 1)) for e in np.eye(3)]
         o = np.zeros((k, 3))
         axes, origins = [], []
         for t in self.transforms:
             v = np.zeros(k) if t.parameter is None else np.broadcast_to(vals[t.parameter], (k,))
             if t.joint is not None:
                 v = v + q[:, t.joint]
-            u = R @ np.asarray(t.axis)
+            c = _AXIS_INDEX.get(t.axis)
+            if record or t.kind == "T":
+                u = cols[c] if c is not None else np.stack(cols, axis=-1) @ np.asarray(t.axis)
             if record:  # the Jacobians need every axis and origin; forward() does not
                 axes.append(u)
                 origins.append(o)
             if t.kind == "T":
                 o = o + v[:, None] * u
+            elif c is not None:
+                i, j = (c + 1) % 3, (c + 2) % 3
+                cs, sn = np.cos(v)[:, None], np.sin(v)[:, None]
+                cols[i], cols[j] = cs * cols[i] + sn * cols[j], cs * cols[j] - sn * cols[i]
             else:
-                R = R @ _rotation(np.asarray(t.axis), np.asarray(v, dtype=float))
+                Rn = np.stack(cols, axis=-1) @ _rotation(np.asarray(t.axis), np.asarray(v, float))
+                cols = [Rn[:, :, 0].copy(), Rn[:, :, 1].copy(), Rn[:, :, 2].copy()]
+        R = np.stack(cols, axis=-1)
         if not record:
             return _Sweep(o, R, np.empty(0), np.empty(0))
         return _Sweep(o, R, np.stack(axes), np.stack(origins))

@@ -59,6 +59,14 @@ def _unique_rows(S: NDArray[np.int8]) -> NDArray[np.int8]:
     return S[np.sort(first)]
 
 
+def _first_rows(X: NDArray) -> NDArray[np.int_]:
+    """Indices of the first occurrence of each distinct row of a float array (rows compared
+    bytewise: round before calling; ``+ 0.0`` makes -0.0 equal 0.0)."""
+    X = np.ascontiguousarray(X + 0.0)
+    keys = X.view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
+    return np.sort(np.unique(keys, return_index=True)[1])
+
+
 def _cells(A: NDArray) -> NDArray[np.int8]:
     """Sign vectors of ``Aᵀw`` over the cells of the arrangement (A: ``(r, m)``, full row rank)."""
     r = A.shape[0]
@@ -66,6 +74,8 @@ def _cells(A: NDArray) -> NDArray[np.int8]:
     if r == 1:
         s = np.where(A[0] >= 0, 1, -1).astype(np.int8)
         return np.stack([s, -s])
+    if r == 2:
+        return _cells_2d(A)
     rays = _rays(A)
     if len(rays) == 0:  # numerically degenerate beyond the merge tolerance: enumerate all
         return _all_cells(A)
@@ -85,14 +95,46 @@ def _cells(A: NDArray) -> NDArray[np.int8]:
     for i in np.flatnonzero(~simple):
         z = np.flatnonzero(through[i])
         v = rays[i] / np.linalg.norm(rays[i])
-        P = np.linalg.svd(np.eye(r) - np.outer(v, v))[0][:, : r - 1]  # basis of v⊥
-        sub = P.T @ A[:, z]
-        sub = _basis(sub) if np.linalg.matrix_rank(sub) < r - 1 else sub
-        for s in _cells(sub) if sub.shape[0] else np.ones((1, z.size), np.int8):
-            row = fixed[i].copy()
-            row[z] = s
-            out.append(row[None])
+        if z.size == 0:  # a ray of merged near-parallel normals only: no free signs
+            sub_cells = np.ones((1, 0), np.int8)
+        elif r == 3:  # the usual case: lines in the plane v⊥, which _cells_2d takes at any rank
+            p1 = _cross3(v, np.eye(3)[int(np.argmin(np.abs(v)))])
+            p1 /= np.sqrt(p1 @ p1)
+            sub_cells = _cells_2d(np.stack([p1, _cross3(v, p1)]) @ A[:, z])
+        else:
+            P = np.linalg.svd(np.eye(r) - np.outer(v, v))[0][:, : r - 1]  # basis of v⊥
+            sub = P.T @ A[:, z]
+            sub = _basis(sub) if np.linalg.matrix_rank(sub) < r - 1 else sub
+            sub_cells = _cells(sub) if sub.shape[0] else np.ones((1, z.size), np.int8)
+        rows = np.repeat(fixed[i][None], len(sub_cells), axis=0)
+        rows[:, z] = sub_cells
+        out.append(rows)
     return _unique_rows(np.concatenate(out))
+
+
+def _cross3(a: NDArray, b: NDArray) -> NDArray:
+    """Cross product of two 3-vectors (np.cross costs 40 µs of axis handling per call)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def _cells_2d(A: NDArray) -> NDArray[np.int8]:
+    """Cells of lines through the origin of a plane (A: ``(2, m)``): the sectors between
+    consecutive lines, one direction inside each (the recursion's usual leaf, done directly).
+
+    Lines closer than the merge tolerance count as one, as in :func:`_rays`.
+    """
+    ang = np.sort(np.mod(np.arctan2(A[1], A[0]) + np.pi / 2, np.pi))  # line directions in [0, π)
+    keep = np.concatenate([[True], np.diff(ang) > _MERGE])
+    if ang[-1] - ang[0] > np.pi - _MERGE and keep.sum() > 1:
+        keep[-1] = False  # the last line is the first one again, across the wrap at π
+    ang = ang[keep]
+    nxt = np.concatenate([ang[1:], [ang[0] + np.pi]])
+    mid = (ang + nxt) / 2  # one direction strictly inside each sector of the half plane
+    u = np.stack([np.cos(mid), np.sin(mid)], axis=1)
+    s = np.where(u @ A > 0, 1, -1).astype(np.int8)
+    return np.concatenate([s, -s])
 
 
 def _all_cells(A: NDArray) -> NDArray[np.int8]:
@@ -108,8 +150,7 @@ def _rays(A: NDArray) -> NDArray:
     unit = A / np.linalg.norm(A, axis=0)
     # parallel hyperplanes give the same rays: keep one normal per direction
     key = np.round(unit * np.sign(unit[np.argmax(np.abs(unit), axis=0), np.arange(m)]), 9)
-    _, keep = np.unique(key.T, axis=0, return_index=True)
-    N = unit[:, np.sort(keep)]
+    N = unit[:, _first_rows(key.T)]
     if N.shape[1] < r - 1:
         return np.zeros((0, r))
     subsets = np.array(list(itertools.combinations(range(N.shape[1]), r - 1)))
@@ -125,8 +166,7 @@ def _rays(A: NDArray) -> NDArray:
     # three or more hyperplanes through one ray give it once per pair: keep it once
     lead = np.argmax(np.abs(v) > 1e-9, axis=1)
     v = v * np.sign(v[np.arange(len(v)), lead])[:, None]
-    _, first = np.unique(np.round(v, 9), axis=0, return_index=True)
-    v = v[np.sort(first)]
+    v = v[_first_rows(np.round(v, 9))]
     return np.concatenate([v, -v])
 
 

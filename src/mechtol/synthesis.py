@@ -431,10 +431,7 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
         lam = np.clip(np.asarray(lin.dual_value).ravel(), 0, None) * unit
         return _certified(st, cost, prob, corners, zv, lam, A, 1, k * n, t0, ref, None)
 
-    active: dict[int, set[int]] = {}
-    s1 = [int(np.argmax(np.abs(S @ np.linalg.svd(M[q])[2][0]))) for q, S in enumerate(corners)]
-    for q in range(k):
-        active.setdefault(q, set()).add(s1[q])
+    active = _initial_active(M, corners, c)
     rounds = 0
     while True:
         rounds += 1
@@ -447,6 +444,13 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
         )
         prob = cp.Problem(obj, [*base, soc])
         _solve(prob)
+        if y.value is None and len(active) < k:
+            # the poses chosen so far leave a direction unbounded: start from all of them
+            for q in range(k):
+                active.setdefault(q, set()).update(
+                    _initial_active(M[q : q + 1], corners[q : q + 1], c, every=True)[0]
+                )
+            continue
         if y.value is None:
             raise MechtolError(f"the convex solver failed: status {prob.status}")
         zv = np.asarray(y.value) / c
@@ -455,10 +459,10 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
             err = np.linalg.norm((S * zv) @ M[q].T, axis=1)
             # the most violated corner not yet in the program (the worst may already be in
             # it and still be violated by an inaccurate solve)
-            err[list(active[q])] = -np.inf
+            err[list(active.get(q, ()))] = -np.inf
             i = int(np.argmax(err))
             if err[i] > 1 + _FEAS:
-                active[q].add(i)
+                active.setdefault(q, set()).add(i)
                 added += 1
         if added == 0 or rounds >= max_rounds:
             break
@@ -475,6 +479,31 @@ def _exact(st: _Setup, cost: CostModel | None, max_rounds: int, t0: float) -> To
     if added:
         return replace(box, status="not converged")
     return box
+
+
+def _initial_active(
+    M: NDArray, corners: list[NDArray], c: NDArray, every: bool = False
+) -> dict[int, set[int]]:
+    """The first constraints: the worst corner, at a reference box, of the poses that matter.
+
+    The reference box gives each variable an error share 1/l at its strongest pose.  The
+    program starts from the most loaded poses and the strongest pose of every variable (so
+    that no variable is left unbounded); constraint generation adds the rest where violated.
+    With ``every``, all poses: the program with one cone per pose (small problems).
+    """
+    k, _, l = M.shape
+    z0 = 1.0 / (l * c)
+    worst, idx = np.empty(k), np.empty(k, dtype=int)
+    for q, S in enumerate(corners):
+        err = np.linalg.norm((S * z0) @ M[q].T, axis=1)
+        idx[q] = int(np.argmax(err))
+        worst[q] = err[idx[q]]
+    if every or k <= 4 * l + 50:
+        chosen = range(k)
+    else:
+        strongest = np.argmax(np.linalg.norm(M, axis=1), axis=0)  # (l,) pose per variable
+        chosen = set(np.argsort(-worst)[: 4 * l + 50].tolist()) | set(strongest.tolist())
+    return {int(q): {int(idx[q])} for q in chosen}
 
 
 def _certified(st, cost, prob, corners, zv, lam, rows, rounds, ncons, t0, ref, pairs):
