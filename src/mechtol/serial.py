@@ -382,18 +382,35 @@ class ChainMechanism:
         w = Rotation.from_matrix(R @ np.swapaxes(R0, 1, 2)).as_rotvec()
         return np.hstack([p[:, self._rows], self.orientation_scale * w])
 
-    def performance_batch(self, X: NDArray, p: NDArray, poses: NDArray) -> NDArray:
-        """Performance of many designs ``X`` (m, l) at every pose in one call: (m, k, n)."""
-        m, k = len(X), len(poses)
-        Q = np.tile(poses, (m, 1))
-        over = {key: np.repeat(X[:, j], k) for j, key in enumerate(self.variables_map.values())}
+    def performance_paired(self, X: NDArray, p: NDArray, poses: NDArray) -> NDArray:
+        """Performance of design ``X[k]`` at pose ``k`` (one design per pose): (k, n)."""
+        return self.performance_batch(X[:, None, :], p, poses, paired=True)[:, 0]
+
+    def performance_batch(
+        self, X: NDArray, p: NDArray, poses: NDArray, paired: bool = False
+    ) -> NDArray:
+        """Performance of many designs ``X`` (m, l) at every pose in one call: (m, k, n).
+
+        With ``paired``, ``X`` is (k, 1, l): design k at pose k only, shape (k, 1, n).
+        """
+        if paired:
+            Q, m, k = poses, len(poses), 1
+            over = {key: X[:, 0, j] for j, key in enumerate(self.variables_map.values())}
+        else:
+            m, k = len(X), len(poses)
+            Q = np.tile(poses, (m, 1))
+            over = {key: np.repeat(X[:, j], k) for j, key in enumerate(self.variables_map.values())}
         if self.orientation_scale is None:
             F = self.chain.forward(Q, over)[:, self._rows]
         else:
             from scipy.spatial.transform import Rotation
 
             pos, R = self.chain.pose(Q, over)
-            R0 = np.tile(self.chain.pose(poses)[1], (m, 1, 1))
+            R0 = (
+                self.chain.pose(poses)[1]
+                if paired
+                else np.tile(self.chain.pose(poses)[1], (m, 1, 1))
+            )
             w = Rotation.from_matrix(R @ np.swapaxes(R0, 1, 2)).as_rotvec()
             F = np.hstack([pos[:, self._rows], self.orientation_scale * w])
         return F.reshape(m, k, -1)

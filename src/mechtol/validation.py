@@ -234,15 +234,41 @@ def validate_box(
         errs, cs = E[idx, np.arange(E.shape[1])], S[idx]
         visited = len(S)
     else:
-        S = np.unique(np.concatenate([lin.corners, -lin.corners]), axis=0)
-        E = _nonlinear_errors(mechanism, S, d, acc)
-        idx = np.argmax(E, axis=0)
-        errs, cs = E[idx, np.arange(E.shape[1])].copy(), S[idx].copy()
-        visited = len(S)
+        # each pose's exact linear worst corner, both signs, at that pose
+        cs = np.asarray(lin.corners, dtype=np.int8).copy()
+        e_plus = _paired_errors(mechanism, cs, d, acc)
+        e_minus = _paired_errors(mechanism, -cs, d, acc)
+        errs = np.maximum(e_plus, e_minus)
+        cs = np.where((e_minus > e_plus)[:, None], -cs, cs)
+        visited = 2 * len(cs)
         if search:
             errs, cs, extra = _flip_search(mechanism, d, acc, errs, cs)
             visited += extra
     return BoxValidation(lin, _frozen(errs), np.asarray(cs, np.int8), float(margin), visited)
+
+
+def _paired_errors(mech: Mechanism, S: NDArray, d: NDArray, acc: Accuracy) -> NDArray:
+    """Full-model error / C of corner ``S[k]`` at pose ``k`` only: shape (k,).
+
+    One call when the mechanism evaluates one design per pose (``performance_paired``);
+    otherwise the distinct corners are evaluated at every pose and the pairs picked out.
+    """
+    paired = getattr(mech, "performance_paired", None)
+    if paired is None:
+        uniq, inv = np.unique(S, axis=0, return_inverse=True)
+        E = _nonlinear_errors(mech, uniq, d, acc)
+        return E[inv.ravel(), np.arange(len(S))]
+    x0 = np.array([v.nominal for v in mech.variables])
+    p0 = np.array([v.nominal for v in mech.parameters])
+    q = mech.poses.values
+    rel_x = np.array([v.variation == "relative" for v in mech.variables])
+    rel_f = np.array([o.variation == "relative" for o in mech.outputs])
+    f0 = np.asarray(mech.performance(x0, p0, q), dtype=float)
+    dx = S * d
+    F = np.asarray(paired(np.where(rel_x, x0 * (1 + dx), x0 + dx), p0, q), dtype=float)
+    df = F - f0
+    df = np.where(rel_f, df / np.where(rel_f, f0, 1.0), df)
+    return _norms(df, acc)
 
 
 def _flip_search(mech, d, acc, errs, cs, rounds: int = 3):
@@ -254,11 +280,8 @@ def _flip_search(mech, d, acc, errs, cs, rounds: int = 3):
         for j in range(l):
             trial = cs.copy()
             trial[:, j] *= -1
-            # evaluate pose k's flipped corner at pose k only: batch the distinct corners
-            uniq, inv = np.unique(trial, axis=0, return_inverse=True)
-            E = _nonlinear_errors(mech, uniq, d, acc)
-            e = E[inv.ravel(), np.arange(len(cs))]
-            visited += len(uniq)
+            e = _paired_errors(mech, trial, d, acc)  # pose k's flipped corner at pose k
+            visited += len(trial)
             better = e > errs * (1 + 1e-12)
             if better.any():
                 errs = np.where(better, e, errs)
