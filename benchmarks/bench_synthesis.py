@@ -150,8 +150,6 @@ def main() -> None:
     rows = []
     for k in (100,) if args.quick else (100, 1000, 10_000):
         for name, mech in problems(k, rng):
-            if k == 10_000 and not name.startswith("PUMA"):
-                continue
             for method in methods_for(name, mech, k):
                 r = run(method, mech)
                 r.update(problem=name, poses=k)
@@ -172,7 +170,7 @@ def monte_carlo_rows(rng, quick: bool) -> list[dict]:
     out = []
     for model, n in (
         ("linear", 10**5 if quick else 10**6),
-        ("nonlinear", 10**4 if quick else 10**5),
+        ("nonlinear", 10**4 if quick else 10**6),
     ):
         t0 = time.perf_counter()
         monte_carlo(mech, d, C, samples=n, model=model, rng=0)
@@ -233,7 +231,7 @@ def _line(r: dict) -> str:
 
 def _write(rows: list[dict], mc: list[dict], scaling: list[dict], profile: dict) -> None:
     lines = [
-        "# Synthesis benchmark",
+        "# Benchmarks (synthesis, Monte Carlo, scaling)",
         "",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}; C = 10 µm; poses drawn uniformly in joint space "
@@ -273,11 +271,13 @@ def _write(rows: list[dict], mc: list[dict], scaling: list[dict], profile: dict)
               "| variables | poses | time (s) |", "|---|---|---|"]  # fmt: skip
     lines += [f"| {r['variables']} | {r['poses']} | {r['time']:.2f} |" for r in scaling]
     t = profile["total"]
+    lines += _targets(rows, mc)
     lines += [
         "",
         "## Profile at 24 variables x 1,000 poses",
         "",
-        f"Total {t:.2f} s: corner enumeration (`candidate_corners`, once per pose) "
+        f"Total {t:.2f} s under cProfile (which slows Python-level code): corner "
+        "enumeration (`candidate_corners`, once per pose) "
         f"{profile['candidate_corners']:.2f} s ({profile['candidate_corners'] / t:.0%}), "
         f"the conic solves {profile['_solve']:.2f} s ({profile['_solve'] / t:.0%}), "
         f"the sensitivity {profile['sensitivity']:.2f} s ({profile['sensitivity'] / t:.0%}).",
@@ -287,6 +287,29 @@ def _write(rows: list[dict], mc: list[dict], scaling: list[dict], profile: dict)
     _figure(scaling)
 
 
+def _targets(rows: list[dict], mc: list[dict]) -> list[str]:
+    """The issue-6 targets, read off this run."""
+
+    def exact_time(k: int) -> float:
+        r = [x for x in rows if x.get("method") == "exact" and x["poses"] == k
+             and x["problem"].startswith("PUMA") and "time" in x]  # fmt: skip
+        return r[0]["time"] if r else float("nan")
+
+    rate = {r["model"]: r["rate"] for r in mc}
+    t1, t10 = exact_time(1000), exact_time(10_000)
+    checks = [
+        ("exact synthesis, 24 variables x 1,000 poses (with the corners)", t1, "< 2 s", t1 < 2),
+        ("exact synthesis, 24 variables x 10,000 poses", t10, "< 20 s", t10 < 20),
+        ("Monte Carlo, linear (sample-poses/s)", rate["linear"], "≥ 1e7", rate["linear"] >= 1e7),
+        ("Monte Carlo, full 6-joint model (sample-poses/s)", rate["nonlinear"], "≥ 1e6",
+         rate["nonlinear"] >= 1e6),
+    ]  # fmt: skip
+    out = ["", f"## Targets ({os.cpu_count()} cores)", "", "| target | measured | goal | met |",
+           "|---|---|---|---|"]  # fmt: skip
+    out += [f"| {n} | {v:.3g} | {g} | {'yes' if ok else 'no'} |" for n, v, g, ok in checks]
+    return out
+
+
 def _figure(scaling: list[dict]) -> None:
     import matplotlib
 
@@ -294,8 +317,10 @@ def _figure(scaling: list[dict]) -> None:
     import matplotlib.pyplot as plt
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.8), layout="constrained")
-    p = [r for r in scaling if r["variables"] == 24]
-    v = [r for r in scaling if r["poses"] == 1000]
+    # the (24, 1,000) point is in both series; keep the first of each x, in order
+    p = list({r["poses"]: r for r in reversed(scaling) if r["variables"] == 24}.values())[::-1]
+    v = list({r["variables"]: r for r in reversed(scaling) if r["poses"] == 1000}.values())[::-1]
+    p, v = sorted(p, key=lambda r: r["poses"]), sorted(v, key=lambda r: r["variables"])
     a.loglog([r["poses"] for r in p], [r["time"] for r in p], "o-")
     k = np.array([p[0]["poses"], p[-1]["poses"]])
     a.loglog(k, p[0]["time"] * k / k[0], "k:", label="linear in poses")

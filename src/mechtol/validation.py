@@ -218,8 +218,9 @@ def validate_box(
         Required relative margin below C (e.g. 0.01 asks for errors ≤ 0.99 C), to
         absorb second-order effects.
     search : bool
-        For more than 12 variables, improve the worst corner of each pose by
-        flipping one sign at a time while the full-model error grows.
+        For more than 12 variables the full model is checked at each pose's exact linear
+        worst corner (both signs); ``search`` then flips one sign at a time while the
+        full-model error grows.  At most 12 variables: every corner.
     """
     if not 0 <= margin < 1:
         raise InputError(f"margin must be in [0, 1), got {margin!r}")
