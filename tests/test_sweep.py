@@ -64,12 +64,21 @@ def test_local_processes_equal_the_serial_run(study, serial):
     assert np.allclose(par.log_volume, serial.log_volume, rtol=1e-12, atol=0)
 
 
-def test_dask_local_cluster_equals_the_serial_run(study, serial):
+def test_dask_local_cluster_equals_the_serial_run(study, serial, capsys):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:  # fmt: skip
         with distributed.Client(cluster) as client:
             res = study_sweep(study, executor=client.get_executor())
+        # the CLI on the same cluster, by its scheduler address
+        assert main(["sweep", str(study.path), "--json",
+                     "--scheduler", cluster.scheduler_address]) == 0  # fmt: skip
+    import json
+
+    doc = json.loads(capsys.readouterr().out)
+    assert [d["log10_volume"] for d in doc["designs"]] == pytest.approx(
+        serial.log_volume.tolist(), rel=1e-12
+    )
     assert np.array_equal(res.designs, serial.designs)
     assert np.allclose(res.log_volume, serial.log_volume, rtol=1e-12, atol=0)
     assert np.allclose(res.ri2, serial.ri2, rtol=1e-12, atol=0)

@@ -121,7 +121,7 @@ def _sweep(args, console: Console, err: Console, json_safe) -> int:
 
             result = study_sweep(study, executor=ex, progress=step)
     finally:
-        ex.shutdown(wait=False, cancel_futures=True)
+        _close(ex)
     top = study.spec.sweep.top
     if args.plot:
         plot_sweep(result, args.plot)
@@ -143,6 +143,17 @@ def _sweep(args, console: Console, err: Console, json_safe) -> int:
     if args.plot:
         console.print(f"figure: {args.plot}")
     return 0
+
+
+def _close(ex) -> None:
+    """Shut an executor down without waiting; pending designs are cancelled (Ctrl-C)."""
+    try:
+        ex.shutdown(wait=False, cancel_futures=True)
+    except TypeError:  # Dask's ClientExecutor has no cancel_futures
+        ex.shutdown(wait=False)
+    client = getattr(ex, "_client", None)  # a Dask executor: let go of the cluster
+    if client is not None:
+        client.close()
 
 
 def tables(result) -> list[Table]:
