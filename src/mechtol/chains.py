@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validation import finite_array
 from .errors import InputError
+from .kernels import cross_rows
 
 __all__ = ["Chain", "DHRow", "Origin", "Transform"]
 
@@ -108,17 +109,6 @@ def _rotation(axis: NDArray, angle: NDArray) -> NDArray:
 
 
 _AXIS_INDEX = {(1.0, 0.0, 0.0): 0, (0.0, 1.0, 0.0): 1, (0.0, 0.0, 1.0): 2}
-
-
-def _cross(a: NDArray, b: NDArray) -> NDArray:
-    return np.stack(
-        [
-            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
-        ],
-        axis=1,
-    )
 
 
 @dataclass(frozen=True)
@@ -366,7 +356,7 @@ class Chain:
             if self.transforms[i].kind == "T":
                 dp = dp + u
             else:
-                dp = dp + _cross(u, s.position - s.origins[i])
+                dp = dp + cross_rows(u, s.position - s.origins[i])
                 dw = dw + u
         return dp, dw
 

@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 from .errors import InputError
 
 __all__ = [
+    "cross_rows",
     "rank_tolerance",
     "robustness_indices",
     "singular_values",
@@ -74,3 +75,15 @@ def _nonempty(J: NDArray) -> NDArray:
     if J.ndim < 2 or 0 in J.shape[-2:]:
         raise InputError(f"Jacobians need at least one output and one variable, got {J.shape}")
     return J
+
+
+def cross_rows(a: NDArray, b: NDArray) -> NDArray:
+    """Row-wise cross product of ``(k, 3)`` arrays (np.cross is slow on small stacks)."""
+    return np.stack(
+        [
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ],
+        axis=1,
+    )

@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validation import finite_array
 from .errors import InputError
+from .kernels import cross_rows
 from .model import Output, Poses, Variable
 
 __all__ = ["ChainMechanism", "MDHRow", "SerialChain"]
@@ -71,18 +72,6 @@ class _Frames:
     origins: NDArray  # (rows+1, k, 3), frame 0 first
     rotations: NDArray  # (rows+1, k, 3, 3)
     pre_x: NDArray  # (rows, k, 3): x axis of frame i-1 (axis of α_i and d_i)
-
-
-def _cross(a: NDArray, b: NDArray) -> NDArray:
-    """Row-wise cross product of ``(k, 3)`` arrays (np.cross is slow on small stacks)."""
-    return np.stack(
-        [
-            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
-        ],
-        axis=1,
-    )
 
 
 def _rot_x(a: NDArray) -> NDArray:
@@ -234,9 +223,9 @@ class SerialChain:
             z_i, o_i = fr.rotations[i + 1][:, :, 2], fr.origins[i + 1]
             cols.append(
                 (
-                    _cross(x_prev, E - o_prev),
+                    cross_rows(x_prev, E - o_prev),
                     x_prev,
-                    _cross(z_i, E - o_i),
+                    cross_rows(z_i, E - o_i),
                     z_i,
                 )[g]
             )
@@ -371,48 +360,36 @@ class ChainMechanism:
     def _rows(self) -> list[int]:
         return [_AXES.index(a) for a in self.axes]
 
-    def performance(self, x: NDArray, p: NDArray, poses: NDArray) -> NDArray:
-        """End-effector position at each pose, shape ``(k, len(axes))`` (+ 3 with orientation)."""
+    def _evaluate(self, Q: NDArray, over: Mapping[str, ArrayLike], R0: NDArray | None) -> NDArray:
+        """Position rows at joint values ``Q`` (+ ``L δω`` from the nominal frames ``R0``)."""
         if self.orientation_scale is None:
-            return self.chain.forward(poses, self._overrides(x))[:, self._rows]
+            return self.chain.forward(Q, over)[:, self._rows]
         from scipy.spatial.transform import Rotation
 
-        p, R = self.chain.pose(poses, self._overrides(x))
-        R0 = self.chain.pose(poses)[1]  # the nominal tool frame: δω is the rotation from it
+        p, R = self.chain.pose(Q, over)
         w = Rotation.from_matrix(R @ np.swapaxes(R0, 1, 2)).as_rotvec()
         return np.hstack([p[:, self._rows], self.orientation_scale * w])
 
+    def _nominal_frames(self, poses: NDArray) -> NDArray | None:
+        return None if self.orientation_scale is None else self.chain.pose(poses)[1]
+
+    def performance(self, x: NDArray, p: NDArray, poses: NDArray) -> NDArray:
+        """End-effector position at each pose, shape ``(k, len(axes))`` (+ 3 with orientation)."""
+        return self._evaluate(poses, self._overrides(x), self._nominal_frames(poses))
+
     def performance_paired(self, X: NDArray, p: NDArray, poses: NDArray) -> NDArray:
         """Performance of design ``X[k]`` at pose ``k`` (one design per pose): (k, n)."""
-        return self.performance_batch(X[:, None, :], p, poses, paired=True)[:, 0]
+        over = {key: X[:, j] for j, key in enumerate(self.variables_map.values())}
+        return self._evaluate(poses, over, self._nominal_frames(poses))
 
-    def performance_batch(
-        self, X: NDArray, p: NDArray, poses: NDArray, paired: bool = False
-    ) -> NDArray:
-        """Performance of many designs ``X`` (m, l) at every pose in one call: (m, k, n).
-
-        With ``paired``, ``X`` is (k, 1, l): design k at pose k only, shape (k, 1, n).
-        """
-        if paired:
-            Q, m, k = poses, len(poses), 1
-            over = {key: X[:, 0, j] for j, key in enumerate(self.variables_map.values())}
-        else:
-            m, k = len(X), len(poses)
-            Q = np.tile(poses, (m, 1))
-            over = {key: np.repeat(X[:, j], k) for j, key in enumerate(self.variables_map.values())}
-        if self.orientation_scale is None:
-            F = self.chain.forward(Q, over)[:, self._rows]
-        else:
-            from scipy.spatial.transform import Rotation
-
-            pos, R = self.chain.pose(Q, over)
-            R0 = (
-                self.chain.pose(poses)[1]
-                if paired
-                else np.tile(self.chain.pose(poses)[1], (m, 1, 1))
-            )
-            w = Rotation.from_matrix(R @ np.swapaxes(R0, 1, 2)).as_rotvec()
-            F = np.hstack([pos[:, self._rows], self.orientation_scale * w])
+    def performance_batch(self, X: NDArray, p: NDArray, poses: NDArray) -> NDArray:
+        """Performance of many designs ``X`` (m, l) at every pose in one call: (m, k, n)."""
+        m, k = len(X), len(poses)
+        over = {key: np.repeat(X[:, j], k) for j, key in enumerate(self.variables_map.values())}
+        R0 = self._nominal_frames(poses)
+        F = self._evaluate(
+            np.tile(poses, (m, 1)), over, None if R0 is None else np.tile(R0, (m, 1, 1))
+        )
         return F.reshape(m, k, -1)
 
     def jacobian(self, x: NDArray, p: NDArray, poses: NDArray, wrt: str) -> NDArray | None:

@@ -172,7 +172,7 @@ def _line_of(text: str, loc: tuple) -> int | None:
                     return n
                 in_table = name == ".".join(table)
                 continue
-            if in_table and re.match(rf"^{re.escape(key)}\s*=", s):
+            if in_table and re.match(rf'^"?{re.escape(key)}"?\s*=', s):
                 return n
             if not table and re.match(rf"^{re.escape(key)}\.", s):
                 return n

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import fnmatch
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -126,9 +126,7 @@ def _chain(spec: StudySpec, path: Path, text: str) -> Chain:
             return robot(m.robot)
         except InputError as exc:
             raise SpecError(f"{locate(text, path, 'mechanism', 'robot')}: {exc}") from None
-    lim = None
-    if m.limits is not None:
-        lim = np.array(m.limits, dtype=float)
+    lim = None if m.limits is None else np.array(m.limits, dtype=float)
     if m.urdf is not None:
         try:
             chain = read_urdf((path.parent / m.urdf), tip=m.tip, name=m.name)
@@ -136,16 +134,14 @@ def _chain(spec: StudySpec, path: Path, text: str) -> Chain:
             raise SpecError(f"{locate(text, path, 'mechanism', 'urdf')}: {exc}") from None
         if lim is None:
             return chain
-        rev = np.array([t == "revolute" for t in chain.joint_types])
-        lim = np.where(rev[:, None], lim * k, lim) if len(lim) == chain.dof else lim
-        return Chain(chain.transforms, chain.values, chain.name, chain.joint_names,
-                     chain.joint_types, lim, chain.source)  # fmt: skip
+        try:
+            return replace(chain, limits=_angles(lim, chain.joint_types, k))
+        except InputError as exc:
+            raise SpecError(f"{locate(text, path, 'mechanism', 'limits')}: {exc}") from None
     rows_spec = m.dh if m.dh is not None else m.mdh
     rows = [DHRow(r.theta * k, r.d, r.a, r.alpha * k, r.r, r.joint) for r in rows_spec]
     if lim is not None:
-        rev = np.array([r.joint == "revolute" for r in rows])
-        if len(lim) == len(rows):
-            lim = np.where(rev[:, None], lim * k, lim)
+        lim = _angles(lim, [r.joint for r in rows], k)
     try:
         return Chain.from_dh(
             rows, modified=m.mdh is not None, base=_origin(m.base, k),
@@ -153,6 +149,14 @@ def _chain(spec: StudySpec, path: Path, text: str) -> Chain:
         )  # fmt: skip
     except InputError as exc:
         raise SpecError(f"{locate(text, path, 'mechanism')}: {exc}") from None
+
+
+def _angles(lim: NDArray, types, k: float) -> NDArray:
+    """Revolute limits from ``angle_unit`` to rad (a wrong row count is the chain's error)."""
+    if len(lim) != len(types):
+        return lim
+    rev = np.array([t == "revolute" for t in types])
+    return np.where(rev[:, None], lim * k, lim)
 
 
 def _vary(spec: StudySpec, chain: Chain, path: Path, text: str) -> list[str]:

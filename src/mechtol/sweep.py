@@ -13,12 +13,11 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Mapping
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .chains import Chain
 from .errors import InputError, MechtolError
 from .model import Poses
 from .serial import ChainMechanism
@@ -96,8 +95,7 @@ def _evaluate(task: tuple) -> tuple[float, float, str]:
     chain, vmap, Q, axes, scale, bound, lo, hi, names, values = task
     vals = dict(chain.values)
     vals.update(zip(names, values))
-    c = Chain(chain.transforms, vals, chain.name, chain.joint_names, chain.joint_types,
-              chain.limits, chain.source)  # fmt: skip
+    c = replace(chain, values=vals)
     mech = ChainMechanism(c, vmap, Poses(Q), axes, orientation_scale=scale)
     try:
         ri2 = sensitivity(mech).global_ri2

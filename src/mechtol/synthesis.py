@@ -331,14 +331,19 @@ def _exact_errors(M: NDArray, corners: list[NDArray], d: NDArray, per_axis: bool
         worst = e.max(axis=1)
         cs = [np.sign(M[k][int(np.argmax(e[k]))]).astype(np.int8) for k in range(len(M))]
         return worst, cs
-    worst = np.empty(len(M))
-    cs = []
+    worst, idx = _worst_indices(M, corners, d)
+    return worst, [S[i] for S, i in zip(corners, idx)]
+
+
+def _worst_indices(M: NDArray, corners: list[NDArray], d: NDArray) -> tuple[NDArray, NDArray]:
+    """Worst normalised error at each pose and the index of its corner in ``corners[k]``
+    (the candidate sets are ragged, so one small product per pose)."""
+    worst, idx = np.empty(len(M)), np.empty(len(M), dtype=int)
     for k, S in enumerate(corners):
         err = np.linalg.norm((S * d) @ M[k].T, axis=1)
-        i = int(np.argmax(err))
-        worst[k] = err[i]
-        cs.append(S[i])
-    return worst, cs
+        idx[k] = int(np.argmax(err))
+        worst[k] = err[idx[k]]
+    return worst, idx
 
 
 def _finish(
@@ -492,12 +497,7 @@ def _initial_active(
     With ``every``, all poses: the program with one cone per pose (small problems).
     """
     k, _, l = M.shape
-    z0 = 1.0 / (l * c)
-    worst, idx = np.empty(k), np.empty(k, dtype=int)
-    for q, S in enumerate(corners):
-        err = np.linalg.norm((S * z0) @ M[q].T, axis=1)
-        idx[q] = int(np.argmax(err))
-        worst[q] = err[idx[q]]
+    worst, idx = _worst_indices(M, corners, 1.0 / (l * c))
     if every or k <= 4 * l + 50:
         chosen = range(k)
     else:

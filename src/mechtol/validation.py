@@ -259,17 +259,26 @@ def _paired_errors(mech: Mechanism, S: NDArray, d: NDArray, acc: Accuracy) -> ND
         uniq, inv = np.unique(S, axis=0, return_inverse=True)
         E = _nonlinear_errors(mech, uniq, d, acc)
         return E[inv.ravel(), np.arange(len(S))]
+    x0, p0, q, rel_x, rel_f, f0 = _nominal(mech)
+    dx = S * d
+    F = np.asarray(paired(np.where(rel_x, x0 * (1 + dx), x0 + dx), p0, q), dtype=float)
+    return _norms(_deviation(F, f0, rel_f), acc)
+
+
+def _nominal(mech: Mechanism) -> tuple:
+    """Nominal variables and parameters, poses, relative-variation masks, nominal performance."""
     x0 = np.array([v.nominal for v in mech.variables])
     p0 = np.array([v.nominal for v in mech.parameters])
     q = mech.poses.values
     rel_x = np.array([v.variation == "relative" for v in mech.variables])
     rel_f = np.array([o.variation == "relative" for o in mech.outputs])
-    f0 = np.asarray(mech.performance(x0, p0, q), dtype=float)
-    dx = S * d
-    F = np.asarray(paired(np.where(rel_x, x0 * (1 + dx), x0 + dx), p0, q), dtype=float)
+    return x0, p0, q, rel_x, rel_f, np.asarray(mech.performance(x0, p0, q), dtype=float)
+
+
+def _deviation(F: NDArray, f0: NDArray, rel_f: NDArray) -> NDArray:
+    """Performance change from nominal (relative for relative outputs)."""
     df = F - f0
-    df = np.where(rel_f, df / np.where(rel_f, f0, 1.0), df)
-    return _norms(df, acc)
+    return np.where(rel_f, df / np.where(rel_f, f0, 1.0), df)
 
 
 def _flip_search(mech, d, acc, errs, cs, rounds: int = 3):
@@ -440,12 +449,7 @@ def monte_carlo(
 
 def _nonlinear_batch(mech: Mechanism, dx: NDArray, acc: Accuracy) -> NDArray:
     """Full-model error / C for deviations ``dx`` (m, l) of the variables, per pose: (m, k)."""
-    x0 = np.array([v.nominal for v in mech.variables])
-    p0 = np.array([v.nominal for v in mech.parameters])
-    q = mech.poses.values
-    rel_x = np.array([v.variation == "relative" for v in mech.variables])
-    rel_f = np.array([o.variation == "relative" for o in mech.outputs])
-    f0 = np.asarray(mech.performance(x0, p0, q), dtype=float)
+    x0, p0, q, rel_x, rel_f, f0 = _nominal(mech)
     E = np.empty((len(dx), len(q)))
     X = np.where(rel_x, x0 * (1 + dx), x0 + dx)
     batch = getattr(mech, "performance_batch", None)
@@ -455,7 +459,5 @@ def _nonlinear_batch(mech: Mechanism, dx: NDArray, acc: Accuracy) -> NDArray:
             F = np.asarray(batch(X[i : i + step], p0, q), dtype=float)  # (m, k, n)
         else:  # the performance function is vectorised over poses only
             F = np.asarray(mech.performance(X[i], p0, q), dtype=float)[None]
-        df = F - f0
-        df = np.where(rel_f, df / np.where(rel_f, f0, 1.0), df)
-        E[i : i + step] = _norms(df, acc)
+        E[i : i + step] = _norms(_deviation(F, f0, rel_f), acc)
     return E

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from .comparison import MethodResult, compare_methods
 from .errors import InputError
 from .sensitivity import Sensitivity, sensitivity
-from .spec import SpecError
+from .spec import SpecError, locate
 from .study import Study
 from .synthesis import ToleranceBox, synthesize_tolerances
 from .units import parse_quantity
@@ -227,10 +227,7 @@ def read_tolerances(study: Study, path: str | Path) -> NDArray[np.float64]:
     table = _flatten(table)
 
     def line(key: str) -> str:
-        for n, row in enumerate(text.splitlines(), start=1):
-            if row.strip().startswith((f"{key} ", f"{key}=", f'"{key}"')):
-                return f"{p}:{n}"
-        return str(p)
+        return locate(text, p, "tolerances", key)
 
     out = []
     for key in table:
