@@ -239,8 +239,15 @@ def _analysis_tables(a) -> list[Table]:
     imp.add_column("parameter")
     imp.add_column("max ‖∂E/∂p‖", justify="right")
     imp.add_column("unit")
-    for n, v in zip(a.ranking, a.importance):
-        imp.add_row(_e(n), f"{v:.4g}", "m/rad" if st.is_angle(n) else "m/m")
+    if a.rotation is not None:
+        imp.title = "parameters by largest share of the position or orientation bound"
+        imp.add_column("max ‖∂ω/∂p‖", justify="right")
+        imp.add_column("unit")
+    for i, (n, v) in enumerate(zip(a.ranking, a.importance)):
+        angle = st.is_angle(n)
+        rot = [] if a.rotation is None else [f"{a.rotation[i]:.4g}",
+                                             f"rad/{'rad' if angle else 'm'}"]  # fmt: skip
+        imp.add_row(_e(n), f"{v:.4g}", "m/rad" if angle else "m/m", *rot)
     if a.no_effect:
         from .workflow import exclusion_advice
 
@@ -255,7 +262,7 @@ def _synthesis_tables(r) -> list[Table]:
 
     st, b, v = r.study, r.box, r.validation
     t = Table(title=f"{_e(st.name)}: tolerances ({b.method}, {b.status}), "
-              f"C = {st.bound * 1e6:g} µm")  # fmt: skip
+              f"{st.requirement_text()}")  # fmt: skip
     grades = any(g is not None for g in r.issued.grades)
     for col in ("parameter", "nominal", "± tolerance", "grade", "contribution %"):
         if col != "grade" or grades:
@@ -271,8 +278,9 @@ def _synthesis_tables(r) -> list[Table]:
         t.add_row(_e(n), nominal, _e(r.issued.texts[i]), *grade, share)
     down = r.issued.stepped_down
     t.caption = (
-        f"the printed table, verified: worst error {v.linear.worst * st.bound * 1e6:.4f} µm "
-        f"(linear) at {_e(v.linear.worst_pose)}, {v.worst_nonlinear * st.bound * 1e6:.4f} µm "
+        f"the printed table, verified: worst error "
+        f"{st.error_text(v.linear.worst, v.linear.block_errors)} (linear, binding at "
+        f"{_e(v.linear.worst_pose)}), {st.error_text(v.worst_nonlinear, v.nonlinear_blocks)} "
         "(full model); " + ("no rejects" if v.passed else "REJECTS")
         + (f"; stepped down after rounding: {_e(', '.join(dict.fromkeys(down)))}" if down else "")
     )
@@ -309,17 +317,19 @@ def _by_contribution(contrib) -> list[int]:
 def _validation_tables(r) -> list[Table]:
     st, b = r.study, r.box
     t = Table(title=f"{_e(st.name)}: validation of the tolerance table, "
-              f"C = {st.bound * 1e6:g} µm")  # fmt: skip
+              f"{st.requirement_text()}")  # fmt: skip
     t.add_column("check")
-    t.add_column("worst error (µm)", justify="right")
+    t.add_column("worst error" + ("" if st.blocks else " (µm)"), justify="right")
     t.add_column("reject rate", justify="right")
     t.add_column("yield", justify="right")
-    t.add_row("exact worst case, linear", f"{b.linear.worst * st.bound * 1e6:.4f}",
+    t.add_row("exact worst case, linear", st.error_text(b.linear.worst, b.linear.block_errors),
               "0" if b.linear.passed else "> 0", "—")  # fmt: skip
-    t.add_row("full model at the corners", f"{b.worst_nonlinear * st.bound * 1e6:.4f}", "—", "—")
+    t.add_row("full model at the corners", st.error_text(b.worst_nonlinear, b.nonlinear_blocks),
+              "—", "—")  # fmt: skip
     for mc in (r.linear_mc, r.nonlinear_mc):
         t.add_row(f"Monte Carlo ({mc.model}, {mc.samples} samples)",
-                  f"{mc.max_error * st.bound * 1e6:.4f}",
+                  f"{mc.max_error * 100:.2f} % of the requirement" if st.blocks
+                  else f"{mc.max_error * st.bound * 1e6:.4f}",
                   reject_text(mc), f"{mc.yield_:.4%}")  # fmt: skip
     t.caption = "passed: no rejects" if r.passed else "REJECTS: the table lets parts exceed C"
     return [t]

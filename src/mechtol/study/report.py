@@ -51,7 +51,10 @@ def _figures(result, tolerances: np.ndarray, mc, out: Path) -> list[tuple[str, P
     st, s = result.study, result.sensitivity
     val = result.validation if hasattr(result, "validation") else result.box
     errs = val.linear.errors
-    ax = plots.plot_pose_errors(s.ri2, errs, st.bound)
+    # with separate position and orientation bounds an error is a share of its own bound
+    bound, kw = (1.0, {"scale": 100.0, "unit": "% of the requirement"}) if st.blocks else (
+        st.bound, {})  # fmt: skip
+    ax = plots.plot_pose_errors(s.ri2, errs, bound, **kw)
     figs = [("Sensitivity (RI2) and worst error of the table per pose",
              plots.save(ax, out, "sensitivity.png"))]  # fmt: skip
     contrib = _contributions(result)
@@ -59,12 +62,13 @@ def _figures(result, tolerances: np.ndarray, mc, out: Path) -> list[tuple[str, P
         ax = plots.plot_contributions([_tex(n) for n in st.variables], contrib)
         figs.append(("Contributions of the tolerances to the worst error (largest first)",
                      plots.save(ax, out, "contributions.png")))  # fmt: skip
-    if contrib is not None and len(st.variables) >= 2:
-        k = int(np.argmax(errs))
-        pick = [int(i) for i in np.argsort(-contrib, kind="stable")[:2]]
+    k = int(np.argmax(errs))
+    pick = [] if contrib is None else [int(i) for i in np.argsort(-contrib, kind="stable")[:2]]
+    rows, c = _block_for(st, val.linear, k, s.jacobians[k][:, pick]) if len(pick) == 2 else ([], 0)
+    if rows:
         names = [st.variables[i] for i in pick]
         ax = plots.plot_box_section(
-            s.jacobians[k][:, pick], tolerances[pick], bound=st.bound,
+            s.jacobians[k][rows][:, pick], tolerances[pick], bound=c,
             names=[_tex(n) for n in names],
             scales=[st.display(n, 1.0) ** -1 for n in names],
             units=[st.unit_of(n) for n in names],
@@ -75,13 +79,14 @@ def _figures(result, tolerances: np.ndarray, mc, out: Path) -> list[tuple[str, P
         lengths = []
     else:
         lengths = [i for i, n in enumerate(st.variables) if not st.is_angle(n)]
+        if st.blocks:  # lengths move the tool point, not its rotation
+            rows, c = list(st.accuracy.blocks[0]), st.accuracy.bound[0]
     if len(lengths) >= 3:
-        k = int(np.argmax(errs))
-        pick = sorted(lengths, key=lambda i: -np.linalg.norm(s.jacobians[k][:, i]))[:3]
+        pick = sorted(lengths, key=lambda i: -np.linalg.norm(s.jacobians[k][rows, i]))[:3]
         ax = plots.plot_box_projections(
-            s.jacobians[k][:, pick],
+            s.jacobians[k][rows][:, pick],
             {"tolerance box": tolerances[pick]},
-            bound=st.bound,
+            bound=c,
             names=[_tex(st.variables[i]) for i in pick],
             scale=1e6,
             unit="µm",
@@ -91,10 +96,35 @@ def _figures(result, tolerances: np.ndarray, mc, out: Path) -> list[tuple[str, P
         figs.append(("Box against the ellipsoid of the worst pose",
                      plots.save(ax, out, "box_ellipsoid.png")))  # fmt: skip
     title = f"Monte Carlo, {mc.model} model, {mc.samples} uniform samples"
-    ax = plots.plot_error_histogram(mc.sample_errors, st.bound, title=title)
+    ax = plots.plot_error_histogram(mc.sample_errors, bound, title=title, **kw)
     figs.append(("Monte Carlo histogram with the accuracy line",
                  plots.save(ax, out, "monte_carlo.png")))  # fmt: skip
     return figs
+
+
+def _block_for(st, lin, k: int, J2) -> tuple[list[int], float]:
+    """Rows and bound of the most loaded requirement of pose k in which both columns of J2
+    act (an ellipse needs them independent); none if there is no such requirement."""
+    blocks = [list(b) for b in st.accuracy.blocks] if st.blocks else [list(range(len(J2)))]
+    bounds = st.accuracy.bound if st.blocks else (st.bound,)
+    load = lin.block_errors[k] if st.blocks else [1.0]
+    for b in np.argsort(-np.asarray(load), kind="stable"):
+        if np.linalg.matrix_rank(J2[blocks[b]], tol=1e-9 * np.abs(J2).max()) == 2:
+            return blocks[b], bounds[b]
+    return [], st.bound
+
+
+def _err_head(st, what: str) -> list[str]:
+    """Column heads of a pose's worst errors (one per requirement with separate bounds)."""
+    if not st.blocks:
+        return [f"{what} (µm)"]
+    return [f"{what}, {b} ({'µm' if b == 'position' else st.angle_unit})" for b in st.blocks]
+
+
+def _err_cells(st, errors, blocks, i: int) -> list[str]:
+    if not st.blocks:
+        return [f"{errors[i] * st.bound * 1e6:.4f}"]
+    return st.block_values(blocks[i])
 
 
 def _contributions(result):
@@ -124,8 +154,8 @@ def _inputs(st) -> list[list[str]]:
         ["robot", robot],
         ["source", st.chain.source or "the study file"],
         ["poses", st.poses_note],
-        ["accuracy C", f"{st.bound * 1e6:g} µm"
-         + ("" if st.accuracy is None else f" ({st.accuracy.describe()})")],
+        ["accuracy", st.requirement_text()
+         + ("" if st.accuracy is None or st.blocks else f" ({st.accuracy.describe()})")],
         ["method", st.method],
         ["varying parameters", ", ".join(st.variables)],
     ]
@@ -207,12 +237,13 @@ def _write_report(result, out: Path) -> list[Path]:
         (
             "Worst error per pose (20 largest)",
             _table(
-                ["pose", "worst error, linear (µm)", "full model (µm)", "joint values"],
+                ["pose", *_err_head(st, "worst error, linear"), *_err_head(st, "full model"),
+                 "joint values"],
                 [
                     [
                         lin.poses[i],
-                        f"{lin.errors[i] * st.bound * 1e6:.4f}",
-                        f"{val.nonlinear_errors[i] * st.bound * 1e6:.4f}",
+                        *_err_cells(st, lin.errors, lin.block_errors, i),
+                        *_err_cells(st, val.nonlinear_errors, val.nonlinear_blocks, i),
                         _joints(st, int(i)),
                     ]
                     for i in order
@@ -229,9 +260,9 @@ def _write_report(result, out: Path) -> list[Path]:
                 "Binding poses (largest influence first, 20 at most)",
                 _table(
                     ["pose", "gain in log-volume per relative relaxation of C",
-                     "worst error, linear (µm)", "joint values"],
+                     *_err_head(st, "worst error, linear"), "joint values"],
                     [[lin.poses[i], f"{inf.poses[i]:.4g}",
-                      f"{lin.errors[i] * st.bound * 1e6:.4f}", _joints(st, i)]
+                      *_err_cells(st, lin.errors, lin.block_errors, i), _joints(st, i)]
                      for i in binding],
                 ),
             )
@@ -260,8 +291,9 @@ def _write_report(result, out: Path) -> list[Path]:
         )
     verdict = "no rejects" if val.passed else "REJECTS"
     summary = (
-        f"Worst error {lin.worst * st.bound * 1e6:.4f} µm (linear, at {lin.worst_pose}), "
-        f"{val.worst_nonlinear * st.bound * 1e6:.4f} µm (full model); Monte Carlo "
+        f"Worst error {st.error_text(lin.worst, lin.block_errors)} (linear, at "
+        f"{lin.worst_pose}), {st.error_text(val.worst_nonlinear, val.nonlinear_blocks)} "
+        "(full model); Monte Carlo "
         f"({mc.model}, {mc.samples} samples): rejects {reject_text(mc)}, yield "
         f"{mc.yield_:.3%}. Verdict: {verdict}."
     )

@@ -155,6 +155,7 @@ class AccuracySpec(_Strict):
     per_axis: list[Quantity] | None = None
     weights: list[float] | list[list[float]] | None = None
     orientation_length: Quantity | None = None
+    orientation_bound: Quantity | None = None
 
     @model_validator(mode="after")
     def _one_bound(self) -> AccuracySpec:
@@ -163,6 +164,12 @@ class AccuracySpec(_Strict):
                              "per coordinate)")  # fmt: skip
         if self.per_axis is not None and self.weights is not None:
             raise ValueError("weights apply to the norm bound, not to per_axis bounds")
+        if self.orientation_bound is not None:
+            other = [k for k in ("per_axis", "weights", "orientation_length")
+                     if getattr(self, k) is not None]  # fmt: skip
+            if other:
+                raise ValueError(f"orientation_bound (a separate bound on the tool's rotation) "
+                                 f"cannot be combined with {other[0]}")  # fmt: skip
         return self
 
 

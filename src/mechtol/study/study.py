@@ -106,6 +106,35 @@ class Study:
         return self.bound if self.accuracy is None else self.accuracy
 
     @property
+    def blocks(self) -> tuple[str, ...]:
+        """Names of the separately bounded requirements (``position``, ``orientation``);
+        empty with a single bound."""
+        acc = self.accuracy
+        return () if acc is None or acc.blocks is None else acc.labels
+
+    def requirement_text(self) -> str:
+        """``C = 50 µm``, or ``position ≤ 50 µm, orientation ≤ 20 arcsec``."""
+        if not self.blocks:
+            return f"C = {self.bound * 1e6:g} µm"
+        p, o = self.accuracy.bound
+        return f"position ≤ {p * 1e6:g} µm, orientation ≤ {o / ANGLE_UNITS[self.angle_unit]:g} " \
+               f"{self.angle_unit}"  # fmt: skip
+
+    def error_text(self, worst: float, blocks: NDArray | None = None) -> str:
+        """A worst error / C as the user reads it: µm, or with separate bounds each block's
+        worst over the poses in its unit (``blocks``: per pose and block, / each bound)."""
+        if not self.blocks or blocks is None:
+            return f"{worst * self.bound * 1e6:.4f} µm"
+        units = ("µm", self.angle_unit)
+        return ", ".join(f"{v} {u}" for v, u in zip(self.block_values(blocks), units))
+
+    def block_values(self, blocks: NDArray) -> list[str]:
+        """Each block's worst (over the rows of ``blocks``, errors / each bound) in its unit:
+        the position in µm, the orientation in the report's angle unit."""
+        p, o = np.atleast_2d(blocks).max(axis=0) * np.asarray(self.accuracy.bound)
+        return [f"{p * 1e6:.4f}", f"{o / ANGLE_UNITS[self.angle_unit]:.4f}"]
+
+    @property
     def variables(self) -> tuple[str, ...]:
         """Names of the varying parameters."""
         return tuple(self.mechanism.variables_map)
@@ -128,7 +157,7 @@ class Study:
     def __repr__(self) -> str:
         return (
             f"Study({self.name!r}: {self.chain.name}, {len(self.variables)} tolerances, "
-            f"{len(self.mechanism.poses)} poses, C = {self.bound * 1e6:g} µm)"
+            f"{len(self.mechanism.poses)} poses, {self.requirement_text()})"
         )
 
 
@@ -385,6 +414,20 @@ def _orientation_length(spec: StudySpec, p: Path, text: str) -> float | None:
     return value
 
 
+def _orientation_bound(spec: StudySpec, p: Path, text: str) -> float | None:
+    q = spec.accuracy.orientation_bound
+    if q is None:
+        return None
+    where = locate(text, p, "accuracy", "orientation_bound")
+    try:
+        value = _si(q, "angle")
+    except InputError as exc:
+        raise SpecError(f"{where}: accuracy.orientation_bound: {exc}") from None
+    if not value > 0:
+        raise SpecError(f"{where}: accuracy.orientation_bound must be > 0, got {q!r}")
+    return value
+
+
 def load_study(path: str | Path) -> Study:
     """Read, check and build a study file (docs/spec.md).
 
@@ -412,7 +455,11 @@ def load_study(path: str | Path) -> Study:
     bound = min(bounds)
     scale = _orientation_length(spec, p, text)
     accuracy = None
-    if acc_spec.per_axis is not None or acc_spec.weights is not None:
+    orientation = _orientation_bound(spec, p, text)
+    if orientation is not None:
+        scale = 1.0  # rows δω in rad (L = 1 m): bounded on their own, never mixed with δp
+        accuracy = Accuracy.split(bound, orientation, position_rows=len(spec.poses.axes))
+    elif acc_spec.per_axis is not None or acc_spec.weights is not None:
         try:
             accuracy = (Accuracy(tuple(bounds), per_axis=True) if acc_spec.per_axis is not None
                         else Accuracy(bound, weights=np.array(acc_spec.weights, float)))

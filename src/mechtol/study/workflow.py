@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import tomllib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -41,7 +41,10 @@ class Analysis:
     """Sensitivity of a study: per-pose RI1 and RI2, restrictive poses, important parameters.
 
     ``importance`` is the largest effect of each parameter over the poses, ``max_k ‖J_k e_i‖``
-    (m per m, or m per rad), in decreasing order.  ``no_effect`` lists the parameters whose
+    (m per m, or m per rad), in decreasing order.  With separate position and orientation
+    bounds the sensitivity (RI1, RI2, ``importance``) is the tool point's, ``rotation`` the
+    largest effect on the tool's rotation (rad per m or per rad) in the same order, and the
+    order is by the largest share of either bound.  ``no_effect`` lists the parameters whose
     effect is below ``NO_EFFECT`` (1e-9) of the largest one at every pose: their tolerance is
     unbounded, so the study should exclude them (``"!name"`` in ``tolerances.vary``), give
     them a maximum or fix them.
@@ -53,6 +56,7 @@ class Analysis:
     importance: NDArray[np.float64]
     restrictive: tuple[int, ...]
     no_effect: tuple[str, ...] = ()
+    rotation: NDArray[np.float64] | None = None
 
     def __repr__(self) -> str:
         s = self.sensitivity
@@ -71,6 +75,8 @@ class Analysis:
             "global_ri2": s.global_ri2,
             "most_restrictive": [s.poses.labels[i] for i in self.restrictive],
             "importance": dict(zip(self.ranking, self.importance.tolist())),
+            **({} if self.rotation is None else
+               {"rotation_importance": dict(zip(self.ranking, self.rotation.tolist()))}),
             "no_effect": list(self.no_effect),
         }
 
@@ -79,12 +85,20 @@ def analyze(study: Study, progress: Progress = _noop) -> Analysis:
     """Per-pose sensitivity, RI1/RI2, the five most restrictive poses, parameter importance."""
     progress("sensitivity")
     s = sensitivity(study.mechanism)
+    rotation = None
+    if study.blocks:  # RI1/RI2 of the tool point (the papers' indices), the rotation apart
+        n = len(study.accuracy.blocks[0])
+        rotation = np.linalg.norm(s.jacobians[:, n:], axis=1).max(axis=0)
+        s = sensitivity(replace(study.mechanism, orientation_scale=None))
     effect = np.linalg.norm(s.jacobians, axis=1).max(axis=0)
-    order = np.argsort(-effect)
+    share = effect if rotation is None else np.maximum(
+        effect / study.accuracy.bound[0], rotation / study.accuracy.bound[1])  # fmt: skip
+    order = np.argsort(-share)
     restrictive = tuple(int(i) for i in np.argsort(-s.ri2)[:5])
     names = study.variables
-    none = tuple(n for n, e in zip(names, effect) if not e > NO_EFFECT * effect.max())
-    return Analysis(study, s, tuple(names[i] for i in order), effect[order], restrictive, none)
+    none = tuple(n for n, e in zip(names, share) if not e > NO_EFFECT * share.max())
+    return Analysis(study, s, tuple(names[i] for i in order), effect[order], restrictive, none,
+                    None if rotation is None else rotation[order])  # fmt: skip
 
 
 NO_EFFECT = 1e-9  # relative to the largest column: a parameter below it has no effect
@@ -153,6 +167,7 @@ class Synthesis:
                 zip(v.linear.poses, (v.linear.errors * st.bound).tolist())
             ),
             "worst_nonlinear_m": v.worst_nonlinear * st.bound,
+            **_block_fields(st, v, per_pose=True),
             "passed": v.passed,
             "contributions_percent": None
             if inf is None
@@ -217,6 +232,8 @@ def _check_terms(study: Study, problem: ToleranceProblem, m: str) -> None:
         unsupported["tolerances.groups"] = unsupported["tolerances.fixed"] = False
     if study.accuracy is not None and study.accuracy.per_axis:
         unsupported["accuracy.per_axis"] = m != "exact"
+    if study.blocks:
+        unsupported["accuracy.orientation_bound"] = m not in ("exact", "sufficient")
     bad = [k for k, v in unsupported.items() if v]
     if bad:
         raise SpecError(f"{locate(study.spec_text, study.path, 'synthesis', 'method')}: "
@@ -234,6 +251,8 @@ def _check_size(study: Study, method: str) -> None:
     from math import comb
 
     l, r, k = len(study.variables), len(study.mechanism.outputs), len(study.mechanism.poses)
+    if study.accuracy is not None and study.accuracy.blocks is not None:
+        r = max(map(len, study.accuracy.blocks))  # each block is its own cone family
     if method == "exact" and r >= 4 and comb(l, min(r - 1, l)) * k > 20_000:
         raise InputError(
             f"the exact method enumerates about C({l}, {r - 1}) × {k} = "
@@ -402,8 +421,32 @@ class StudyValidation:
             "worst_linear_m": self.box.linear.worst * st.bound,
             "worst_linear_pose": self.box.linear.worst_pose,
             "worst_nonlinear_m": self.box.worst_nonlinear * st.bound,
+            **_block_fields(st, self.box),
             "monte_carlo": mc,
         }
+
+
+def _block_fields(st: Study, v: BoxValidation, per_pose: bool = False) -> dict[str, object]:
+    """With separate position and orientation bounds, each one's own worst errors in SI;
+    the ``…_m`` fields then hold the position block's (they override the ones before)."""
+    if not st.blocks:
+        return {}
+    lin, non = v.linear.block_errors, v.nonlinear_blocks
+    out: dict[str, object] = {}
+    for b, (name, c) in enumerate(zip(st.blocks, st.accuracy.bound)):
+        out[name] = {
+            "bound": c, "unit": "m" if name == "position" else "rad",
+            "worst_linear": float(lin[:, b].max() * c),
+            "worst_nonlinear": float(non[:, b].max() * c),
+            "worst_linear_per_pose": dict(zip(v.linear.poses, (lin[:, b] * c).tolist())),
+        }  # fmt: skip
+    c = st.accuracy.bound[0]
+    out["worst_nonlinear_m"] = float(non[:, 0].max() * c)
+    if per_pose:
+        out["worst_error_per_pose_m"] = dict(zip(v.linear.poses, (lin[:, 0] * c).tolist()))
+    else:
+        out["worst_linear_m"] = float(lin[:, 0].max() * c)
+    return out
 
 
 def validate(

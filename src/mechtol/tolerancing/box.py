@@ -220,7 +220,7 @@ def _per_variable(value, names: Sequence[str], what: str, default: float) -> NDA
 def setup(source, bound, minimum, maximum, groups, fixed, weights) -> Setup:
     data = ToleranceProblem.of(source, bound)
     acc = data.accuracy
-    M = data.normalized
+    M = data.virtual  # one Euclidean requirement per (pose, block)
     names = data.names
     lo = _per_variable(minimum, names, "minimum tolerances", 0.0)
     hi = _per_variable(maximum, names, "maximum tolerances", np.inf)

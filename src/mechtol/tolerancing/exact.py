@@ -193,8 +193,8 @@ def _certified(st, cost, prob, corners, zv, lam, rows, rounds, ncons, t0, ref, p
         v = np.einsum("mnl,l->mn", rows, zv)
         v /= np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-300)
         grad = np.einsum("m,mn,mnl->l", lam, v, rows)  # Σ λ_m M̃_mᵀ v_m
-        poses = np.zeros(len(M))
-        np.add.at(poses, [q for q, _ in pairs], lam)
+        poses = np.zeros(len(st.problem.jacobians))
+        np.add.at(poses, st.problem.owner[[q for q, _ in pairs]], lam)  # rows → their pose
     bound = _dual_bound(st, cost, grad, float(lam.sum()), ref)
     gap = (bound - value) if cost is None else (value - bound)
     gap = max(gap, 0.0) / max(1.0, abs(value))
@@ -348,9 +348,9 @@ def _influence(st, M, corners, z, poses, grad=None) -> Influence:
     ``grad`` is ``Σ_m λ_m ∂g_m/∂z`` over every active (pose, corner) constraint: a binding
     bound's gain per relative relaxation is ``w_j - z_j grad_j`` (stationarity of the
     Lagrangian), so the pose and bound gains add up to ``Σ w``."""
-    worst, cs = st.problem.worst_corners(z * st.acc.scale)
+    worst, idx = worst_indices(M, corners, z)  # per row of M: (pose, block) with blocks
     q = int(np.argmax(worst))
-    parts = M[q] * (cs[q] * z)  # (n, l): contribution vectors a_j s_j z_j
+    parts = M[q] * (corners[q][idx[q]] * z)  # (n, l): contribution vectors a_j s_j z_j
     e = parts.sum(axis=1)
     contrib = 100.0 * (parts.T @ e) / float(e @ e) if e @ e > 0 else np.zeros_like(z)
     # a binding bound's gain follows from the stationarity of the box variable: the gain of

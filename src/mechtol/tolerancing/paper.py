@@ -132,12 +132,16 @@ def _zhu_box(S: NDArray, contraction: float) -> NDArray:
 def paper_box(st: Setup, method: str, opts, t0: float) -> ToleranceBox:
     """The box of a paper method (``caro``, ``caro-modified``, ``brahmia``, ``zhu``,
     ``sufficient``) for a problem already set up."""
-    if st.acc.per_axis or (st.acc.weights is not None and method != "sufficient"):
-        if st.acc.per_axis:
-            raise InputError(
-                f"method {method!r} uses the Euclidean ellipsoid; per-axis "
-                "accuracy needs method='exact'"
-            )
+    if st.acc.per_axis:
+        raise InputError(
+            f"method {method!r} uses the Euclidean ellipsoid; per-axis accuracy needs "
+            "method='exact'"
+        )
+    if st.acc.blocks is not None and method != "sufficient":
+        raise InputError(
+            f"method {method!r} uses one ellipsoid per pose; separate "
+            f"{' and '.join(st.acc.labels)} bounds need method='exact' or 'sufficient'"
+        )
     C = st.acc.scale
     M = st.M * C
     l = M.shape[2]

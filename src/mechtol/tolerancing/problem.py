@@ -211,15 +211,30 @@ class ToleranceProblem:
         return self._cache["normalized"]
 
     @property
+    def virtual(self) -> NDArray[np.float64]:
+        """One Euclidean requirement ``‖M_q δv‖ ≤ 1`` per row ``q``: :attr:`normalized`, or
+        with separately bounded blocks (position and orientation) one row per (pose, block),
+        pose-major (``q = pose · blocks + block``)."""
+        if "virtual" not in self._cache:
+            self._cache["virtual"] = _frozen(self.accuracy.virtual(self.normalized))
+        return self._cache["virtual"]
+
+    @property
+    def owner(self) -> NDArray[np.intp]:
+        """The pose of each row of :attr:`virtual`."""
+        return np.repeat(np.arange(len(self.jacobians)), self.accuracy.block_count)
+
+    @property
     def corners(self) -> tuple[NDArray[np.int8], ...]:
-        """Candidate worst corners of each pose (one of each ± pair), computed once.
+        """Candidate worst corners of each row of :attr:`virtual` (one of each ± pair; one
+        row per pose without blocks), computed once.
 
         With at most ``BRUTE_FORCE_UP_TO`` variables every corner is a candidate (brute force
         is cheaper than the enumeration).  Per-axis accuracy needs none (row ``i``'s worst
         corner is ``sign(M_i)``): then one placeholder row per pose.
         """
         if "corners" not in self._cache:
-            M = self.normalized
+            M = self.virtual
             k, _, l = M.shape
             if self.accuracy.per_axis:
                 cs = (np.ones((1, l), np.int8),) * k
@@ -231,7 +246,18 @@ class ToleranceProblem:
         return self._cache["corners"]
 
     def worst_corners(self, tolerances: ArrayLike) -> tuple[NDArray, NDArray[np.int8]]:
-        """Exact linearised worst error / C at each pose and its corner: ``(k,)``, ``(k, l)``."""
+        """Exact linearised worst error / C at each pose and its corner: ``(k,)``, ``(k, l)``
+        (with blocks: the worst block's)."""
+        errs, cs = self.worst_blocks(tolerances)
+        if errs.shape[1] == 1:
+            return errs[:, 0], cs[:, 0]
+        b = np.argmax(errs, axis=1)
+        rows = np.arange(len(errs))
+        return errs[rows, b], cs[rows, b]
+
+    def worst_blocks(self, tolerances: ArrayLike) -> tuple[NDArray, NDArray[np.int8]]:
+        """Exact linearised worst error / C of each block at each pose, and its corner:
+        ``(k, blocks)``, ``(k, blocks, l)`` (one block without separate bounds)."""
         d = self.check_tolerances(tolerances)
         M = self.normalized
         k, _, l = M.shape
@@ -239,13 +265,16 @@ class ToleranceProblem:
             e = np.abs(M) @ d  # (k, n): Σ_j |m_ij| Δ_j, reached at sign(m_i)
             row = np.argmax(e, axis=1)
             Mi = M[np.arange(k), row]
-            return e[np.arange(k), row], np.where(Mi >= 0, 1, -1).astype(np.int8)
-        errs, out = np.empty(k), np.empty((k, l), np.int8)
-        for q, S in enumerate(self.corners):  # ragged candidate sets: one product per pose
-            e = np.linalg.norm(S @ (M[q] * d).T, axis=1)
+            corner = np.where(Mi >= 0, 1, -1).astype(np.int8)
+            return e[np.arange(k), row][:, None], corner[:, None]
+        V = self.virtual
+        errs, out = np.empty(len(V)), np.empty((len(V), l), np.int8)
+        for q, S in enumerate(self.corners):  # ragged candidate sets: one product per row
+            e = np.linalg.norm(S @ (V[q] * d).T, axis=1)
             i = int(np.argmax(e))
             errs[q], out[q] = e[i], S[i]
-        return errs, out
+        B = self.accuracy.block_count
+        return errs.reshape(k, B), out.reshape(k, B, l)
 
     def check_tolerances(self, tolerances: ArrayLike) -> NDArray[np.float64]:
         """Half-widths as a float vector of the right length, ≥ 0 (a ToleranceBox too)."""

@@ -40,11 +40,18 @@ class WorstCase:
         The worst corner at each pose.
     poses : tuple of str
         Pose labels.
+    block_errors : ndarray, shape (k, blocks), optional
+        With separately bounded blocks (position and orientation): each block's worst error
+        / its own bound at each pose (``errors`` is their maximum).
+    block_labels : tuple of str
+        The blocks' names (``position``, ``orientation``); empty without blocks.
     """
 
     errors: NDArray[np.float64]
     corners: NDArray[np.int8]
     poses: tuple[str, ...]
+    block_errors: NDArray[np.float64] | None = None
+    block_labels: tuple[str, ...] = ()
 
     @property
     def worst(self) -> float:
@@ -100,17 +107,27 @@ def worst_case(
     d = problem.check_tolerances(tolerances)
     if not brute_force:
         errs, cs = problem.worst_corners(d)
-        return WorstCase(_frozen(errs), cs, problem.poses.labels)
+        return WorstCase(_frozen(errs), cs, problem.poses.labels, *_blocks_of(problem, d))
     J = problem.jacobians
     if J.shape[2] > 20:
         raise InputError(f"brute force over 2^{J.shape[2]} corners is too many; use the oracle")
     S = all_corners(J.shape[2])
     errs, cs = np.empty(len(J)), np.empty((len(J), J.shape[2]), np.int8)
+    acc = problem.accuracy
+    blocks = np.empty((len(J), acc.block_count))
     for k, Jk in enumerate(J):
-        e = problem.accuracy.norms((S * d) @ Jk.T)
-        i = int(np.argmax(e))
-        errs[k], cs[k] = e[i], S[i]
-    return WorstCase(_frozen(errs), cs, problem.poses.labels)
+        e = acc.block_norms((S * d) @ Jk.T)  # (2^l, blocks)
+        i = int(np.argmax(e.max(axis=1)))
+        errs[k], cs[k], blocks[k] = e[i].max(), S[i], e.max(axis=0)
+    extra = (_frozen(blocks), acc.labels) if acc.blocks is not None else (None, ())
+    return WorstCase(_frozen(errs), cs, problem.poses.labels, *extra)
+
+
+def _blocks_of(problem: ToleranceProblem, d: NDArray) -> tuple:
+    """``block_errors`` and ``block_labels`` of a WorstCase (none without blocks)."""
+    if problem.accuracy.blocks is None:
+        return None, ()
+    return _frozen(problem.worst_blocks(d)[0]), problem.accuracy.labels
 
 
 def _frozen(a) -> NDArray:
@@ -135,6 +152,9 @@ class BoxValidation:
         The relative margin asked for (the box passes if errors ≤ 1 - margin).
     corners_visited : int
         Corners evaluated per pose with the full model.
+    nonlinear_blocks : ndarray, shape (k, blocks), optional
+        With separately bounded blocks: each block's worst full-model error / its bound
+        (each block searched from its own linear worst corner).
     """
 
     linear: WorstCase
@@ -142,6 +162,7 @@ class BoxValidation:
     nonlinear_corners: NDArray[np.int8]
     margin: float
     corners_visited: int
+    nonlinear_blocks: NDArray[np.float64] | None = None
 
     @property
     def worst_nonlinear(self) -> float:
@@ -173,8 +194,8 @@ class BoxValidation:
 
 
 def _nonlinear_errors(problem: ToleranceProblem, S: NDArray, d: NDArray) -> NDArray:
-    """Full-model error / C at corners ``S`` (m, l), per pose: shape (m, k)."""
-    return _nonlinear_batch(problem, S * d)
+    """Full-model error / C of each block at corners ``S`` (m, l), per pose: (m, k, blocks)."""
+    return _nonlinear_batch(problem, S * d, blocks=True)
 
 
 def validate_box(
@@ -217,29 +238,44 @@ def validate_box(
     problem.require_mechanism("validate_box")
     lin = worst_case(problem, tolerances)
     d = problem.check_tolerances(tolerances)
-    l = d.size
-    if l <= _ALL_CORNERS_UP_TO:
-        S = all_corners(l)
-        E = _nonlinear_errors(problem, S, d)
-        idx = np.argmax(E, axis=0)
-        errs, cs = E[idx, np.arange(E.shape[1])], S[idx]
+    B = problem.accuracy.block_count
+    if d.size <= _ALL_CORNERS_UP_TO:
+        S = all_corners(d.size)
+        E = _nonlinear_errors(problem, S, d)  # (2^l, k, blocks)
+        idx = np.argmax(E, axis=0)  # (k, blocks)
+        blocks, cs = np.take_along_axis(E, idx[None], 0)[0], S[idx]
         visited = len(S)
     else:
-        # each pose's exact linear worst corner, both signs, at that pose
-        cs = np.asarray(lin.corners, dtype=np.int8).copy()
-        e_plus = _paired_errors(problem, cs, d)
-        e_minus = _paired_errors(problem, -cs, d)
-        errs = np.maximum(e_plus, e_minus)
-        cs = np.where((e_minus > e_plus)[:, None], -cs, cs)
-        visited = 2 * len(cs)
-        if search:
-            errs, cs, extra = _flip_search(problem, d, errs, cs)
-            visited += extra
-    return BoxValidation(lin, _frozen(errs), np.asarray(cs, np.int8), float(margin), visited)
+        start = problem.worst_blocks(d)[1] if B > 1 else np.asarray(lin.corners)[:, None]
+        found = [_corner_search(problem, d, start[:, b], b, search) for b in range(B)]
+        blocks = np.stack([f[0] for f in found], axis=1)
+        cs = np.stack([f[1] for f in found], axis=1)
+        visited = sum(f[2] for f in found)
+    b = np.argmax(blocks, axis=1)
+    rows = np.arange(len(blocks))
+    return BoxValidation(
+        lin, _frozen(blocks[rows, b]), np.asarray(cs[rows, b], np.int8), float(margin), visited,
+        _frozen(blocks) if B > 1 else None,
+    )  # fmt: skip
 
 
-def _paired_errors(problem: ToleranceProblem, S: NDArray, d: NDArray) -> NDArray:
-    """Full-model error / C of corner ``S[k]`` at pose ``k`` only: shape (k,).
+def _corner_search(problem: ToleranceProblem, d, cs, block: int, search: bool):
+    """Block ``block``'s full-model worst at each pose from its linear worst corner ``cs``
+    (both signs), then one-sign flips while the error grows: errors, corners, visits."""
+    cs = np.asarray(cs, dtype=np.int8).copy()
+    e_plus = _paired_errors(problem, cs, d, block)
+    e_minus = _paired_errors(problem, -cs, d, block)
+    errs = np.maximum(e_plus, e_minus)
+    cs = np.where((e_minus > e_plus)[:, None], -cs, cs)
+    visited = 2 * len(cs)
+    if search:
+        errs, cs, extra = _flip_search(problem, d, errs, cs, block)
+        visited += extra
+    return errs, cs, visited
+
+
+def _paired_errors(problem: ToleranceProblem, S: NDArray, d: NDArray, block: int = 0) -> NDArray:
+    """Full-model error / C of block ``block`` at corner ``S[k]`` at pose ``k`` only: (k,).
 
     One call when the mechanism evaluates one design per pose (``performance_paired``);
     otherwise the distinct corners are evaluated at every pose and the pairs picked out.
@@ -247,12 +283,12 @@ def _paired_errors(problem: ToleranceProblem, S: NDArray, d: NDArray) -> NDArray
     paired = getattr(problem.mechanism, "performance_paired", None)
     if paired is None:
         uniq, inv = np.unique(S, axis=0, return_inverse=True)
-        E = _nonlinear_errors(problem, uniq, d)
+        E = _nonlinear_errors(problem, uniq, d)[..., block]
         return E[inv.ravel(), np.arange(len(S))]
     x0, p0, q, rel_x, rel_f, f0 = _nominal(problem)
     dx = S * d
     F = np.asarray(paired(np.where(rel_x, x0 * (1 + dx), x0 + dx), p0, q), dtype=float)
-    return problem.accuracy.norms(_deviation(F, f0, rel_f))
+    return problem.accuracy.block_norms(_deviation(F, f0, rel_f))[..., block]
 
 
 def _nominal(problem: ToleranceProblem) -> tuple:
@@ -278,7 +314,7 @@ def _deviation(F: NDArray, f0: NDArray, rel_f: NDArray) -> NDArray:
     return np.where(rel_f, df / np.where(rel_f, f0, 1.0), df)
 
 
-def _flip_search(problem: ToleranceProblem, d, errs, cs, rounds: int = 3):
+def _flip_search(problem: ToleranceProblem, d, errs, cs, block: int = 0, rounds: int = 3):
     """Adversarial local search: one-sign flips of each pose's worst corner."""
     l = d.size
     visited = 0
@@ -287,7 +323,7 @@ def _flip_search(problem: ToleranceProblem, d, errs, cs, rounds: int = 3):
         for j in range(l):
             trial = cs.copy()
             trial[:, j] *= -1
-            e = _paired_errors(problem, trial, d)  # pose k's flipped corner at pose k
+            e = _paired_errors(problem, trial, d, block)  # pose k's flipped corner at pose k
             visited += len(trial)
             better = e > errs * (1 + 1e-12)
             if better.any():
@@ -485,11 +521,13 @@ def monte_carlo(
     )
 
 
-def _nonlinear_batch(problem: ToleranceProblem, dx: NDArray) -> NDArray:
-    """Full-model error / C for deviations ``dx`` (m, l) of the variables, per pose: (m, k)."""
+def _nonlinear_batch(problem: ToleranceProblem, dx: NDArray, blocks: bool = False) -> NDArray:
+    """Full-model error / C for deviations ``dx`` (m, l) of the variables, per pose: (m, k),
+    or per block with ``blocks``: (m, k, blocks)."""
     mech, acc = problem.mechanism, problem.accuracy
     x0, p0, q, rel_x, rel_f, f0 = _nominal(problem)
-    E = np.empty((len(dx), len(q)))
+    norm = acc.block_norms if blocks else acc.norms
+    E = np.empty((len(dx), len(q)) + ((acc.block_count,) if blocks else ()))
     X = np.where(rel_x, x0 * (1 + dx), x0 + dx)
     batch = getattr(mech, "performance_batch", None)
     step = max(1, 200_000 // max(len(q), 1)) if batch else 1  # rows per call stay bounded
@@ -498,5 +536,5 @@ def _nonlinear_batch(problem: ToleranceProblem, dx: NDArray) -> NDArray:
             F = np.asarray(batch(X[i : i + step], p0, q), dtype=float)  # (m, k, n)
         else:  # the performance function is vectorised over poses only
             F = np.asarray(mech.performance(X[i], p0, q), dtype=float)[None]
-        E[i : i + step] = acc.norms(_deviation(F, f0, rel_f))
+        E[i : i + step] = norm(_deviation(F, f0, rel_f))
     return E
