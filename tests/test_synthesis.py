@@ -358,3 +358,15 @@ def test_per_axis_with_weights_against_brute_force():
 def test_options_a_method_cannot_honour_are_refused(arm, method, kwargs, msg):
     with pytest.raises(InputError, match=msg):
         synthesize_tolerances(arm, C, method=method, **kwargs)
+
+
+def test_equal_columns_of_rank_one_are_solved_to_their_analytic_optimum():
+    """Regression (a hypothesis find): every column equal, rank 1, where Clarabel's tight
+    tolerances stall at 'inaccurate'. The worst corner is all +: sqrt(2) a Σ Δ_j ≤ 1, so
+    the largest volume has Δ_j = 1 / (5 sqrt(2) a) (AM-GM)."""
+    a = 0.5459958837938629
+    J = np.full((2, 2, 5), 0.01962949)
+    J[0] = a
+    box = synthesize_tolerances(J, 1.0, minimum=[0, 0.02, 0, 0, 0])
+    assert box.status == "optimal" and box.duality_gap <= 1e-6
+    assert box.tolerances == pytest.approx(np.full(5, 1 / (5 * np.sqrt(2) * a)), rel=1e-6)

@@ -314,6 +314,7 @@ def solve(prob, *, unbounded_ok: bool = False) -> None:
     add constraints: a subset of the poses may leave a direction free)."""
     import cvxpy as cp
 
+    inaccurate = None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for opts in ({"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}, {}):
@@ -321,8 +322,17 @@ def solve(prob, *, unbounded_ok: bool = False) -> None:
                 prob.solve(solver="CLARABEL", **opts)
             except cp.error.SolverError:
                 continue
-            if prob.status in ("optimal", "optimal_inaccurate"):
+            if prob.status == "optimal":
                 return
+            if prob.status == "optimal_inaccurate" and inaccurate is None:
+                # tight tolerances can stall on degenerate programs (equal columns, rank 1)
+                # where the defaults converge: try them before settling
+                inaccurate = opts
+        if prob.status == "optimal_inaccurate":
+            return
+        if inaccurate is not None:
+            prob.solve(solver="CLARABEL", **inaccurate)
+            return
     if unbounded_ok and prob.status in ("unbounded", "unbounded_inaccurate"):
         return
     raise SolverError("the convex solver (Clarabel) on the synthesis problem",
