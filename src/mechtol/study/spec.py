@@ -114,10 +114,22 @@ class SampleSpec(_Strict):
         return v
 
 
+class RegionSpec(_Strict):
+    """A box of joint values (the mechanism's angle unit): what ``certify`` covers; without
+    another pose source the study's poses are ``count`` samples of it."""
+
+    ranges: list[Pair] = Field(min_length=1)
+    count: Integer = Field(default=40, gt=0, le=MAX_POSES)
+    seed: Integer = Field(default=0, ge=0)
+
+    _ordered = field_validator("ranges")(SampleSpec._ordered.__func__)
+
+
 class PosesSpec(_Strict):
     joints: list[list[Number]] | None = Field(default=None, max_length=MAX_POSES)
     targets: list[list[Number]] | None = Field(default=None, max_length=MAX_POSES)
     sample: SampleSpec | None = None
+    region: RegionSpec | None = None
     posture: Literal["worst", "all", "first"] = "worst"
     axes: str = "xyz"
 
@@ -142,6 +154,8 @@ class PosesSpec(_Strict):
     @model_validator(mode="after")
     def _one_source(self) -> PosesSpec:
         given = [k for k in ("joints", "targets", "sample") if getattr(self, k) is not None]
+        if not given and self.region is not None:
+            return self  # the region's own samples
         if len(given) != 1:
             raise ValueError(
                 "give exactly one of joints, targets, sample"
@@ -179,12 +193,21 @@ class CostSpec(_Strict):
     b: Number = Field(default=1.0, gt=0, le=1e12)
 
 
+class StatisticalSpec(_Strict):
+    """Statistical tolerancing: the largest table whose reject rate stays below a target."""
+
+    reject_rate: Quantity
+    distribution: Literal["normal", "uniform", "truncnormal"] = "normal"
+    k: Number | dict[str, Number] = 3.0
+
+
 class SynthesisSpec(_Strict):
     method: Literal["exact", "caro", "caro-modified", "brahmia", "zhu", "sufficient"] = "exact"
     objective: Literal["volume", "cost"] = "volume"
     cost: CostSpec | None = None
     compare: list[Literal["exact", "caro", "caro-modified", "brahmia", "zhu", "sufficient"]] = []
     reduce: list[str] = []
+    statistical: StatisticalSpec | None = None
 
     @model_validator(mode="after")
     def _cost(self) -> SynthesisSpec:

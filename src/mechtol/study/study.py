@@ -27,6 +27,7 @@ from ..tolerancing.accuracy import Accuracy
 from ..tolerancing.cost import CostModel
 from ..tolerancing.rounding import Step
 from ..units import ANGLE_UNITS, LENGTH_UNITS, parse_quantity
+from .sections import Statistical, region_of, statistical_of
 from .spec import SpecError, StudySpec, locate, read_spec
 
 __all__ = ["Study", "load_study"]
@@ -99,6 +100,8 @@ class Study:
     fixed_text: dict[str, str] = field(default_factory=dict)
     steps: tuple[Step | None, ...] = ()
     spec_text: str = field(default="", repr=False)
+    region: NDArray[np.float64] | None = None
+    statistical: Statistical | None = None
 
     @property
     def requirement(self) -> float | Accuracy:
@@ -353,6 +356,12 @@ def _poses(spec: StudySpec, chain: Chain, mech_for, path, text) -> tuple[NDArray
     p, k = spec.poses, _angle(spec)
     rev = np.array([t == "revolute" for t in chain.joint_types])
     scale = np.where(rev, k, 1.0)
+    if p.joints is None and p.targets is None and p.sample is None:  # the region's samples
+        R = region_of(spec, chain, k, path, text)
+        gen = np.random.default_rng(p.region.seed)
+        Q = R[:, 0] + gen.random((p.region.count, chain.dof)) * (R[:, 1] - R[:, 0])
+        return Q, (f"{p.region.count} joint configurations sampled uniformly in the region "
+                   f"(seed {p.region.seed})")  # fmt: skip
     if p.joints is not None:
         Q = np.array(p.joints, dtype=float)
         if Q.ndim != 2 or Q.shape[1] != chain.dof:
@@ -504,4 +513,5 @@ def load_study(path: str | Path) -> Study:
         tuple(tuple(g) for g in spec.tolerances.groups), syn.method, cost,
         tuple(syn.compare), tuple(syn.reduce), spec.report.length_unit, spec.report.angle_unit,
         note, spec, accuracy, fixed, fixed_text, steps, text,
+        region_of(spec, chain, _angle(spec), p, text), statistical_of(spec, names, p, text),
     )  # fmt: skip
