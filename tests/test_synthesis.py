@@ -369,4 +369,35 @@ def test_equal_columns_of_rank_one_are_solved_to_their_analytic_optimum():
     J[0] = a
     box = synthesize_tolerances(J, 1.0, minimum=[0, 0.02, 0, 0, 0])
     assert box.status == "optimal" and box.duality_gap <= 1e-6
-    assert box.tolerances == pytest.approx(np.full(5, 1 / (5 * np.sqrt(2) * a)), rel=1e-6)
+    best = 1 / (5 * np.sqrt(2) * a)
+    assert np.sum(np.log(box.tolerances)) == pytest.approx(5 * np.log(best), abs=1e-6)
+    # the log-volume is flat at its maximum: a point within ε of it in value is within ~√ε
+    assert box.tolerances == pytest.approx(np.full(5, best), rel=1e-3)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    arrays(float, st.tuples(st.integers(1, 4), st.integers(1, 3), st.just(4)),
+           elements=st.floats(-1, 1)).filter(lambda J: np.linalg.norm(J, axis=1).min() > 0.05),
+    arrays(float, (4,), elements=st.floats(0.1, 3)),
+    st.booleans(),
+)  # fmt: skip
+def test_the_direct_cone_program_equals_an_independent_cvxpy_model(J, w, tie):
+    """The exact method's volume program (Clarabel directly, power cones) against the same
+    optimum modelled independently in cvxpy (every corner, Σ w log Δ with exponential cones),
+    with weights, an equal-tolerance group and a fixed tolerance."""
+    import cvxpy as cp
+
+    from mechtol.tolerancing.corners import all_corners
+
+    fixed = {"x4": 0.02}
+    groups = [("x1", "x2")] if tie else []
+    box = synthesize_tolerances(J, 1.0, weights=w, groups=groups, fixed=fixed)
+    d = cp.Variable(4, pos=True)
+    S = all_corners(4)
+    cons = [cp.norm(J[q] @ cp.multiply(s, d)) <= 1 for q in range(len(J)) for s in S]
+    cons += [d[3] == 0.02] + ([d[0] == d[1]] if tie else [])
+    prob = cp.Problem(cp.Maximize(w @ cp.log(d)), cons)
+    prob.solve(solver="CLARABEL")
+    assert box.status == "optimal"
+    assert float(w @ np.log(box.tolerances)) == pytest.approx(prob.value, abs=1e-5)

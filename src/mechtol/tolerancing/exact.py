@@ -3,9 +3,9 @@
 For the linearised model the box ``|δx_i| ≤ Δ_i`` has no reject iff
 ``max_s ‖J_k (s∘Δ)‖ ≤ C`` at every pose ``k``, the maximum being over the candidate corners
 of :mod:`mechtol.tolerancing.corners`.  Maximising ``Σ w_i log Δ_i`` (or minimising a cost)
-under these second-order-cone constraints is convex: it is solved globally (cvxpy +
-Clarabel) by constraint generation driven by the exact worst-corner oracle, and certified by
-a Lagrangian dual bound.  Only this module and :mod:`.paper` talk to the solvers.
+under these second-order-cone constraints is convex: it is solved globally (Clarabel
+directly for the volume, :mod:`.cones`; cvxpy + Clarabel for a cost) by constraint generation driven by the exact worst-corner oracle, and certified by
+a Lagrangian dual bound.  Only this module, :mod:`.cones` and :mod:`.paper` talk to the solvers.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from .box import (
     frozen,
     objective_text,
 )
+from .cones import max_geo_mean
 from .cost import CostModel
 from .options import Status
 
@@ -47,83 +48,33 @@ def worst_indices(M: NDArray, corners, d: NDArray) -> tuple[NDArray, NDArray]:
 
 
 def exact_box(st: Setup, cost: CostModel | None, max_rounds: int, t0: float) -> ToleranceBox:
-    import cvxpy as cp  # the optimiser stays in this module
-
     C = st.acc.scale
     M = st.M * C  # requirement ‖M_k z‖ ≤ 1 with Δ = C z
-    k, n, l = M.shape
+    k = len(M)
     lo, hi = st.lo / C, st.hi / C
     corners = st.problem.corners
     _check_minimum(st, M, corners, lo)
-    # the solver works on y = c ∘ z with c_j the largest effect of variable j: columns whose
-    # effects differ by orders of magnitude would otherwise stall the interior-point method
-    c = np.linalg.norm(M, axis=1).max(axis=0)
-    # a negligible column (1e-16 of the largest, say) would scale its variable below the
-    # solver's resolution, and its bounds with it: floor the scale
-    c = np.maximum(c, 1e-8 * c.max()) if c.max() > 0 else np.ones(l)
-    # a maximum far below the variable's natural size (C / its effect) would leave y tiny
-    # beside the others and stall the solver (boxes 3x below the optimum): scale such a
-    # variable by its maximum instead, so that 0 < y ≤ 1
-    small = np.isfinite(hi) & (hi * c < 1.0)
-    c = np.where(small, 1.0 / np.where(small, hi, 1.0), c)
-    y = cp.Variable(l, pos=True)
-    z = cp.multiply(1.0 / c, y)
-    base = [y >= np.maximum(lo, 1e-12) * c]
-    finite_hi = np.isfinite(hi)
-    if finite_hi.any():
-        base.append(y[finite_hi] <= (hi * c)[finite_hi])
-    for g in st.groups:
-        base += [c[j] * y[g[0]] == c[g[0]] * y[j] for j in g[1:]]
-    for i, v in st.fixed.items():
-        base.append(y[i] == v / C * c[i])
-    ref = 1.0
-    if cost is None:
-        # max Σ w log z as max geo_mean(y, w) (a constant apart): second-order cones only,
-        # which Clarabel solves reliably at scale (the exponential-cone form stalled on
-        # some 1,000-pose problems)
-        obj = cp.Maximize(
-            # cvxpy rounds the weights to fractions of max_denom: 2^20 keeps them to ~1e-6
-            cp.geo_mean(y, p=list(st.weights), max_denom=2**20)
-            if np.any(st.weights != 1)
-            else cp.geo_mean(y)
-        )
-    else:
-        # normalised by the cost of the box Δ = C (a constant: same argmin, sane magnitudes)
-        ref = cost.cost(np.full(l, C)) or 1.0
-        obj = cp.Minimize(_cost_expr(cp, cost, z, C, l) / ref)
-
+    c = _column_scale(M, hi)
     if st.acc.per_axis:
-        A = np.abs(M).reshape(k * n, l)
-        lin = (A / c) @ y <= 1
-        prob = cp.Problem(obj, [*base, lin])
-        solve(prob)
-        zv = _onto_bounds(st, np.asarray(y.value) / c, lo, hi)
-        zv = zv / max(1.0, float((A @ zv).max()) * (1 + 1e-12))
-        unit = ref if cost is not None else float(st.weights.sum()) / float(prob.value)
-        lam = np.clip(np.asarray(lin.dual_value).ravel(), 0, None) * unit
-        return _certified(st, cost, prob, corners, zv, lam, A, 1, k * n, t0, ref, None)
-
+        return _per_axis_box(st, cost, M, c, lo, hi, t0)
+    # the volume goes to Clarabel directly; a cost through cvxpy (its atoms model the cost)
+    program = _cvxpy_program(st, cost, c, lo, hi) if cost is not None else None
+    ref = _cost_ref(st, cost)
     active = _initial_active(M, corners, c)
     rounds = 0
     while True:
         rounds += 1
         pairs = [(q, i) for q in sorted(active) for i in sorted(active[q])]
         stack = np.stack([M[q] * corners[q][i] for q, i in pairs])  # (m, n, l) = J diag(s)
-        soc = cp.SOC(
-            np.ones(len(pairs)),
-            cp.reshape((stack / c).reshape(-1, l) @ y, (len(pairs), n), order="C"),
-            axis=1,
-        )
-        prob = cp.Problem(obj, [*base, soc])
-        solve(prob, unbounded_ok=len(active) < k)
-        if y.value is None:
+        y, lam, value = _solve_cones(st, program, stack / c, c, lo, hi, len(active) < k)
+        if y is None:
             # the poses chosen so far leave a direction unbounded: start from all of them
             for q in range(k):
                 active.setdefault(q, set()).update(
                     _initial_active(M[q : q + 1], corners[q : q + 1], c, every=True)[0]
                 )
             continue
-        zv = np.asarray(y.value) / c
+        zv = y / c
         added = 0
         for q, err in enumerate(corner_errors(M, corners, zv)):
             # the most violated corner not yet in the program (the worst may already be in
@@ -143,12 +94,114 @@ def exact_box(st: Setup, cost: CostModel | None, max_rounds: int, t0: float) -> 
         zv = zv / (worst.max() * (1 + 1e-12))
     # duals are in units of the solved objective; express them in objective units
     # (log-volume: d(Σ w ln z) = Σw · dG / G for the geometric mean G)
-    unit = ref if cost is not None else float(st.weights.sum()) / float(prob.value)
-    lam = np.clip(np.asarray(soc.dual_variables[0].value).ravel(), 0, None) * unit
-    box = _certified(st, cost, prob, corners, zv, lam, stack, rounds, len(pairs), t0, ref, pairs)
+    unit = ref if cost is not None else float(st.weights.sum()) / value
+    lam = np.clip(lam, 0, None) * unit
+    box = _certified(st, cost, zv, lam, stack, rounds, len(pairs), t0, ref, pairs)
     if added:
         return replace(box, status="not converged")
     return box
+
+
+def _column_scale(M: NDArray, hi: NDArray) -> NDArray:
+    """The solver works on y = c ∘ z with c_j the largest effect of variable j: columns whose
+    effects differ by orders of magnitude would otherwise stall the interior-point method."""
+    l = M.shape[2]
+    c = np.linalg.norm(M, axis=1).max(axis=0)
+    # a negligible column (1e-16 of the largest, say) would scale its variable below the
+    # solver's resolution, and its bounds with it: floor the scale
+    c = np.maximum(c, 1e-8 * c.max()) if c.max() > 0 else np.ones(l)
+    # a maximum far below the variable's natural size (C / its effect) would leave y tiny
+    # beside the others and stall the solver (boxes 3x below the optimum): scale such a
+    # variable by its maximum instead, so that 0 < y ≤ 1
+    small = np.isfinite(hi) & (hi * c < 1.0)
+    return np.where(small, 1.0 / np.where(small, hi, 1.0), c)
+
+
+def _equalities(st: Setup, c: NDArray) -> tuple[NDArray, NDArray]:
+    """Groups (c_j y_g0 = c_g0 y_j) and fixed values (y_i = c_i v / C) as ``E y = f``."""
+    l = len(c)
+    rows, rhs = [], []
+    for g in st.groups:
+        for j in g[1:]:
+            e = np.zeros(l)
+            e[g[0]], e[j] = c[j], -c[g[0]]
+            rows.append(e)
+            rhs.append(0.0)
+    for i, v in st.fixed.items():
+        e = np.zeros(l)
+        e[i] = 1.0
+        rows.append(e)
+        rhs.append(v / st.acc.scale * c[i])
+    return np.array(rows).reshape(-1, l), np.array(rhs)
+
+
+def _cost_ref(st: Setup, cost: CostModel | None) -> float:
+    """The cost of the box Δ = C: the cost objective is divided by it (sane magnitudes)."""
+    if cost is None:
+        return 1.0
+    return cost.cost(np.full(len(st.lo), st.acc.scale)) or 1.0
+
+
+def _solve_cones(st, program, R, c, lo, hi, unbounded_ok):
+    """The program with the cones ``‖R_m y‖ ≤ 1``: ``(y, multipliers, objective)``, or
+    ``y = None`` when the cones so far leave it unbounded."""
+    if program is None:
+        E, f = _equalities(st, c)
+        sol = max_geo_mean(R, st.weights, np.maximum(lo, 1e-12) * c, hi * c, E, f)
+        if sol.status == "unbounded" and unbounded_ok:
+            return None, None, np.inf
+        if sol.status not in ("optimal", "inaccurate"):
+            raise SolverError("the convex solver (Clarabel) on the synthesis problem",
+                              sol.detail, _ADVICE)  # fmt: skip
+        return sol.y, sol.duals, sol.value
+    cp, y, obj, base = program
+    l = len(c)
+    soc = cp.SOC(np.ones(len(R)), cp.reshape(R.reshape(-1, l) @ y, (len(R), R.shape[1]),
+                                             order="C"), axis=1)  # fmt: skip
+    prob = cp.Problem(obj, [*base, soc])
+    solve(prob, unbounded_ok=unbounded_ok)
+    if y.value is None:
+        return None, None, np.inf
+    return np.asarray(y.value), np.asarray(soc.dual_variables[0].value).ravel(), prob.value
+
+
+def _cvxpy_program(st: Setup, cost: CostModel | None, c, lo, hi):
+    """The variable, objective and bounds in cvxpy (cost objectives): ``(cp, y, obj, base)``."""
+    import cvxpy as cp
+
+    l, C = len(c), st.acc.scale
+    y = cp.Variable(l, pos=True)
+    z = cp.multiply(1.0 / c, y)
+    base = [y >= np.maximum(lo, 1e-12) * c]
+    finite_hi = np.isfinite(hi)
+    if finite_hi.any():
+        base.append(y[finite_hi] <= (hi * c)[finite_hi])
+    E, f = _equalities(st, c)
+    if len(E):
+        base.append(E @ y == f)
+    if cost is None:
+        # cvxpy rounds the weights to fractions of max_denom: 2^20 keeps them to ~1e-6
+        obj = cp.Maximize(cp.geo_mean(y, p=list(st.weights), max_denom=2**20)
+                          if np.any(st.weights != 1) else cp.geo_mean(y))  # fmt: skip
+    else:
+        obj = cp.Minimize(_cost_expr(cp, cost, z, C, l) / _cost_ref(st, cost))
+    return cp, y, obj, base
+
+
+def _per_axis_box(st, cost, M, c, lo, hi, t0) -> ToleranceBox:
+    """Per-axis accuracy: the worst case is linear, one LP row per pose and output."""
+    k, n, l = M.shape
+    cp, y, obj, base = _cvxpy_program(st, cost, c, lo, hi)
+    A = np.abs(M).reshape(k * n, l)
+    lin = (A / c) @ y <= 1
+    prob = cp.Problem(obj, [*base, lin])
+    solve(prob)
+    zv = _onto_bounds(st, np.asarray(y.value) / c, lo, hi)
+    zv = zv / max(1.0, float((A @ zv).max()) * (1 + 1e-12))
+    ref = _cost_ref(st, cost)
+    unit = ref if cost is not None else float(st.weights.sum()) / float(prob.value)
+    lam = np.clip(np.asarray(lin.dual_value).ravel(), 0, None) * unit
+    return _certified(st, cost, zv, lam, A, 1, k * n, t0, ref, None)
 
 
 def _onto_bounds(st: Setup, zv: NDArray, lo: NDArray, hi: NDArray) -> NDArray:
@@ -180,7 +233,7 @@ def _initial_active(
     return {int(q): {int(idx[q])} for q in chosen}
 
 
-def _certified(st, cost, prob, corners, zv, lam, rows, rounds, ncons, t0, ref, pairs):
+def _certified(st, cost, zv, lam, rows, rounds, ncons, t0, ref, pairs):
     """The box with its certificate: a Lagrangian dual bound and the influences."""
     C = st.acc.scale
     M = st.M * C
@@ -201,7 +254,7 @@ def _certified(st, cost, prob, corners, zv, lam, rows, rounds, ncons, t0, ref, p
     # the certificate decides: a feasible box (checked by the exact oracle) whose value is
     # within 1e-6 of a Lagrangian bound is optimal, whatever the solver's own flag says
     status: Status = "optimal" if gap <= 1e-6 else "optimal (inaccurate)"
-    influence = _influence(st, M, corners, zv, poses, grad)
+    influence = _influence(st, M, st.problem.corners, zv, poses, grad)
     return finish(
         "exact",
         st,

@@ -1,0 +1,129 @@
+"""The exact method's volume program written directly for Clarabel: no modelling layer.
+
+``max Π y_j^(w_j/W)`` (the weighted geometric mean, one generalised power cone: exact for any
+weights) subject to ``‖R_m y‖ ≤ 1`` (one second-order cone per active pose and corner), the
+bounds ``lo ≤ y ≤ hi`` and linear equalities (equal-tolerance groups, fixed tolerances).
+Written in Clarabel's standard form ``A x + s = b, s ∈ K`` with ``x = (y, g)``; building the
+sparse data takes milliseconds where the modelling layer's canonicalisation took a second,
+and importing Clarabel takes a millisecond where cvxpy took one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["ConeSolution", "max_geo_mean"]
+
+_TIGHT = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
+
+
+@dataclass(frozen=True)
+class ConeSolution:
+    """What the volume program returns: the point, the cones' multipliers, the status."""
+
+    y: NDArray[np.float64] | None
+    duals: NDArray[np.float64] | None  # one per cone ‖R_m y‖ ≤ 1, in units of the mean
+    value: float
+    status: Literal["optimal", "inaccurate", "unbounded", "failed"]
+    detail: str = ""
+
+
+def max_geo_mean(
+    R: NDArray, w: NDArray, lo: NDArray, hi: NDArray, E: NDArray, f: NDArray
+) -> ConeSolution:
+    """``max Π y^(w/Σw)`` s.t. ``‖R_m y‖ ≤ 1``, ``lo ≤ y ≤ hi``, ``E y = f``.
+
+    Tight tolerances first, then Clarabel's defaults when they stall (degenerate programs);
+    the caller certifies whatever comes back (a dual bound and the exact corner oracle).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> R = np.array([[[1.0, 1.0]]])  # y1 + y2 ≤ 1: the mean is largest at (1/2, 1/2)
+    >>> s = max_geo_mean(R, np.ones(2), np.full(2, 1e-9), np.full(2, np.inf),
+    ...                  np.zeros((0, 2)), np.zeros(0))
+    >>> s.status, s.y.round(6), round(s.value, 6), s.duals.round(6)
+    ('optimal', array([0.5, 0.5]), 0.5, array([0.5]))
+    """
+    data = _standard_form(R, w, lo, hi, E, f)
+    first = None
+    for opts in (_TIGHT, {}):
+        sol = _solve(*data, opts, R.shape)
+        if sol.status in ("optimal", "unbounded"):
+            return sol
+        first = first or sol
+    return first if first.status == "inaccurate" else sol
+
+
+def _standard_form(R, w, lo, hi, E, f):
+    import clarabel
+    from scipy import sparse
+
+    m, n, l = R.shape
+    g = l  # index of the mean variable
+    blocks, rhs, cones = [], [], []
+    if len(E):  # E y = f
+        blocks.append(sparse.hstack([sparse.csr_matrix(E), sparse.csr_matrix((len(E), 1))]))
+        rhs.append(np.asarray(f, float))
+        cones.append(clarabel.ZeroConeT(len(E)))
+    fin = np.flatnonzero(np.isfinite(hi))
+    eye = sparse.identity(l + 1, format="csr")[:l]
+    blocks += [-eye, eye[fin]]  # y ≥ lo, y ≤ hi
+    rhs += [-np.asarray(lo, float), np.asarray(hi, float)[fin]]
+    cones.append(clarabel.NonnegativeConeT(l + len(fin)))
+    if m:  # (1, R_m y) in the second-order cone, stacked
+        rows = np.zeros((m, n + 1, l + 1))
+        rows[:, 1:, :l] = -R
+        blocks.append(sparse.csr_matrix(rows.reshape(m * (n + 1), l + 1)))
+        b = np.zeros((m, n + 1))
+        b[:, 0] = 1.0
+        rhs.append(b.ravel())
+        cones += [clarabel.SecondOrderConeT(n + 1)] * m
+    pos = np.flatnonzero(w > 0)
+    # the weighted mean as a chain of 3-d power cones: u_1 = y_1, u_i ≤ u_{i-1}^a y_i^(1-a)
+    # with a = W_{i-1}/W_i, so u_last ≤ Π y^(w/W) (g is u_last; the u's follow x's y and g)
+    p = len(pos)
+    nx = l + 1 + max(p - 2, 0)  # y, g, the intermediate u's
+    blocks = [sparse.hstack([b, sparse.csr_matrix((b.shape[0], nx - l - 1))]) for b in blocks]
+    u = [pos[0]] + [l + 1 + i for i in range(p - 2)] + [g] if p > 1 else [g]
+    W = np.cumsum(w[pos])
+    for i in range(1, p):
+        rows = sparse.csr_matrix((-np.ones(3), ([0, 1, 2], [u[i - 1], pos[i], u[i]])), (3, nx))
+        blocks.append(rows)
+        rhs.append(np.zeros(3))
+        cones.append(clarabel.PowerConeT(float(W[i - 1] / W[i])))
+    if p == 1:  # one variable: g ≤ y
+        blocks.append(sparse.csr_matrix(([1.0, -1.0], ([0, 0], [g, pos[0]])), (1, nx)))
+        rhs.append(np.zeros(1))
+        cones.append(clarabel.NonnegativeConeT(1))
+    A = sparse.vstack(blocks, format="csc")
+    q = np.zeros(nx)
+    q[g] = -1.0
+    P = sparse.csc_matrix((nx, nx))
+    return P, q, A, np.concatenate(rhs), cones, len(E), l + len(fin)
+
+
+def _solve(P, q, A, b, cones, n_eq, n_ineq, opts, shape) -> ConeSolution:
+    import clarabel
+
+    m, n, l = shape
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    for key, v in opts.items():
+        setattr(settings, key, v)
+    sol = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+    S = clarabel.SolverStatus
+    status = {S.Solved: "optimal", S.AlmostSolved: "inaccurate", S.DualInfeasible: "unbounded",
+              S.AlmostDualInfeasible: "unbounded"}.get(sol.status, "failed")  # fmt: skip
+    if status == "unbounded":
+        return ConeSolution(None, None, np.inf, status, str(sol.status))
+    if status == "failed":
+        return ConeSolution(None, None, np.nan, status, str(sol.status))
+    x, z = np.asarray(sol.x), np.asarray(sol.z)
+    start = n_eq + n_ineq
+    duals = z[start : start + m * (n + 1)].reshape(m, n + 1)[:, 0] if m else np.zeros(0)
+    return ConeSolution(x[:l], duals, float(x[l]), status, str(sol.status))
