@@ -4,8 +4,9 @@ For the linearised model the box ``|δx_i| ≤ Δ_i`` has no reject iff
 ``max_s ‖J_k (s∘Δ)‖ ≤ C`` at every pose ``k``, the maximum being over the candidate corners
 of :mod:`mechtol.tolerancing.corners`.  Maximising ``Σ w_i log Δ_i`` (or minimising a cost)
 under these second-order-cone constraints is convex: it is solved globally (Clarabel
-directly for the volume, :mod:`.cones`; cvxpy + Clarabel for a cost) by constraint generation driven by the exact worst-corner oracle, and certified by
-a Lagrangian dual bound.  Only this module, :mod:`.cones` and :mod:`.paper` talk to the solvers.
+directly for the volume, :mod:`.cones`; cvxpy + Clarabel for a cost) by constraint
+generation driven by the exact worst-corner oracle, and certified by a Lagrangian dual
+bound.  Only this module, :mod:`.cones` and :mod:`.paper` talk to the solvers.
 """
 
 from __future__ import annotations
