@@ -106,3 +106,30 @@ def test_bad_validation_input(arm):
         monte_carlo(arm, [1e-6, 1e-6], C, samples=0)
     with pytest.raises(InputError, match="accuracy bound C"):
         worst_case(arm, [1e-6, 1e-6], 0.0)
+
+
+@pytest.mark.parametrize(
+    "acc",
+    [
+        0.7,
+        "weighted",
+        "per_axis",
+        "split",
+    ],
+)
+def test_linear_monte_carlo_kernel_is_the_accuracys_norm(acc):
+    """The BLAS kernel of the linear Monte Carlo against ``Accuracy.norms`` of ``J δ``
+    computed directly, for every kind of requirement."""
+    from mechtol import ToleranceProblem
+    from mechtol.tolerancing.accuracy import Accuracy
+    from mechtol.tolerancing.validation import _linear_errors
+
+    rng = np.random.default_rng(4)
+    J = rng.normal(size=(7, 6, 5))
+    a = {"weighted": Accuracy(0.7, weights=rng.normal(size=(6, 6))),
+         "per_axis": Accuracy(tuple(rng.uniform(0.5, 1, 6)), per_axis=True),
+         "split": Accuracy.split(0.7, 0.2)}.get(acc, acc)  # fmt: skip
+    problem = ToleranceProblem.of(J, a)
+    dx = rng.normal(size=(1000, 5))
+    want = problem.accuracy.norms(np.einsum("knl,ml->mkn", J, dx))
+    assert _linear_errors(problem, dx) == pytest.approx(want, rel=1e-12)

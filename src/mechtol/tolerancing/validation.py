@@ -469,8 +469,6 @@ def monte_carlo(
     if model not in ("linear", "nonlinear"):
         raise InputError(f"model {model!r}; use 'linear' or 'nonlinear'")
     problem = ToleranceProblem.of(source, bound)
-    acc = problem.accuracy
-    J = problem.jacobians
     if model == "nonlinear":
         problem.require_mechanism("the non-linear model")
     gen = np.random.default_rng(rng)
@@ -488,7 +486,7 @@ def monte_carlo(
         else:
             dx = gen.standard_normal((m, l)) * (d / sigma_level)
         if model == "linear":
-            E = acc.norms(np.einsum("knl,ml->mkn", J, dx))  # (m, k)
+            E = _linear_errors(problem, dx)  # (m, k)
         else:
             E = _nonlinear_batch(problem, dx)
         worst = E.max(axis=1)  # NaN where the performance is undefined at some pose
@@ -519,6 +517,52 @@ def monte_carlo(
         samples,
         float("nan") if undefined else top,
     )
+
+
+def _linear_errors(problem: ToleranceProblem, dx: NDArray) -> NDArray:
+    """Linearised error / C of deviations ``dx`` (m, l) at every pose: (m, k).
+
+    What ``accuracy.norms`` of ``J δ`` gives, at matrix-product speed: the normalised
+    Jacobians make the requirement a plain norm ≤ 1 per (pose, block) (per row for per-axis
+    bounds); their rows are stored component-major, so each component is one contiguous
+    slice of ``δ @ Jᵀ`` and the squares add without a strided reduction; the product runs in
+    slices of a few hundred kB (cache-resident, and small enough that BLAS does not spread a
+    tall, thin product over threads, which made it 3x slower)."""
+    k = len(problem.jacobians)
+    per_axis = problem.accuracy.per_axis
+    Jt, rows, r = _rows_t(problem)
+    out = np.empty((len(dx), rows))
+    step = max(8, 65_536 // (rows * r))
+    for i in range(0, len(dx), step):
+        F = dx[i : i + step] @ Jt  # (s, r · rows), component-major
+        E = out[i : i + step]
+        if per_axis:
+            np.abs(F, out=F)
+            np.max(F.reshape(len(F), r, rows), axis=1, out=E)
+            continue
+        np.multiply(F[:, :rows], F[:, :rows], out=E)
+        for c in range(1, r):
+            Fc = F[:, c * rows : (c + 1) * rows]
+            E += Fc * Fc
+        np.sqrt(E, out=E)
+    if rows != k:  # (pose, block) rows: the worst block of each pose
+        out = out.reshape(len(dx), k, -1).max(axis=2)
+    return out
+
+
+def _rows_t(problem: ToleranceProblem) -> tuple[NDArray, int, int]:
+    """The normalised Jacobians (per (pose, block) row; per output row for per-axis bounds)
+    transposed component-major, ``(l, r · rows)``, kept with ``rows`` and ``r``."""
+    if "rows_t" not in problem._cache:
+        if problem.accuracy.per_axis:  # each output row is its own requirement |·| ≤ 1
+            N = problem.normalized
+            V = N.reshape(-1, 1, N.shape[2])
+        else:
+            V = problem.virtual
+        rows, r, l = V.shape
+        Jt = np.ascontiguousarray(V.transpose(1, 0, 2).reshape(r * rows, l).T)
+        problem._cache["rows_t"] = (Jt, rows, r)
+    return problem._cache["rows_t"]
 
 
 def _nonlinear_batch(problem: ToleranceProblem, dx: NDArray, blocks: bool = False) -> NDArray:
