@@ -123,3 +123,33 @@ def test_urdf_tip_selection(tmp_path):
         read_urdf(urdf_path("ur5"), tip="hand")
     short = read_urdf(urdf_path("ur5"), tip="link3")  # joints 1-3 only
     assert short.dof == 3
+
+
+@pytest.mark.parametrize("name", ["puma560", "ur5", "panda"])
+def test_the_design_pose_grid_is_the_row_sweep(name):
+    """forward_grid (addition formulas, broadcasting) against Chain.pose on every
+    (design, pose) row, position and rotation, with every parameter perturbed; and
+    ChainMechanism.performance_batch with orientation rows against its paired form."""
+    from mechtol.kinematics.grid import forward_grid
+    from mechtol.kinematics.mechanism import ChainMechanism
+    from mechtol.kinematics.robots import robot
+    from mechtol.model import Poses
+
+    chain = robot(name)
+    rng = np.random.default_rng(7)
+    q = rng.uniform(-2, 2, (9, chain.dof))
+    names = list(chain.parameter_names)
+    m = 5
+    designs = {n: chain.values[n] + rng.normal(scale=1e-3, size=m) for n in names}
+    P, R = forward_grid(chain, q, designs, rotation=True)
+    over = {n: np.repeat(v, len(q)) for n, v in designs.items()}
+    p_ref, R_ref = chain.pose(np.tile(q, (m, 1)), over)
+    assert np.abs(P.reshape(-1, 3) - p_ref).max() < 1e-13
+    assert np.abs(R.reshape(-1, 3, 3) - R_ref).max() < 1e-13
+    mech = ChainMechanism(chain, {n: n for n in names[:8]}, Poses(q), orientation_scale=0.5)
+    x0 = np.array([chain.values[n] for n in names[:8]])
+    X = x0 + rng.normal(scale=1e-3, size=(m, 8))
+    F = mech.performance_batch(X, np.zeros(0), q)
+    for i in range(m):
+        want = mech.performance_paired(np.tile(X[i], (len(q), 1)), np.zeros(0), q)
+        assert np.abs(F[i] - want).max() < 1e-13

@@ -127,13 +127,19 @@ class ChainMechanism:
 
     def performance_batch(self, X: NDArray, p: NDArray, poses: NDArray) -> NDArray:
         """Performance of many designs ``X`` (m, l) at every pose in one call: (m, k, n)."""
-        m, k = len(X), len(poses)
-        over = {key: np.repeat(X[:, j], k) for j, key in enumerate(self.variables_map.values())}
+        from .grid import forward_grid
+
+        designs = {key: X[:, j] for j, key in enumerate(self.variables_map.values())}
+        rot = self.orientation_scale is not None
+        P, R = forward_grid(self.chain, np.asarray(poses, float), designs, rotation=rot)
+        if not rot:
+            return P[:, :, self._rows]
+        from scipy.spatial.transform import Rotation
+
         R0 = self._nominal_frames(poses)
-        F = self._evaluate(
-            np.tile(poses, (m, 1)), over, None if R0 is None else np.tile(R0, (m, 1, 1))
-        )
-        return F.reshape(m, k, -1)
+        w = Rotation.from_matrix((R @ np.swapaxes(R0, 1, 2)[None]).reshape(-1, 3, 3)).as_rotvec()
+        return np.concatenate([P[:, :, self._rows], self.orientation_scale * w.reshape(
+            len(X), len(poses), 3)], axis=2)  # fmt: skip
 
     def jacobian(self, x: NDArray, p: NDArray, poses: NDArray, wrt: str) -> NDArray | None:
         """Analytic ``∂E/∂x`` (the chain has no design parameters)."""
