@@ -31,19 +31,27 @@ from .box import (
 from .cones import max_geo_mean
 from .cost import CostModel
 from .options import Status
+from .problem import corner_norms, shared_corners
 
 __all__ = ["exact_box", "solve"]
 
 
-def corner_errors(M: NDArray, corners, d: NDArray) -> list[NDArray]:
-    """``‖M_k (s ∘ d)‖`` for every candidate corner ``s`` of every pose (ragged sets: one
-    small product per pose, faster than padding them into one array)."""
+def corner_errors(M: NDArray, corners, d: NDArray) -> list[NDArray] | NDArray:
+    """``‖M_k (s ∘ d)‖`` for every candidate corner ``s`` of every pose: one product when
+    every pose shares its set (brute force), else one small product per pose (ragged sets:
+    faster than padding them into one array)."""
+    S = shared_corners(corners)
+    if S is not None:
+        return corner_norms(M, S, d)
     return [np.linalg.norm(S @ (M[q] * d).T, axis=1) for q, S in enumerate(corners)]
 
 
 def worst_indices(M: NDArray, corners, d: NDArray) -> tuple[NDArray, NDArray]:
     """Worst normalised error at each pose and the index of its corner in ``corners[k]``."""
     err = corner_errors(M, corners, d)
+    if isinstance(err, np.ndarray):
+        idx = np.argmax(err, axis=1)
+        return err[np.arange(len(err)), idx], idx
     idx = np.array([int(np.argmax(e)) for e in err])
     return np.array([e[i] for e, i in zip(err, idx)]), idx
 

@@ -28,6 +28,18 @@ __all__ = ["BRUTE_FORCE_UP_TO", "ToleranceProblem"]
 BRUTE_FORCE_UP_TO = 4  # variables: up to 2^3 corners per pose, every corner is a candidate
 
 
+def shared_corners(corners) -> NDArray | None:
+    """The one candidate set of every row when they are all the same array (brute force)."""
+    first = corners[0]
+    return first if all(S is first for S in corners) else None
+
+
+def corner_norms(V: NDArray, S: NDArray, d: NDArray) -> NDArray:
+    """``‖V_q (s ∘ d)‖`` for every row ``q`` and corner ``s`` of one shared set: (rows, m)."""
+    E = np.einsum("ml,qrl->qmr", S * d, V, optimize=True)
+    return np.sqrt(np.einsum("qmr,qmr->qm", E, E))
+
+
 def _frozen(a: ArrayLike) -> NDArray:
     out = np.array(a, dtype=float)
     out.setflags(write=False)
@@ -268,11 +280,17 @@ class ToleranceProblem:
             corner = np.where(Mi >= 0, 1, -1).astype(np.int8)
             return e[np.arange(k), row][:, None], corner[:, None]
         V = self.virtual
-        errs, out = np.empty(len(V)), np.empty((len(V), l), np.int8)
-        for q, S in enumerate(self.corners):  # ragged candidate sets: one product per row
-            e = np.linalg.norm(S @ (V[q] * d).T, axis=1)
-            i = int(np.argmax(e))
-            errs[q], out[q] = e[i], S[i]
+        S = shared_corners(self.corners)
+        if S is not None:  # one candidate set for every row (brute force): one product
+            E = corner_norms(V, S, d)
+            idx = np.argmax(E, axis=1)
+            errs, out = E[np.arange(len(V)), idx], S[idx]
+        else:
+            errs, out = np.empty(len(V)), np.empty((len(V), l), np.int8)
+            for q, S in enumerate(self.corners):  # ragged candidate sets: a product per row
+                e = np.linalg.norm(S @ (V[q] * d).T, axis=1)
+                i = int(np.argmax(e))
+                errs[q], out[q] = e[i], S[i]
         B = self.accuracy.block_count
         return errs.reshape(k, B), out.reshape(k, B, l)
 
