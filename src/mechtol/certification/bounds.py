@@ -1,0 +1,292 @@
+"""Rigorous enclosures of a serial chain's worst tool error over a box of joint values.
+
+Every joint variable and every geometric parameter of a :class:`~mechtol.Chain` is the value
+``v`` of one elementary transform, and a vector ``V`` carried rigidly by the transforms after
+a rotation ``f`` turns with it: ``∂V/∂v_f = u_f × V`` (a translation moves points, never
+vectors).  So, with ``g_s = ∂E/∂v_s`` (``u_s`` or ``u_s × (E − o_s)``, see
+:mod:`mechtol.kinematics.chains`) and the transforms sorted base to tip, ``a₁ ≤ … ≤ a_m``,
+
+    ∂ᵐE / ∂v_{a₁} … ∂v_{a_m} = u_{a₁} × (u_{a₂} × ( … × g_{a_m}))    (eq. 1)
+
+when ``a₁ … a_{m−1}`` are rotations, and 0 otherwise.  Hence ``‖∂ᵐE‖ ≤ sup ‖g_{a_m}‖``,
+which is at most 1 for a translation and, for a rotation, the largest distance from the tool
+to the frame the rotation acts in: the sum of the largest magnitudes of the translations from
+there to the tip (:func:`levers`), a bound valid for every pose of the region and every
+point of the tolerance box.
+
+Per sub-box ``B = c ± r`` of the region, with ``δ`` in the tolerance box ``|δ| ≤ Δ`` and
+``e(q, δ) = f(q, x₀ + δ) − f(q, x₀)`` the full-model error (:func:`evaluate_boxes`):
+
+    ‖e‖ ≤ max over t ∈ vert(r) of max over corners s of ‖(J(c) + Σ_i t_i ∂_i J(c)) (s∘Δ)‖
+          + ½ Σ_ik r_i r_k T_ik + ρ                                                    (eq. 2)
+
+The first term is exact for the part of ``J(q) δ`` linear in ``q − c`` (a bilinear function
+of ``(t, δ)`` is convex in each, so its norm peaks at vertices of both boxes);
+``T_ik = Σ_j Δ_j sup ‖∂²J_j/∂q_i∂q_k‖`` bounds its Taylor remainder in ``q`` and
+``ρ = ½ Σ_jk Δ_j Δ_k sup ‖∂²f/∂x_j∂x_k‖`` the remainder in ``δ``, both from eq. 1.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from ..kernels import cross_rows
+from ..tolerancing.corners import all_corners, candidate_corners_batch
+from .region import Region
+
+__all__ = ["BRUTE_FORCE_UP_TO", "ROUNDING", "BoxBatch", "ChainBounds", "evaluate_boxes",
+           "invariant_joints", "levers", "worst_corners"]  # fmt: skip
+
+BRUTE_FORCE_UP_TO = 14  # tolerances: every corner is visited (2^13 ± pairs), no oracle needed
+#: Relative rounding margin: of the bound itself, and of Σ Δ_j sup‖∂f/∂x_j‖ (absolute).
+ROUNDING = 1e-8
+_INFLATE = 1e-12  # sub-box half-widths are widened by this (relative): c ± r covers [lo, hi]
+_CHUNK = 1 << 18  # floats per corner product: bounded memory
+
+
+def levers(chain, names, tolerances, region: Region) -> NDArray[np.float64]:
+    """``sup ‖g_s‖`` for every transform ``s`` (eq. 1): 1 for a translation; for a rotation the
+    sum over the translations from ``s`` to the tip of ``|nominal| + Δ + max |q|``."""
+    tol = dict(zip(names, tolerances))
+    qmax = np.maximum(np.abs(region.lo), np.abs(region.hi))
+    size = []
+    for t in chain.transforms:
+        v = 0.0 if t.parameter is None else abs(chain.values[t.parameter])
+        v += tol.get(t.parameter, 0.0) if t.parameter is not None else 0.0
+        if t.joint is not None:
+            v += qmax[t.joint]
+        size.append(v if t.kind == "T" else 0.0)
+    reach = np.cumsum(np.array(size)[::-1])[::-1]  # translations from s to the tip
+    kinds = np.array([t.kind == "R" for t in chain.transforms])
+    return np.where(kinds, reach, 1.0) * (1 + ROUNDING)
+
+
+def invariant_joints(chain, names, rows, weights=None) -> tuple[int, ...]:
+    """Joints that cannot change the error's norm: upstream of every toleranced transform, a
+    translation (the error does not move) or a rotation that turns the error rigidly while
+    the norm is rotation-invariant (all three rows with ``W ∝ I``; or rows x, y with every
+    transform up to it about or along z, so that the rotation is about the base z)."""
+    first = min(i for i, t in enumerate(chain.transforms) if t.parameter in set(names))
+    W = None if weights is None else np.asarray(weights, dtype=float)
+    W = W if W is None or W.ndim == 2 else np.diag(W)
+    iso = W is None or np.allclose(W, W[0, 0] * np.eye(len(W)), rtol=0, atol=0)
+    whole = tuple(rows) == (0, 1, 2) and iso
+    planar = tuple(rows) in ((0, 1), (0, 1, 2)) and iso
+    out, about_z = [], True
+    for t in chain.transforms[:first]:
+        about_z &= t.axis == (0.0, 0.0, 1.0)
+        if t.joint is not None and (t.kind == "T" or whole or (planar and about_z)):
+            out.append(t.joint)
+    return tuple(out)
+
+
+def _derivative_bound(kinds, lever, ops) -> float:
+    """Bound of ``‖∂ᵐE/∂v_{ops}‖`` (eq. 1): 0 unless all but the last are rotations."""
+    ops = sorted(ops)
+    return float(lever[ops[-1]]) if all(kinds[a] for a in ops[:-1]) else 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class ChainBounds:
+    """What a batch of sub-boxes needs, built once per certification (picklable).
+
+    Attributes
+    ----------
+    chain : Chain
+        The robot.
+    names : tuple of str
+        Chain parameters of the toleranced variables, in order.
+    rows : tuple of int
+        Position components that are outputs (``axes``).
+    tolerances : ndarray, shape (l,)
+        Half-widths Δ (SI).
+    weights : ndarray, shape (n, n)
+        ``W`` of the requirement ``‖W δf‖ ≤ C`` (identity when unweighted).
+    varying : tuple of int
+        Joints that vary over the region.
+    third : ndarray, shape (d, d)
+        ``T_ik`` of eq. 2 over the varying joints, times ``‖W‖``.
+    remainder : float
+        ``ρ`` of eq. 2, times ``‖W‖``.
+    margin : float
+        Absolute rounding margin (m): ``ROUNDING × ‖W‖ Σ_j Δ_j sup ‖∂f/∂x_j‖``.
+    joint_ops, param_ops : tuple
+        Transform of each joint; transforms of each variable.
+    """
+
+    chain: object
+    names: tuple[str, ...]
+    rows: tuple[int, ...]
+    tolerances: NDArray[np.float64]
+    weights: NDArray[np.float64]
+    varying: tuple[int, ...]
+    third: NDArray[np.float64]
+    remainder: float
+    margin: float
+    joint_ops: tuple[int, ...]
+    param_ops: tuple[tuple[int, ...], ...]
+
+    @classmethod
+    def build(cls, chain, names, rows, tolerances, region: Region, weights=None) -> ChainBounds:
+        """The constants of eq. 2 for ``chain`` with ``names`` toleranced by ``tolerances``."""
+        region.check(chain.dof)
+        d = np.asarray(tolerances, dtype=float)
+        n = len(rows)
+        W = np.eye(n) if weights is None else np.asarray(weights, dtype=float)
+        W = np.diag(W) if W.ndim == 1 else W
+        if W.shape != (n, n):
+            raise InputError(f"weights are {W.shape} for {n} position outputs")
+        wn = float(np.linalg.norm(W, 2)) * (1 + ROUNDING)
+        kinds = [t.kind == "R" for t in chain.transforms]
+        lever = levers(chain, names, d, region)
+        jops = tuple(next(i for i, t in enumerate(chain.transforms) if t.joint == j)
+                     for j in range(chain.dof))  # fmt: skip
+        pops = tuple(tuple(i for i, t in enumerate(chain.transforms) if t.parameter == p)
+                     for p in names)  # fmt: skip
+        var = region.varying
+        T = np.array([[sum(dj * _derivative_bound(kinds, lever, (jops[i], jops[k], b))
+                           for dj, ops in zip(d, pops) for b in ops)
+                       for k in var] for i in var]).reshape(len(var), len(var))  # fmt: skip
+        rho = 0.5 * sum(dj * dk * _derivative_bound(kinds, lever, (b, c))
+                        for dj, oj in zip(d, pops) for dk, ok in zip(d, pops)
+                        for b in oj for c in ok)  # fmt: skip
+        first = sum(dj * sum(lever[b] for b in ops) for dj, ops in zip(d, pops))
+        return cls(chain, tuple(names), tuple(rows), d, W, var, T * wn, rho * wn,
+                   ROUNDING * wn * first, jops, pops)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class BoxBatch:
+    """Eq. 2 on a batch of sub-boxes, with the best full-model sample of each.
+
+    Attributes
+    ----------
+    upper : ndarray, shape (m,)
+        Rigorous upper bound of the worst weighted error over each sub-box (m).
+    lower : ndarray, shape (m,)
+        Largest full-model error sampled in it (m): at the centre and the vertices, each at
+        the worst corner (both signs) of its linear model.
+    pose : ndarray, shape (m, dof)
+        Where ``lower`` was found.
+    corner : ndarray of int8, shape (m, l)
+        With which corner.
+    split : ndarray of int, shape (m,)
+        The joint to bisect (largest ``r_i (Σ_j Δ_j ‖∂_i J_j‖ + Σ_k T_ik r_k)``).
+    """
+
+    upper: NDArray[np.float64]
+    lower: NDArray[np.float64]
+    pose: NDArray[np.float64]
+    corner: NDArray[np.int8]
+    split: NDArray[np.int_]
+
+
+def _jacobians(b: ChainBounds, c: NDArray) -> tuple[NDArray, NDArray]:
+    """``W ∂E/∂x`` ``(m, n, l)`` and its derivatives in the varying joints ``(m, d, n, l)``
+    at the poses ``c`` (nominal parameters), from eq. 1 with ``m = 2``."""
+    s = b.chain._sweep(c, None)
+    kinds = [t.kind == "R" for t in b.chain.transforms]
+    g = {}
+
+    def grad(i):  # ∂E/∂v_i: u_i (translation) or u_i × (E − o_i) (rotation)
+        if i not in g:
+            u = s.axes[i]
+            g[i] = cross_rows(u, s.position - s.origins[i]) if kinds[i] else u
+        return g[i]
+
+    m = len(c)
+    J = np.stack([sum((grad(o) for o in ops), np.zeros((m, 3))) for ops in b.param_ops], -1)
+    dJ = np.zeros((m, len(b.varying), 3, len(b.names)))
+    for a, i in enumerate(b.varying):
+        ja = b.joint_ops[i]
+        for j, ops in enumerate(b.param_ops):
+            for o in ops:
+                f, last = min(ja, o), max(ja, o)
+                if kinds[f]:
+                    dJ[:, a, :, j] += cross_rows(s.axes[f], grad(last))
+    rows = list(b.rows)
+    W = b.weights
+    return np.einsum("ij,mjl->mil", W, J[:, rows]), np.einsum("ij,majl->mail", W, dJ[:, :, rows])
+
+
+@functools.lru_cache(maxsize=8)
+def _half_corners(l: int) -> NDArray[np.int8]:
+    S = all_corners(l)[: 2 ** (l - 1)]  # one of each ± pair
+    S.setflags(write=False)
+    return S
+
+
+def worst_corners(M: NDArray, tolerances: NDArray) -> tuple[NDArray, NDArray[np.int8]]:
+    """Exact ``max_s ‖M (s∘Δ)‖`` over the corners of the box for each ``M`` ``(K, n, l)``:
+    every corner up to :data:`BRUTE_FORCE_UP_TO` variables, else the corner oracle."""
+    K, n, l = M.shape
+    if l <= BRUTE_FORCE_UP_TO:
+        S = _half_corners(l)
+        D = (S * tolerances).T  # (l, C)
+        arg = np.empty(K, dtype=np.int_)
+        step = max(1, _CHUNK // (n * len(S)))
+        for i in range(0, K, step):  # squared norms in place: np.linalg.norm is 10x slower
+            E = M[i : i + step] @ D  # (k, n, C)
+            sq = E[:, 0] * E[:, 0]
+            for row in range(1, n):
+                sq += E[:, row] * E[:, row]
+            arg[i : i + step] = np.argmax(sq, axis=1)
+        err = np.linalg.norm(np.einsum("knl,kl->kn", M, S[arg] * tolerances), axis=1)
+        return err, S[arg]
+    err, out = np.empty(K), np.empty((K, l), np.int8)
+    for q, S in enumerate(candidate_corners_batch(M)):  # ragged candidate sets
+        e = np.linalg.norm((S * tolerances) @ M[q].T, axis=1)
+        i = int(np.argmax(e))
+        err[q], out[q] = e[i], S[i]
+    return err, out
+
+
+def full_errors(b: ChainBounds, Q: NDArray, S: NDArray) -> NDArray:
+    """Full-model weighted error ``‖W (f(q, x₀ + s∘Δ) − f(q, x₀))‖`` at pose ``Q[k]`` with
+    corner ``S[k]``: shape (k,)."""
+    over = {name: b.chain.values[name] + S[:, j] * b.tolerances[j]
+            for j, name in enumerate(b.names)}  # fmt: skip
+    rows = list(b.rows)
+    dE = b.chain.forward(Q, over)[:, rows] - b.chain.forward(Q)[:, rows]
+    return np.linalg.norm(dE @ b.weights.T, axis=1)
+
+
+def _vertices(d: int) -> NDArray:
+    return all_corners(d).astype(float) if d else np.zeros((1, 0))
+
+
+def evaluate_boxes(b: ChainBounds, lo: NDArray, hi: NDArray) -> BoxBatch:
+    """Eq. 2 and the full-model samples on the sub-boxes ``[lo, hi]`` ``(m, dof)`` at once."""
+    m = len(lo)
+    c = (lo + hi) / 2
+    var = list(b.varying)
+    r = ((hi - lo) / 2)[:, var] * (1 + _INFLATE)
+    A, dA = _jacobians(b, c)
+    V = _vertices(len(var))  # (2^d, d)
+    tv = V[None] * r[:, None]  # (m, 2^d, d)
+    M = A[:, None] + np.einsum("mvd,mdnl->mvnl", tv, dA)  # linear in q − c
+    n, l = A.shape[1:]
+    lin, S = worst_corners(M.reshape(-1, n, l), b.tolerances)
+    lin = lin.reshape(m, -1)
+    quad = 0.5 * np.einsum("mi,ik,mk->m", r, b.third, r)
+    upper = (lin.max(axis=1) + quad + b.remainder) * (1 + ROUNDING) + b.margin
+    # samples: the centre (its own worst corner) and each vertex (its linear model's corner)
+    _, Sc = worst_corners(A, b.tolerances)
+    Qv = np.repeat(c[:, None], len(V), axis=1)
+    Qv[:, :, var] += tv
+    Q = np.concatenate([c[:, None], Qv], axis=1).reshape(-1, c.shape[1])
+    Sall = np.concatenate([Sc[:, None], S.reshape(m, -1, l)], axis=1).reshape(-1, l)
+    e = np.maximum(full_errors(b, Q, Sall), full_errors(b, Q, -Sall)).reshape(m, -1)
+    k = np.argmax(e, axis=1)
+    idx = np.arange(m) * e.shape[1] + k
+    sign = np.where(full_errors(b, Q[idx], Sall[idx]) >= e[np.arange(m), k], 1, -1)
+    G1 = np.linalg.norm(dA, axis=2) @ b.tolerances  # (m, d): first-order change per joint
+    score = r * (G1 + r @ b.third.T)
+    split = np.array(var)[np.argmax(score, axis=1)] if var else np.zeros(m, dtype=int)
+    return BoxBatch(upper, e[np.arange(m), k], Q[idx], (Sall[idx] * sign[:, None]).astype(np.int8),
+                    split)  # fmt: skip

@@ -1,0 +1,305 @@
+"""``certify``: a tolerance table against the full model over every pose of a region.
+
+Branch and bound over the region (:mod:`mechtol.certification.bounds` gives each sub-box a
+rigorous upper bound and full-model samples): sub-boxes whose bound exceeds ``C`` while no
+sample does are bisected, generation by generation, until every bound is within ``C``
+(``certified``), a sample exceeds it (``violated``: the pose and corner are re-evaluated with
+the mechanism's own performance function), or the box or time budget runs out
+(``undecided``).  A generation's sub-boxes are cut into fixed chunks that run on any
+:class:`concurrent.futures.Executor` (Dask included) and are gathered in order, so every
+executor gives the serial answer.
+"""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import Executor
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import positive_scalar
+from ..errors import InputError
+from ..kinematics.mechanism import ChainMechanism
+from ..tolerancing.accuracy import Accuracy
+from ..tolerancing.problem import ToleranceProblem
+from .bounds import ChainBounds, evaluate_boxes, invariant_joints
+from .region import Region
+
+__all__ = ["VERDICTS", "Certificate", "certify"]
+
+Verdict = Literal["certified", "violated", "undecided"]
+#: The verdicts, once: the bound holds, a counterexample was found, the budget ran out.
+VERDICTS: tuple[str, ...] = ("certified", "violated", "undecided")
+CHUNK = 256  # sub-boxes per task (fixed: the partition, hence the answer, is the executor's)
+
+
+@dataclass(frozen=True, repr=False)
+class Certificate:
+    """The answer of :func:`certify`.
+
+    Attributes
+    ----------
+    verdict : {"certified", "violated", "undecided"}
+        ``certified``: ``bound ≤ C``; ``violated``: the full model exceeds ``C`` at
+        ``pose`` with ``corner``; ``undecided``: neither within the budget.
+    bound : float
+        Rigorous upper bound of the worst full-model error over the region and the whole
+        tolerance box (m; the largest sub-box bound, rounding margin included).
+    sampled_worst : float
+        The largest full-model error found at a pose and corner (m).
+    requirement : float
+        ``C`` (m).
+    pose : ndarray, shape (dof,)
+        Joint values of ``sampled_worst`` (rad, m).
+    corner : ndarray of int8, shape (l,)
+        Its corner of the tolerance box (±1 per variable).
+    boxes : int
+        Sub-boxes evaluated.
+    time : float
+        Wall time (s).
+    names, units : tuple of str
+        The toleranced variables and the units of their tolerances.
+    tolerances : ndarray, shape (l,)
+        The table certified (SI).
+    region : Region
+        The region of poses.
+    """
+
+    verdict: Verdict
+    bound: float
+    sampled_worst: float
+    requirement: float
+    pose: NDArray[np.float64] = field(repr=False)
+    corner: NDArray[np.int8] = field(repr=False)
+    boxes: int
+    time: float
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    tolerances: NDArray[np.float64] = field(repr=False)
+    region: Region = field(repr=False)
+
+    @property
+    def certified(self) -> bool:
+        """The bound holds over the whole region."""
+        return self.verdict == "certified"
+
+    @property
+    def counterexample(self) -> dict[str, object] | None:
+        """``{"pose", "corner", "error_m"}`` of a violation (SI), None otherwise."""
+        if self.verdict != "violated":
+            return None
+        return {"pose": self.pose.tolist(), "corner": self.corner.tolist(),
+                "error_m": self.sampled_worst}  # fmt: skip
+
+    @property
+    def gap(self) -> float:
+        """``bound / sampled_worst − 1``: how tight the bound is."""
+        return self.bound / self.sampled_worst - 1.0 if self.sampled_worst > 0 else np.inf
+
+    def to_dict(self) -> dict[str, object]:
+        """The JSON document of ``mechtol certify`` (lengths in m, poses in rad or m)."""
+        return {"verdict": self.verdict, "bound_m": self.bound,
+                "sampled_worst_m": self.sampled_worst, "counterexample": self.counterexample,
+                "boxes": self.boxes, "time_s": self.time}  # fmt: skip
+
+    def __repr__(self) -> str:
+        return (f"Certificate({self.verdict}: bound {self.bound:.6g} m, sampled worst "
+                f"{self.sampled_worst:.6g} m, C = {self.requirement:.6g} m; {self.boxes} "
+                f"boxes, {self.time:.2f} s)")  # fmt: skip
+
+
+def _mechanism(source) -> ChainMechanism:
+    mech = source.mechanism if isinstance(source, ToleranceProblem) else source
+    if not isinstance(mech, ChainMechanism):
+        raise InputError(f"certify takes a serial ChainMechanism (or a problem built from one), "
+                         f"got {type(mech).__name__}")  # fmt: skip
+    if mech.orientation_scale is not None:
+        raise InputError(f"certify bounds the position error only; orientation_scale="
+                         f"{mech.orientation_scale!r} adds orientation rows: build the "
+                         "mechanism without it")  # fmt: skip
+    return mech
+
+
+def _requirement(source, bound) -> Accuracy:
+    if bound is None:
+        if not isinstance(source, ToleranceProblem):
+            raise InputError("give the accuracy bound C (m), or a ToleranceProblem that has it")
+        return source.accuracy
+    return Accuracy.of(bound)
+
+
+def _setup(source, tolerances, region, bound) -> tuple[ChainMechanism, ChainBounds, float, Region]:
+    mech = _mechanism(source)
+    acc = _requirement(source, bound)
+    if acc.per_axis:
+        raise InputError("certify bounds the Euclidean (or weighted) norm; a per-axis "
+                         "accuracy is not supported")  # fmt: skip
+    if not isinstance(region, Region):
+        raise InputError(f"region must be a Region, got {type(region).__name__}")
+    region.check(mech.chain.dof)
+    names = list(mech.variables_map.values())
+    raw = getattr(tolerances, "tolerances", tolerances)
+    from .._validation import finite_vector
+
+    d = finite_vector(raw, "tolerances", len(names))
+    if np.any(d < 0):
+        raise InputError(f"tolerances must be >= 0, got {d.tolist()}")
+    rows = mech._rows
+    fixed = invariant_joints(mech.chain, names, rows, acc.weights)
+    if fixed:  # the norm does not depend on them: any value of their range is the worst
+        lo = region.lo.copy()
+        hi = region.hi.copy()
+        hi[list(fixed)] = lo[list(fixed)]
+        region = Region(lo, hi)
+    b = ChainBounds.build(mech.chain, names, rows, d, region, acc.weights)
+    return mech, b, float(acc.bound), region
+
+
+def _run(b: ChainBounds, lo: NDArray, hi: NDArray, executor: Executor | None):
+    """Evaluate the sub-boxes in fixed chunks, on ``executor`` or here, in order."""
+    parts = [(b, lo[i : i + CHUNK], hi[i : i + CHUNK]) for i in range(0, len(lo), CHUNK)]
+    if executor is None or len(parts) == 1:
+        res = [_task(p) for p in parts]
+    else:
+        futures = [executor.submit(_task, p) for p in parts]
+        res = [f.result() for f in futures]
+    return tuple(np.concatenate([getattr(r, k) for r in res]) for k in
+                 ("upper", "lower", "pose", "corner", "split"))  # fmt: skip
+
+
+def _task(part):
+    """One chunk (module level: processes and Dask can run it)."""
+    return evaluate_boxes(*part)
+
+
+def certify(
+    source,
+    tolerances: ArrayLike,
+    region: Region,
+    bound: float | Accuracy | None = None,
+    *,
+    rtol: float | None = None,
+    max_boxes: int = 200_000,
+    time_budget: float = 120.0,
+    executor: Executor | None = None,
+) -> Certificate:
+    """Certify a tolerance table over every pose of ``region`` under the full model.
+
+    Parameters
+    ----------
+    source : ChainMechanism or ToleranceProblem
+        The serial chain (position outputs), or a problem built from one (its accuracy is
+        the default ``bound``; its poses are not used).
+    tolerances : array_like or ToleranceBox
+        Half-widths Δ of the variables (SI).
+    region : Region
+        The joint box (SI).
+    bound : float or Accuracy, optional
+        The requirement ``‖W δf‖ ≤ C`` (m); optional for a problem.
+    rtol : float, optional
+        Also refine until ``bound ≤ (1 + rtol) × sampled_worst`` (a tight worst case, not only
+        a verdict).
+    max_boxes : int
+        Sub-boxes to evaluate at most.
+    time_budget : float
+        Seconds; checked between generations.
+    executor : concurrent.futures.Executor, optional
+        Runs the chunks of sub-boxes (a Dask client's ``get_executor()`` too); the answer is
+        the serial one.
+
+    Returns
+    -------
+    Certificate
+
+    Examples
+    --------
+    >>> from mechtol import ChainMechanism, Poses
+    >>> from mechtol.kinematics.chains import Chain, DHRow
+    >>> arm = ChainMechanism(Chain.from_dh([DHRow(a=0.5), DHRow(a=0.3)]),
+    ...                      {"a1": "a1", "a2": "a2"}, Poses([[0.0, 0.0]]), axes="xy")
+    >>> region = Region.of([[0, 90], [20, 120]], angle_unit="deg")
+    >>> c = certify(arm, [5e-6, 5e-6], region, 10e-6)
+    >>> c.verdict, round(c.sampled_worst * 1e6, 4)  # 5 µm · √(2 + 2 cos 20°) = 9.8481 µm
+    ('certified', 9.8481)
+    >>> bool(c.sampled_worst <= c.bound < 10e-6)
+    True
+    """
+    t0 = time.perf_counter()
+    mech, b, C, reduced = _setup(source, tolerances, region, bound)
+    if rtol is not None:
+        rtol = positive_scalar(rtol, "rtol")
+    if isinstance(max_boxes, bool) or int(max_boxes) != max_boxes or max_boxes < 1:
+        raise InputError(f"max_boxes must be a positive integer, got {max_boxes!r}")
+    time_budget = positive_scalar(time_budget, "time_budget")
+    state = _branch_and_bound(b, reduced, C, rtol, int(max_boxes), time_budget, executor, t0)
+    return _certificate(mech, b, region, C, state, t0)
+
+
+def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> dict:
+    """Generations of bisection; returns the leaves' bounds and the best sample."""
+    lo, hi = region.lo[None].copy(), region.hi[None].copy()
+    done_upper = np.zeros(0)  # bounds of the leaves that need no more work
+    best = {"error": -1.0, "pose": region.center, "corner": None}
+    boxes, stopped = 0, False
+    while True:
+        up, low, pose, corner, split = _run(b, lo, hi, executor)
+        boxes += len(lo)
+        k = int(np.argmax(low))
+        if low[k] > best["error"]:
+            best = {"error": float(low[k]), "pose": pose[k], "corner": corner[k]}
+        violated = best["error"] > C
+        need = up > C if not violated else np.zeros(len(up), bool)
+        if rtol is not None:
+            need |= up > (1 + rtol) * best["error"]
+        need &= hi[np.arange(len(hi)), split] > lo[np.arange(len(lo)), split]
+        done_upper = np.concatenate([done_upper, up[~need]])
+        if not need.any():
+            break
+        order = np.flatnonzero(need)[np.argsort(-up[need], kind="stable")]
+        room = (max_boxes - boxes) // 2
+        if room < 1 or time.perf_counter() - t0 > budget:
+            stopped = True
+            done_upper = np.concatenate([done_upper, up[need]])
+            break
+        keep, rest = order[:room], order[room:]
+        done_upper = np.concatenate([done_upper, up[rest]])
+        lo, hi = _bisect(lo[keep], hi[keep], split[keep])
+    return {"bound": float(done_upper.max()), "best": best, "boxes": boxes, "stopped": stopped}
+
+
+def _bisect(lo: NDArray, hi: NDArray, dim: NDArray) -> tuple[NDArray, NDArray]:
+    """Both halves of every box along its ``dim`` (lower halves first, then upper)."""
+    rows = np.arange(len(lo))
+    mid = (lo[rows, dim] + hi[rows, dim]) / 2
+    hi1, lo2 = hi.copy(), lo.copy()
+    hi1[rows, dim] = mid
+    lo2[rows, dim] = mid
+    return np.concatenate([lo, lo2]), np.concatenate([hi1, hi])
+
+
+def _full_model_error(mech: ChainMechanism, b: ChainBounds, pose, corner) -> float:
+    """The violation re-evaluated with the mechanism's own performance function."""
+    x0 = np.array([v.nominal for v in mech.variables])
+    q = np.asarray(pose, dtype=float)[None]
+    f0 = mech.performance(x0, np.zeros(0), q)
+    f1 = mech.performance(x0 + corner * b.tolerances, np.zeros(0), q)
+    return float(np.linalg.norm((f1 - f0) @ b.weights.T, axis=1)[0])
+
+
+def _certificate(mech, b, region, C, state, t0) -> Certificate:
+    best = state["best"]
+    corner = best["corner"] if best["corner"] is not None else np.ones(len(b.names), np.int8)
+    err = _full_model_error(mech, b, best["pose"], corner)
+    if state["bound"] <= C:
+        verdict = "certified"
+    elif err > C:
+        verdict = "violated"
+    else:
+        verdict = "undecided"
+    units = tuple(v.unit for v in mech.variables)
+    return Certificate(verdict, state["bound"], err, C, np.asarray(best["pose"], float),
+                       np.asarray(corner, np.int8), state["boxes"], time.perf_counter() - t0,
+                       tuple(mech.variables_map), units, b.tolerances, region)  # fmt: skip
