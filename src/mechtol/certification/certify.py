@@ -33,6 +33,7 @@ __all__ = ["VERDICTS", "Certificate", "certify"]
 Verdict = Literal["certified", "violated", "undecided"]
 #: The verdicts, once: the bound holds, a counterexample was found, the budget ran out.
 VERDICTS: tuple[str, ...] = ("certified", "violated", "undecided")
+EXCEEDING = 16  # poses above C kept for a re-synthesis
 CHUNK = 256  # sub-boxes per task (fixed: the partition, hence the answer, is the executor's)
 
 
@@ -66,6 +67,9 @@ class Certificate:
         The table certified (SI).
     region : Region
         The region of poses.
+    exceeding : ndarray, shape (k, dof)
+        Distinct poses sampled where the full model exceeds ``C`` (worst first, at most
+        :data:`EXCEEDING`): the poses a synthesis should add.
     """
 
     verdict: Verdict
@@ -80,6 +84,7 @@ class Certificate:
     units: tuple[str, ...]
     tolerances: NDArray[np.float64] = field(repr=False)
     region: Region = field(repr=False)
+    exceeding: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
 
     @property
     def certified(self) -> bool:
@@ -244,6 +249,7 @@ def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> di
     done_upper = np.zeros(0)  # bounds of the leaves that need no more work
     best = {"error": -1.0, "pose": region.center, "corner": None}
     boxes, stopped = 0, False
+    exceeding = np.zeros((0, region.dof))
     while True:
         up, low, pose, corner, split = _run(b, lo, hi, executor)
         boxes += len(lo)
@@ -251,6 +257,9 @@ def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> di
         if low[k] > best["error"]:
             best = {"error": float(low[k]), "pose": pose[k], "corner": corner[k]}
         violated = best["error"] > C
+        over = np.flatnonzero(low > C)
+        if over.size and not len(exceeding):
+            exceeding = pose[over[np.argsort(-low[over], kind="stable")][:EXCEEDING]]
         need = up > C if not violated else np.zeros(len(up), bool)
         if rtol is not None:
             need |= up > (1 + rtol) * best["error"]
@@ -267,7 +276,8 @@ def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> di
         keep, rest = order[:room], order[room:]
         done_upper = np.concatenate([done_upper, up[rest]])
         lo, hi = _bisect(lo[keep], hi[keep], split[keep])
-    return {"bound": float(done_upper.max()), "best": best, "boxes": boxes, "stopped": stopped}
+    return {"bound": float(done_upper.max()), "best": best, "boxes": boxes, "stopped": stopped,
+            "exceeding": exceeding}  # fmt: skip
 
 
 def _bisect(lo: NDArray, hi: NDArray, dim: NDArray) -> tuple[NDArray, NDArray]:
@@ -302,4 +312,5 @@ def _certificate(mech, b, region, C, state, t0) -> Certificate:
     units = tuple(v.unit for v in mech.variables)
     return Certificate(verdict, state["bound"], err, C, np.asarray(best["pose"], float),
                        np.asarray(corner, np.int8), state["boxes"], time.perf_counter() - t0,
-                       tuple(mech.variables_map), units, b.tolerances, region)  # fmt: skip
+                       tuple(mech.variables_map), units, b.tolerances, region,
+                       state["exceeding"])  # fmt: skip

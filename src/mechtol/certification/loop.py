@@ -1,0 +1,158 @@
+"""``synthesize_certified``: synthesise on sampled poses, certify over the region, add the
+counterexample poses, repeat until certified (issue 13, point 4)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Executor
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import InputError
+from ..kinematics.mechanism import ChainMechanism
+from ..model import Poses
+from ..tolerancing.box import ToleranceBox
+from ..tolerancing.problem import ToleranceProblem
+from ..tolerancing.synthesis import synthesize_tolerances
+from .certify import Certificate, certify
+from .region import Region
+
+__all__ = ["CertifiedTable", "synthesize_certified"]
+
+Issue = Callable[[ToleranceProblem, NDArray], object]
+
+
+@dataclass(frozen=True, repr=False)
+class CertifiedTable:
+    """A tolerance table with the certificate of its last round.
+
+    Attributes
+    ----------
+    tolerances : ndarray, shape (l,)
+        The table certified (SI): the box, or what ``issue`` made of it.
+    certificate : Certificate
+        Its certificate over the region (``certificate.certified`` says whether the loop
+        succeeded within ``max_rounds``).
+    box : ToleranceBox
+        The synthesised box of the last round.
+    issued : object or None
+        What ``issue`` returned in the last round (e.g. an ``IssuedTable``).
+    poses : ndarray, shape (k, dof)
+        The poses the last synthesis used (the samples, then the counterexamples).
+    synthesis_bound : float
+        The ``C`` the last synthesis used (m): below the requirement when the full model or
+        the rounding needed a margin.
+    rounds : tuple of Certificate
+        Every round's certificate.
+    """
+
+    tolerances: NDArray[np.float64]
+    certificate: Certificate
+    box: ToleranceBox
+    issued: object | None
+    poses: NDArray[np.float64]
+    synthesis_bound: float
+    rounds: tuple[Certificate, ...] = field(default=())
+
+    @property
+    def certified(self) -> bool:
+        """The last table is certified over the region."""
+        return self.certificate.certified
+
+    def __repr__(self) -> str:
+        return (f"CertifiedTable({self.certificate.verdict} after {len(self.rounds)} rounds, "
+                f"{len(self.poses)} poses: bound {self.certificate.bound:.6g} m)")  # fmt: skip
+
+
+def synthesize_certified(
+    mechanism: ChainMechanism,
+    bound: float,
+    region: Region,
+    *,
+    samples: int = 40,
+    rng: np.random.Generator | int | None = 0,
+    max_rounds: int = 10,
+    minimum: ArrayLike | Mapping[str, float] | None = None,
+    maximum: ArrayLike | Mapping[str, float] | None = None,
+    groups: Sequence[Sequence[str]] = (),
+    fixed: Mapping[str, float] | None = None,
+    issue: Issue | None = None,
+    max_boxes: int = 200_000,
+    time_budget: float = 120.0,
+    executor: Executor | None = None,
+) -> CertifiedTable:
+    """The exact tolerance box of ``mechanism`` for ``bound``, certified over ``region``.
+
+    Each round synthesises on the current poses (first ``samples`` drawn uniformly in the
+    region), certifies the table over the region, and adds the poses where the full model
+    exceeds ``C``, and lowers the synthesis bound by the ratio of the requirement to the
+    error found (to the bound when the certificate is undecided): the excess between the
+    poses, of the non-linear model or of the rounding becomes a margin.
+
+    Parameters
+    ----------
+    mechanism : ChainMechanism
+        The serial chain (its own poses are not used).
+    bound : float
+        ``C`` (m).
+    region : Region
+        The joint box (SI).
+    samples : int
+        Poses drawn at the start.
+    rng : numpy.random.Generator, int or None
+        Seed of the samples.
+    max_rounds : int
+        Rounds at most.
+    minimum, maximum, groups, fixed
+        As in :func:`~mechtol.synthesize_tolerances` (exact method).
+    issue : callable, optional
+        ``issue(problem, tolerances)`` → the table to certify (an array, or an object with
+        ``tolerances``, e.g. a rounded ``IssuedTable``); the box itself when omitted.
+    max_boxes, time_budget, executor
+        As in :func:`certify`, per round.
+
+    Examples
+    --------
+    >>> from mechtol import ChainMechanism, Poses
+    >>> from mechtol.kinematics.chains import Chain, DHRow
+    >>> arm = ChainMechanism(Chain.from_dh([DHRow(a=0.5), DHRow(a=0.3)]),
+    ...     {"a1": "a1", "a2": "a2", "t2": "theta2"}, Poses([[0.0, 0.0]]), axes="xy")
+    >>> table = synthesize_certified(arm, 10e-6, Region.of([[0, 0], [20, 120]],
+    ...                              angle_unit="deg"), samples=5)
+    >>> table.certified, bool(table.certificate.bound <= 10e-6)
+    (True, True)
+    """
+    if isinstance(max_rounds, bool) or int(max_rounds) != max_rounds or max_rounds < 1:
+        raise InputError(f"max_rounds must be a positive integer, got {max_rounds!r}")
+    if isinstance(samples, bool) or int(samples) != samples or samples < 1:
+        raise InputError(f"samples must be a positive integer, got {samples!r}")
+    C = float(bound)
+    Q = region.sample(int(samples), rng)
+    Cs, rounds = C, []
+    opts = {"minimum": minimum, "maximum": maximum, "groups": groups, "fixed": fixed}
+    for _ in range(int(max_rounds)):
+        problem = ToleranceProblem.of(mechanism.with_poses(Poses(Q)), Cs)
+        box = synthesize_tolerances(problem, **opts)
+        issued = None if issue is None else issue(problem, box.tolerances)
+        tol = box.tolerances if issued is None else getattr(issued, "tolerances", issued)
+        cert = certify(mechanism, tol, region, C, max_boxes=max_boxes,
+                       time_budget=time_budget, executor=executor)  # fmt: skip
+        rounds.append(cert)
+        if cert.certified:
+            break
+        Q, Cs = _next_round(Q, Cs, C, cert)
+    return CertifiedTable(np.asarray(tol, float), cert, box, issued, Q, Cs, tuple(rounds))
+
+
+def _next_round(Q: NDArray, Cs: float, C: float, cert: Certificate) -> tuple[NDArray, float]:
+    """The poses where the full model exceeds ``C`` join the set, and the synthesis bound is
+    lowered by the excess found (the error between the poses, the non-linear part, the
+    rounding), or by the bound's excess when nothing exceeded."""
+    new = cert.exceeding
+    if len(new):
+        dist = np.abs(new[:, None, :] - Q[None]).max(axis=2).min(axis=1)
+        Q = np.vstack([Q, new[dist > 1e-9]])
+    worst = cert.sampled_worst if cert.verdict == "violated" else cert.bound
+    return Q, Cs * min(C / worst, 1 - 1e-6)
