@@ -10,10 +10,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validation import finite_array
 from ..errors import InputError
 from ..kinematics.mechanism import ChainMechanism
 from ..model import Poses
+from ..tolerancing.accuracy import Accuracy
 from ..tolerancing.box import ToleranceBox
+from ..tolerancing.cost import CostModel
 from ..tolerancing.problem import ToleranceProblem
 from ..tolerancing.synthesis import synthesize_tolerances
 from .certify import Certificate, certify
@@ -68,9 +71,10 @@ class CertifiedTable:
 
 def synthesize_certified(
     mechanism: ChainMechanism,
-    bound: float,
+    bound: float | Accuracy,
     region: Region,
     *,
+    poses: ArrayLike | None = None,
     samples: int = 40,
     rng: np.random.Generator | int | None = 0,
     max_rounds: int = 10,
@@ -78,6 +82,7 @@ def synthesize_certified(
     maximum: ArrayLike | Mapping[str, float] | None = None,
     groups: Sequence[Sequence[str]] = (),
     fixed: Mapping[str, float] | None = None,
+    cost: CostModel | None = None,
     issue: Issue | None = None,
     max_boxes: int = 200_000,
     time_budget: float = 120.0,
@@ -95,17 +100,19 @@ def synthesize_certified(
     ----------
     mechanism : ChainMechanism
         The serial chain (its own poses are not used).
-    bound : float
-        ``C`` (m).
+    bound : float or Accuracy
+        ``C`` (m), or a weighted requirement (its weights are kept, its ``C`` lowered).
     region : Region
         The joint box (SI).
+    poses : array_like, shape (k, dof), optional
+        The first round's poses (SI); by default ``samples`` poses drawn in the region.
     samples : int
-        Poses drawn at the start.
+        Poses drawn at the start when ``poses`` is not given.
     rng : numpy.random.Generator, int or None
         Seed of the samples.
     max_rounds : int
         Rounds at most.
-    minimum, maximum, groups, fixed
+    minimum, maximum, groups, fixed, cost
         As in :func:`~mechtol.synthesize_tolerances` (exact method).
     issue : callable, optional
         ``issue(problem, tolerances)`` → the table to certify (an array, or an object with
@@ -128,22 +135,37 @@ def synthesize_certified(
         raise InputError(f"max_rounds must be a positive integer, got {max_rounds!r}")
     if isinstance(samples, bool) or int(samples) != samples or samples < 1:
         raise InputError(f"samples must be a positive integer, got {samples!r}")
-    C = float(bound)
-    Q = region.sample(int(samples), rng)
+    acc = Accuracy.of(bound)
+    if acc.per_axis:
+        raise InputError("synthesize_certified needs a Euclidean (or weighted) accuracy, "
+                         "not a per-axis one")  # fmt: skip
+    C = float(acc.bound)
+    Q = _first_poses(poses, samples, rng, region)
     Cs, rounds = C, []
-    opts = {"minimum": minimum, "maximum": maximum, "groups": groups, "fixed": fixed}
+    opts = {"minimum": minimum, "maximum": maximum, "groups": groups, "fixed": fixed,
+            "cost": cost}  # fmt: skip
     for _ in range(int(max_rounds)):
-        problem = ToleranceProblem.of(mechanism.with_poses(Poses(Q)), Cs)
+        problem = ToleranceProblem.of(mechanism.with_poses(Poses(Q)),
+                                      Accuracy(Cs, weights=acc.weights))  # fmt: skip
         box = synthesize_tolerances(problem, **opts)
         issued = None if issue is None else issue(problem, box.tolerances)
         tol = box.tolerances if issued is None else getattr(issued, "tolerances", issued)
-        cert = certify(mechanism, tol, region, C, max_boxes=max_boxes,
+        cert = certify(mechanism, tol, region, acc, max_boxes=max_boxes,
                        time_budget=time_budget, executor=executor)  # fmt: skip
         rounds.append(cert)
         if cert.certified:
             break
         Q, Cs = _next_round(Q, Cs, C, cert)
     return CertifiedTable(np.asarray(tol, float), cert, box, issued, Q, Cs, tuple(rounds))
+
+
+def _first_poses(poses, samples, rng, region: Region) -> NDArray:
+    if poses is None:
+        return region.sample(int(samples), rng)
+    Q = finite_array(np.atleast_2d(np.asarray(poses, dtype=float)), "poses", 2)
+    if Q.shape[1] != region.dof or len(Q) == 0:
+        raise InputError(f"poses must be (k, {region.dof}) joint values, got shape {Q.shape}")
+    return Q
 
 
 def _next_round(Q: NDArray, Cs: float, C: float, cert: Certificate) -> tuple[NDArray, float]:

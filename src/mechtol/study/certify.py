@@ -1,0 +1,152 @@
+"""A study's tolerance table certified over a region of poses (``mechtol certify``), and the
+synthesis that certifies (``synthesize --certify``): study-level glue over
+:mod:`mechtol.certification`, in the study's units at the edges."""
+
+from __future__ import annotations
+
+from concurrent.futures import Executor
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..certification import Certificate, CertifiedTable, Region, certify, synthesize_certified
+from .study import Study
+
+__all__ = ["StudyCertificate", "StudyCertifiedSynthesis", "certify_study", "study_region",
+           "synthesize_certified_study"]  # fmt: skip
+
+
+def study_region(study: Study, ranges: ArrayLike) -> Region:
+    """The region ``[[lo, hi], …]`` of a study file (one row per joint, revolute joints in the
+    study's ``angle_unit``, prismatic ones in m; ``lo = hi`` fixes a joint), in SI.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as NS
+    >>> from mechtol import robot
+    >>> study = NS(chain=robot("planar2r"), spec=NS(mechanism=NS(angle_unit="deg")))
+    >>> study_region(study, [[0, 90], [45, 45]]).hi.round(4).tolist()
+    [1.5708, 0.7854]
+    """
+    unit = study.spec.mechanism.angle_unit
+    return Region.of(ranges, angle_unit=unit, joint_types=study.chain.joint_types)
+
+
+def _pose_out(study: Study, q: NDArray) -> list[float]:
+    """Joint values in the study's angle unit (m for prismatic joints)."""
+    k = 180 / np.pi if study.spec.mechanism.angle_unit == "deg" else 1.0
+    rev = np.array([t == "revolute" for t in study.chain.joint_types])
+    return np.where(rev, q * k, q).tolist()
+
+
+def _certificate_dict(study: Study, c: Certificate) -> dict[str, object]:
+    doc = c.to_dict()
+    if doc["counterexample"] is not None:
+        doc["counterexample"]["pose"] = _pose_out(study, c.pose)
+    lo, hi = _pose_out(study, c.region.lo), _pose_out(study, c.region.hi)
+    doc.update({"requirement_m": c.requirement, "angle_unit": study.spec.mechanism.angle_unit,
+                "region": [list(r) for r in zip(lo, hi)]})  # fmt: skip
+    return doc
+
+
+@dataclass(frozen=True, repr=False)
+class StudyCertificate:
+    """A study's table and its certificate over a region."""
+
+    study: Study
+    certificate: Certificate
+
+    @property
+    def certified(self) -> bool:
+        """The table holds over the whole region."""
+        return self.certificate.certified
+
+    def __repr__(self) -> str:
+        return f"StudyCertificate({self.study.name!r}: {self.certificate!r})"
+
+    def to_dict(self) -> dict[str, object]:
+        """``{"study", "verdict", "bound_m", "sampled_worst_m", "counterexample": {"pose",
+        "corner", "error_m"} | null, "boxes", "time_s", "requirement_m", "angle_unit",
+        "region"}``; poses and the region in the study's ``angle_unit`` (m for prismatic)."""
+        return {"study": self.study.name, **_certificate_dict(self.study, self.certificate)}
+
+
+def certify_study(
+    study: Study,
+    tolerances: ArrayLike,
+    region: Region,
+    *,
+    rtol: float | None = None,
+    max_boxes: int = 200_000,
+    time_budget: float = 120.0,
+    executor: Executor | None = None,
+) -> StudyCertificate:
+    """Certify a tolerance table (SI, the study's variable order; or an ``IssuedTable``) over
+    ``region`` (see :func:`study_region`) for the study's requirement, with the full model."""
+    tol = getattr(tolerances, "tolerances", tolerances)
+    c = certify(study.mechanism, tol, region, study.requirement, rtol=rtol,
+                max_boxes=max_boxes, time_budget=time_budget, executor=executor)  # fmt: skip
+    return StudyCertificate(study, c)
+
+
+@dataclass(frozen=True, repr=False)
+class StudyCertifiedSynthesis:
+    """The issued table of a study, synthesised until certified over a region.
+
+    ``issued`` is the rounded table (:func:`~mechtol.study.workflow.issue`) that ``table``'s
+    certificate covers.
+    """
+
+    study: Study
+    table: CertifiedTable
+
+    @property
+    def issued(self):
+        """The issued (rounded) table of the last round."""
+        return self.table.issued
+
+    @property
+    def certified(self) -> bool:
+        """The issued table holds over the whole region."""
+        return self.table.certified
+
+    def __repr__(self) -> str:
+        return f"StudyCertifiedSynthesis({self.study.name!r}: {self.table!r})"
+
+    def to_dict(self) -> dict[str, object]:
+        """The issued table, its certificate, the rounds and the synthesis bound."""
+        t = self.table
+        return {"study": self.study.name, "issued": self.issued.to_dict(),
+                "certificate": _certificate_dict(self.study, t.certificate),
+                "rounds": len(t.rounds), "poses": len(t.poses),
+                "synthesis_bound_m": t.synthesis_bound}  # fmt: skip
+
+
+def synthesize_certified_study(
+    study: Study,
+    region: Region,
+    *,
+    poses: ArrayLike | None = None,
+    samples: int = 40,
+    seed: int = 0,
+    max_rounds: int = 10,
+    max_boxes: int = 200_000,
+    time_budget: float = 120.0,
+    executor: Executor | None = None,
+) -> StudyCertifiedSynthesis:
+    """The study's exact table, issued (rounded onto its steps), certified over ``region``:
+    synthesise on ``poses`` (SI; by default ``samples`` poses drawn in the region with
+    ``seed``), certify the issued table, add the poses above C, repeat
+    (:func:`~mechtol.certification.synthesize_certified`).  The study's minimum, maximum,
+    groups, fixed tolerances and cost apply; the method is the exact one."""
+    from .workflow import issue
+
+    t = synthesize_certified(
+        study.mechanism, study.requirement, region, poses=poses, samples=samples, rng=seed,
+        max_rounds=max_rounds, minimum=study.minimum, maximum=study.maximum,
+        groups=study.groups, fixed=study.fixed or None, cost=study.cost,
+        issue=lambda problem, tol: issue(study, problem, tol), max_boxes=max_boxes,
+        time_budget=time_budget, executor=executor,
+    )  # fmt: skip
+    return StudyCertifiedSynthesis(study, t)
