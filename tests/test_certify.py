@@ -1,0 +1,197 @@
+"""certify: closed-form worst cases of the planar 2R, rigour against sampled full-model errors,
+the derivatives it relies on, its verdicts, executors and input errors."""
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from mechtol import ChainMechanism, InputError, Poses
+from mechtol.certification import Region, certify, synthesize_certified
+from mechtol.certification.bounds import ChainBounds, _jacobians, full_errors
+from mechtol.kinematics.chains import Chain, DHRow
+from mechtol.tolerancing.accuracy import Accuracy
+
+A1, A2 = 0.5, 0.3
+
+
+def planar(variables):
+    chain = Chain.from_dh([DHRow(a=A1), DHRow(a=A2)])
+    return ChainMechanism(chain, {v: v for v in variables}, Poses([[0.0, 0.0]]), axes="xy")
+
+
+def test_planar_2r_link_lengths_closed_form():
+    """Closed form (derived here): the tip is ``E = a1 u(q1) + a2 u(q1 + q2)`` with ``u(θ) =
+    (cos θ, sin θ)``, linear in the link lengths, so the full-model error is exactly
+    ``e = δa1 u(q1) + δa2 u(q1 + q2)`` and ``‖e‖² = δa1² + δa2² + 2 δa1 δa2 cos q2``.  Over the
+    corners ``|δa_i| = Δ_i`` the worst is ``Δ1² + Δ2² + 2 Δ1 Δ2 |cos q2|``, over the region
+    largest where ``|cos q2|`` is: q2 = 20° for q2 ∈ [20°, 120°] (|cos 20°| > |cos 120°|)."""
+    d = np.array([5e-6, 3e-6])
+    exact = np.sqrt(d @ d + 2 * d[0] * d[1] * np.cos(np.radians(20)))
+    region = Region.of([[-30, 60], [20, 120]], angle_unit="deg")
+    c = certify(planar(["a1", "a2"]), d, region, 1e-5, rtol=1e-4)
+    assert c.verdict == "certified"
+    assert c.sampled_worst == pytest.approx(exact, rel=1e-12)
+    assert exact <= c.bound <= exact * (1 + 1e-4)
+    assert np.degrees(c.pose[1]) == pytest.approx(20, abs=1e-9)
+    # the same table against C just below the worst: a counterexample at q2 = 20°
+    v = certify(planar(["a1", "a2"]), d, region, exact * (1 - 1e-6))
+    assert v.verdict == "violated" and v.counterexample["error_m"] > exact * (1 - 1e-6)
+    assert np.abs(v.corner).tolist() == [1, 1]
+
+
+def test_planar_2r_joint_offset_closed_form():
+    """Closed form (derived here): an error δ of the first joint's zero turns the whole arm,
+    ``e = (R(δ) − I) E``, so ``‖e‖ = 2 ‖E‖ sin(|δ|/2)`` with ``‖E‖² = a1² + a2² + 2 a1 a2
+    cos q2``, largest at the q2 of largest cos q2 (q2 = 10° for q2 ∈ [10°, 150°]); the
+    full model is non-linear here, so the bound also covers the remainder in δ."""
+    D = 1e-4
+    E = np.sqrt(A1**2 + A2**2 + 2 * A1 * A2 * np.cos(np.radians(10)))
+    exact = 2 * E * np.sin(D / 2)
+    region = Region.of([[0, 90], [10, 150]], angle_unit="deg")
+    c = certify(planar(["theta1"]), [D], region, 1e-4, rtol=1e-4)
+    assert c.certified and c.sampled_worst == pytest.approx(exact, rel=1e-9)
+    assert exact <= c.bound <= exact * (1 + 2e-4)
+
+
+def test_mixed_derivatives_equal_central_differences():
+    """Property: ∂J/∂q of eq. 1 equals central differences of the analytic Jacobian."""
+    chain = Chain.from_dh([DHRow(alpha=np.pi / 2, d=0.2), DHRow(a=0.4, theta=0.3),
+                           DHRow(d=0.1, a=0.05, alpha=-np.pi / 2), DHRow(joint="prismatic", a=0.1)])  # fmt: skip
+    names = ["d1", "alpha1", "theta2", "a2", "alpha3", "a3", "d4", "a4"]
+    region = Region(np.full(4, -1.0), np.full(4, 1.0))
+    b = ChainBounds.build(chain, names, (0, 1, 2), np.full(len(names), 1e-5), region)
+    q = np.random.default_rng(0).uniform(-1, 1, (5, 4))
+    A, dA = _jacobians(b, q)
+    assert np.allclose(A, chain.parameter_jacobian(q, names), atol=1e-14)
+    h = 1e-6
+    for i in range(4):
+        e = np.eye(4)[i] * h
+        fd = (chain.parameter_jacobian(q + e, names) - chain.parameter_jacobian(q - e, names))
+        assert np.allclose(dA[:, i], fd / (2 * h), atol=1e-8)
+
+
+@st.composite
+def cases(draw):
+    rows = draw(st.integers(2, 4))
+    f = st.floats(-0.6, 0.6)
+    dh = [DHRow(theta=draw(f), d=draw(f), a=draw(f), alpha=draw(st.floats(-2, 2)),
+                joint=draw(st.sampled_from(["revolute"] * 3 + ["prismatic"])))
+          for _ in range(rows)]  # fmt: skip
+    chain = Chain.from_dh(dh)
+    names = draw(st.lists(st.sampled_from(chain.parameter_names), min_size=1, max_size=6,
+                          unique=True))  # fmt: skip
+    d = np.array([draw(st.floats(1e-6, 1e-3)) for _ in names])
+    lo = np.array([draw(st.floats(-2, 2)) for _ in range(rows)])
+    w = np.array([draw(st.sampled_from([0.0, 0.1, 0.5, 1.0])) for _ in range(rows)])
+    return chain, names, d, Region(lo, lo + w), draw(st.sampled_from(["xyz", "xy", "z"]))
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(cases(), st.integers(0, 2**31))
+def test_bounds_are_above_every_sampled_full_model_error(case, seed):
+    """Property: the certified bound (one box, and refined) ≥ the full-model error at every
+    sampled pose of the region and point of the tolerance box (corners and inside)."""
+    chain, names, d, region, axes = case
+    mech = ChainMechanism(chain, {n: n for n in names}, Poses([region.lo]), axes=axes)
+    coarse = certify(mech, d, region, 1e3)  # one box: the loosest enclosure
+    fine = certify(mech, d, region, 1e3, rtol=0.05, max_boxes=2000)
+    gen = np.random.default_rng(seed)
+    Q = region.sample(400, gen)
+    S = np.where(gen.random((400, len(d))) < 0.5, -1.0, 1.0)
+    S[200:] *= gen.random((200, len(d)))  # points inside the box too
+    b = ChainBounds.build(chain, names, mech._rows, d, region)
+    e = full_errors(b, Q, S).max()
+    assert max(e, fine.sampled_worst) <= fine.bound <= coarse.bound * (1 + 1e-12)
+    assert fine.sampled_worst <= fine.bound
+
+
+def test_verdicts_and_budget():
+    mech = planar(["a1", "a2", "theta2"])
+    d = [5e-6, 5e-6, 2e-5]
+    region = Region.of([[0, 0], [0, 160]], angle_unit="deg")
+    ok = certify(mech, d, region, 30e-6)
+    assert ok.verdict == "certified" and ok.counterexample is None
+    worst = certify(mech, d, region, 30e-6, rtol=1e-3).sampled_worst
+    bad = certify(mech, d, region, worst * 0.99)
+    assert bad.verdict == "violated" and bad.counterexample["error_m"] > worst * 0.99
+    assert len(bad.exceeding) >= 1
+    undecided = certify(mech, d, region, worst * (1 + 1e-7), max_boxes=3)
+    assert undecided.verdict == "undecided" and undecided.boxes <= 3
+    doc = ok.to_dict()
+    assert set(doc) == {"verdict", "bound_m", "sampled_worst_m", "counterexample", "boxes",
+                        "time_s"}  # fmt: skip
+
+
+def test_weighted_requirement_and_fixed_leading_joint():
+    mech = planar(["a1", "a2"])
+    region = Region.of([[-180, 180], [20, 120]], angle_unit="deg")
+    plain = certify(mech, [5e-6, 3e-6], region, 1e-5, rtol=1e-4)
+    double = certify(mech, [5e-6, 3e-6], region, Accuracy(1e-5, weights=[2.0, 2.0]), rtol=1e-4)
+    assert double.sampled_worst == pytest.approx(2 * plain.sampled_worst, rel=1e-12)
+    # q1 turns the error rigidly: it is not split (as few boxes as with q1 fixed)
+    fixed = certify(mech, [5e-6, 3e-6], Region.of([[0, 0], [20, 120]], angle_unit="deg"),
+                    1e-5, rtol=1e-4)  # fmt: skip
+    assert plain.boxes == fixed.boxes
+
+
+def test_executors_give_the_serial_answer():
+    mech = planar(["a1", "a2", "theta1", "theta2"])
+    d = [5e-6, 5e-6, 1e-5, 1e-5]
+    region = Region.of([[0, 90], [10, 170]], angle_unit="deg")
+    serial = certify(mech, d, region, 20e-6, rtol=1e-3)
+    assert serial.boxes > 2 * 256  # several chunks per generation
+    with ThreadPoolExecutor(2) as ex:
+        threads = certify(mech, d, region, 20e-6, rtol=1e-3, executor=ex)
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:  # fmt: skip
+        with distributed.Client(cluster) as client:
+            dask = certify(mech, d, region, 20e-6, rtol=1e-3, executor=client.get_executor())
+    for other in (threads, dask):
+        assert (other.bound, other.sampled_worst, other.boxes) == (
+            serial.bound, serial.sampled_worst, serial.boxes)
+        assert np.array_equal(other.pose, serial.pose)
+
+
+def test_synthesize_certified_returns_a_table_certify_confirms():
+    mech = planar(["a1", "a2", "theta1", "theta2"])
+    region = Region.of([[0, 0], [10, 170]], angle_unit="deg")
+    t = synthesize_certified(mech, 20e-6, region, samples=4, rng=0)
+    assert t.certified and t.certificate.bound <= 20e-6
+    again = certify(mech, t.tolerances, region, 20e-6)
+    assert again.certified
+    assert len(t.rounds) >= 1 and t.synthesis_bound <= 20e-6
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda m, r: certify(m, [1e-6], r, 1e-5), "tolerances must have 2 entries"),
+        (lambda m, r: certify(m, [1e-6, -1e-6], r, 1e-5), "tolerances must be >= 0"),
+        (lambda m, r: certify(m, [1e-6, 1e-6], r), "give the accuracy bound C"),
+        (lambda m, r: certify(m, [1e-6, 1e-6], Region([0.0], [1.0]), 1e-5), "1 joint ranges"),
+        (lambda m, r: certify(m, [1e-6, 1e-6], r, 1e-5, max_boxes=0), "max_boxes"),
+        (lambda m, r: certify(m, [1e-6, 1e-6], [[0, 1], [0, 1]], 1e-5), "must be a Region"),
+        (lambda m, r: certify(m, [1e-6, 1e-6], r, Accuracy((1e-5, 1e-5), per_axis=True)),
+         "per-axis"),
+        (lambda m, r: certify(object(), [1e-6], r, 1e-5), "ChainMechanism"),
+        (lambda m, r: Region([0.0, 1.0], [1.0, 0.5]), r"joint 2 range \[1, 0.5\]"),
+        (lambda m, r: Region([0.0, np.nan], [1.0, 1.0]), "finite"),
+        (lambda m, r: Region.of([[0, 1]], angle_unit="grad"), "angle_unit='grad'"),
+    ],
+)
+def test_bad_input_is_one_line_naming_the_value(call, match):
+    region = Region.of([[0, 90], [0, 90]], angle_unit="deg")
+    with pytest.raises(InputError, match=match) as exc:
+        call(planar(["a1", "a2"]), region)
+    assert "\n" not in str(exc.value)
+
+
+def test_orientation_rows_are_refused():
+    chain = Chain.from_dh([DHRow(a=A1), DHRow(a=A2)])
+    mech = ChainMechanism(chain, {"a1": "a1"}, Poses([[0.0, 0.0]]), orientation_scale=0.1)
+    with pytest.raises(InputError, match="orientation_scale=0.1"):
+        certify(mech, [1e-6], Region([0.0, 0.0], [1.0, 1.0]), 1e-5)
