@@ -59,7 +59,8 @@ def test_planar_2r_joint_offset_closed_form():
 def test_mixed_derivatives_equal_central_differences():
     """Property: ∂J/∂q of eq. 1 equals central differences of the analytic Jacobian."""
     chain = Chain.from_dh([DHRow(alpha=np.pi / 2, d=0.2), DHRow(a=0.4, theta=0.3),
-                           DHRow(d=0.1, a=0.05, alpha=-np.pi / 2), DHRow(joint="prismatic", a=0.1)])  # fmt: skip
+                           DHRow(d=0.1, a=0.05, alpha=-np.pi / 2),
+                           DHRow(joint="prismatic", a=0.1)])  # fmt: skip
     names = ["d1", "alpha1", "theta2", "a2", "alpha3", "a3", "d4", "a4"]
     region = Region(np.full(4, -1.0), np.full(4, 1.0))
     b = ChainBounds.build(chain, names, (0, 1, 2), np.full(len(names), 1e-5), region)
@@ -69,7 +70,7 @@ def test_mixed_derivatives_equal_central_differences():
     h = 1e-6
     for i in range(4):
         e = np.eye(4)[i] * h
-        fd = (chain.parameter_jacobian(q + e, names) - chain.parameter_jacobian(q - e, names))
+        fd = chain.parameter_jacobian(q + e, names) - chain.parameter_jacobian(q - e, names)
         assert np.allclose(dA[:, i], fd / (2 * h), atol=1e-8)
 
 
@@ -152,7 +153,10 @@ def test_executors_give_the_serial_answer():
             dask = certify(mech, d, region, 20e-6, rtol=1e-3, executor=client.get_executor())
     for other in (threads, dask):
         assert (other.bound, other.sampled_worst, other.boxes) == (
-            serial.bound, serial.sampled_worst, serial.boxes)
+            serial.bound,
+            serial.sampled_worst,
+            serial.boxes,
+        )
         assert np.array_equal(other.pose, serial.pose)
 
 
@@ -175,8 +179,10 @@ def test_synthesize_certified_returns_a_table_certify_confirms():
         (lambda m, r: certify(m, [1e-6, 1e-6], Region([0.0], [1.0]), 1e-5), "1 joint ranges"),
         (lambda m, r: certify(m, [1e-6, 1e-6], r, 1e-5, max_boxes=0), "max_boxes"),
         (lambda m, r: certify(m, [1e-6, 1e-6], [[0, 1], [0, 1]], 1e-5), "must be a Region"),
-        (lambda m, r: certify(m, [1e-6, 1e-6], r, Accuracy((1e-5, 1e-5), per_axis=True)),
-         "per-axis"),
+        (
+            lambda m, r: certify(m, [1e-6, 1e-6], r, Accuracy((1e-5, 1e-5), per_axis=True)),
+            "per-axis",
+        ),
         (lambda m, r: certify(object(), [1e-6], r, 1e-5), "ChainMechanism"),
         (lambda m, r: Region([0.0, 1.0], [1.0, 0.5]), r"joint 2 range \[1, 0.5\]"),
         (lambda m, r: Region([0.0, np.nan], [1.0, 1.0]), "finite"),
@@ -193,5 +199,5 @@ def test_bad_input_is_one_line_naming_the_value(call, match):
 def test_orientation_rows_are_refused():
     chain = Chain.from_dh([DHRow(a=A1), DHRow(a=A2)])
     mech = ChainMechanism(chain, {"a1": "a1"}, Poses([[0.0, 0.0]]), orientation_scale=0.1)
-    with pytest.raises(InputError, match="orientation_scale=0.1"):
+    with pytest.raises(InputError, match=r"orientation_scale=0\.1"):
         certify(mech, [1e-6], Region([0.0, 0.0], [1.0, 1.0]), 1e-5)
