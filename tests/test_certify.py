@@ -57,7 +57,8 @@ def test_planar_2r_joint_offset_closed_form():
 
 
 def test_mixed_derivatives_equal_central_differences():
-    """Property: ∂J/∂q of eq. 1 equals central differences of the analytic Jacobian."""
+    """Property: ∂J/∂q and ∂²J/∂q² of eq. 1 equal central differences of the analytic
+    Jacobian and of ∂J/∂q."""
     chain = Chain.from_dh([DHRow(alpha=np.pi / 2, d=0.2), DHRow(a=0.4, theta=0.3),
                            DHRow(d=0.1, a=0.05, alpha=-np.pi / 2),
                            DHRow(joint="prismatic", a=0.1)])  # fmt: skip
@@ -65,13 +66,15 @@ def test_mixed_derivatives_equal_central_differences():
     region = Region(np.full(4, -1.0), np.full(4, 1.0))
     b = ChainBounds.build(chain, names, (0, 1, 2), np.full(len(names), 1e-5), region)
     q = np.random.default_rng(0).uniform(-1, 1, (5, 4))
-    A, dA = _jacobians(b, q)
+    A, dA, H, _ = _jacobians(b, q)
     assert np.allclose(A, chain.parameter_jacobian(q, names), atol=1e-14)
     h = 1e-6
     for i in range(4):
         e = np.eye(4)[i] * h
         fd = chain.parameter_jacobian(q + e, names) - chain.parameter_jacobian(q - e, names)
         assert np.allclose(dA[:, i], fd / (2 * h), atol=1e-8)
+        fd2 = _jacobians(b, q + e)[1] - _jacobians(b, q - e)[1]
+        assert np.allclose(H[:, i], fd2 / (2 * h), atol=1e-8)
 
 
 @st.composite

@@ -29,6 +29,7 @@ of ``(t, δ)`` is convex in each, so its norm peaks at vertices of both boxes);
 from __future__ import annotations
 
 import functools
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -109,8 +110,15 @@ class ChainBounds:
         ``W`` of the requirement ``‖W δf‖ ≤ C`` (identity when unweighted).
     varying : tuple of int
         Joints that vary over the region.
-    third : ndarray, shape (d, d)
-        ``T_ik`` of eq. 2 over the varying joints, times ``‖W‖``.
+    lever : ndarray, shape (ops,)
+        ``sup ‖g_s‖`` of every transform over the region and the tolerance box (eq. 1).
+    fourth : ndarray, shape (d, d, d, ops)
+        ``T_ikl = Σ_s fourth[i, k, l, s] sup_B ‖g_s‖`` (eq. 2, over the varying joints),
+        ``‖W‖`` included: the Δ-weighted count of the derivatives ``∂³J_j/∂q_i∂q_k∂q_l``
+        whose last transform is ``s``.
+    downstream : ndarray of bool, shape (ops, d)
+        Whether varying joint ``i`` acts after transform ``s`` (only those change
+        ``‖E − o_s‖``).
     remainder : float
         ``ρ`` of eq. 2, times ``‖W‖``.
     margin : float
@@ -125,7 +133,9 @@ class ChainBounds:
     tolerances: NDArray[np.float64]
     weights: NDArray[np.float64]
     varying: tuple[int, ...]
-    third: NDArray[np.float64]
+    lever: NDArray[np.float64]
+    fourth: NDArray[np.float64]
+    downstream: NDArray[np.bool_]
     remainder: float
     margin: float
     joint_ops: tuple[int, ...]
@@ -149,15 +159,21 @@ class ChainBounds:
         pops = tuple(tuple(i for i, t in enumerate(chain.transforms) if t.parameter == p)
                      for p in names)  # fmt: skip
         var = region.varying
-        T = np.array([[sum(dj * _derivative_bound(kinds, lever, (jops[i], jops[k], b))
-                           for dj, ops in zip(d, pops) for b in ops)
-                       for k in var] for i in var]).reshape(len(var), len(var))  # fmt: skip
+        F = np.zeros((len(var),) * 3 + (len(kinds),))
+        for idx in itertools.product(range(len(var)), repeat=3):
+            for dj, ops in zip(d, pops):
+                for o in ops:
+                    four = sorted([jops[var[a]] for a in idx] + [o])
+                    if all(kinds[t] for t in four[:3]):  # eq. 1: else zero
+                        F[(*idx, four[3])] += dj
+        down = np.array([[jops[i] > t for i in var] for t in range(len(kinds))], bool)
         rho = 0.5 * sum(dj * dk * _derivative_bound(kinds, lever, (b, c))
                         for dj, oj in zip(d, pops) for dk, ok in zip(d, pops)
                         for b in oj for c in ok)  # fmt: skip
         first = sum(dj * sum(lever[b] for b in ops) for dj, ops in zip(d, pops))
-        return cls(chain, tuple(names), tuple(rows), d, W, var, T * wn, rho * wn,
-                   ROUNDING * wn * first, jops, pops)  # fmt: skip
+        return cls(chain, tuple(names), tuple(rows), d, W, var, lever, F * wn,
+                   down.reshape(len(kinds), len(var)), rho * wn, ROUNDING * wn * first, jops,
+                   pops)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -186,9 +202,11 @@ class BoxBatch:
     split: NDArray[np.int_]
 
 
-def _jacobians(b: ChainBounds, c: NDArray) -> tuple[NDArray, NDArray]:
-    """``W ∂E/∂x`` ``(m, n, l)`` and its derivatives in the varying joints ``(m, d, n, l)``
-    at the poses ``c`` (nominal parameters), from eq. 1 with ``m = 2``."""
+def _jacobians(b: ChainBounds, c: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """At the poses ``c`` (nominal parameters): ``W ∂E/∂x`` ``(m, n, l)``, its first and
+    second derivatives in the varying joints ``(m, d, n, l)`` and ``(m, d, d, n, l)`` (eq. 1
+    with ``m = 2, 3``), and the distances ``‖E − o_s‖`` ``(m, ops)`` from the tool to every
+    transform's frame."""
     s = b.chain._sweep(c, None)
     kinds = [t.kind == "R" for t in b.chain.transforms]
     g = {}
@@ -199,19 +217,46 @@ def _jacobians(b: ChainBounds, c: NDArray) -> tuple[NDArray, NDArray]:
             g[i] = cross_rows(u, s.position - s.origins[i]) if kinds[i] else u
         return g[i]
 
-    m = len(c)
+    def nested(ops):  # eq. 1: u_a1 × (… × g_am), or None when it vanishes
+        ops = sorted(ops)
+        if not all(kinds[t] for t in ops[:-1]):
+            return None
+        v = grad(ops[-1])
+        for t in reversed(ops[:-1]):
+            v = cross_rows(s.axes[t], v)
+        return v
+
+    m, d, l = len(c), len(b.varying), len(b.names)
+    jv = [b.joint_ops[i] for i in b.varying]
     J = np.stack([sum((grad(o) for o in ops), np.zeros((m, 3))) for ops in b.param_ops], -1)
-    dJ = np.zeros((m, len(b.varying), 3, len(b.names)))
-    for a, i in enumerate(b.varying):
-        ja = b.joint_ops[i]
-        for j, ops in enumerate(b.param_ops):
-            for o in ops:
-                f, last = min(ja, o), max(ja, o)
-                if kinds[f]:
-                    dJ[:, a, :, j] += cross_rows(s.axes[f], grad(last))
-    rows = list(b.rows)
-    W = b.weights
-    return np.einsum("ij,mjl->mil", W, J[:, rows]), np.einsum("ij,majl->mail", W, dJ[:, :, rows])
+    dJ, H = np.zeros((m, d, 3, l)), np.zeros((m, d, d, 3, l))
+    for j, ops in enumerate(b.param_ops):
+        for o in ops:
+            for a in range(d):
+                v = nested([jv[a], o])
+                if v is not None:
+                    dJ[:, a, :, j] += v
+                for e in range(a, d):
+                    v = nested([jv[a], jv[e], o])
+                    if v is not None:
+                        H[:, a, e, :, j] += v
+                        if e != a:
+                            H[:, e, a, :, j] += v
+    rows, W = list(b.rows), b.weights
+    dist = np.linalg.norm(s.position[None] - s.origins, axis=2).T
+    return (np.einsum("ij,mjl->mil", W, J[:, rows]),
+            np.einsum("ij,majl->mail", W, dJ[:, :, rows]),
+            np.einsum("ij,maejl->maeil", W, H[:, :, :, rows]), dist)  # fmt: skip
+
+
+def _box_levers(b: ChainBounds, dist: NDArray, r: NDArray) -> NDArray:
+    """``sup_B ‖g_s‖`` per sub-box ``(m, ops)``: ``‖E − o_s‖`` changes only with the joints
+    after ``s``, each by at most its own lever per radian (or metre)."""
+    kinds = np.array([t.kind == "R" for t in b.chain.transforms])
+    joint = b.lever[[b.joint_ops[i] for i in b.varying]]  # (d,)
+    grow = r @ (b.downstream * joint).T  # (m, ops)
+    local = (dist + grow) * (1 + ROUNDING) + 1e-12  # 1e-12 m: the rounding of dist itself
+    return np.where(kinds, np.minimum(b.lever, local), 1.0)
 
 
 @functools.lru_cache(maxsize=8)
@@ -260,21 +305,35 @@ def _vertices(d: int) -> NDArray:
     return all_corners(d).astype(float) if d else np.zeros((1, 0))
 
 
+def _hessian_norms(H: NDArray, tolerances: NDArray) -> NDArray:
+    """``max_s ‖H_ik (s∘Δ)‖`` for every pair ``i ≤ k`` (exact corner search), symmetric:
+    ``(m, d, d)``."""
+    m, d = H.shape[:2]
+    i, k = np.triu_indices(d)
+    N = np.zeros((m, d, d))
+    if d:
+        err, _ = worst_corners(H[:, i, k].reshape(-1, *H.shape[3:]), tolerances)
+        N[:, i, k] = N[:, k, i] = err.reshape(m, -1)
+    return N
+
+
 def evaluate_boxes(b: ChainBounds, lo: NDArray, hi: NDArray) -> BoxBatch:
     """Eq. 2 and the full-model samples on the sub-boxes ``[lo, hi]`` ``(m, dof)`` at once."""
     m = len(lo)
     c = (lo + hi) / 2
     var = list(b.varying)
     r = ((hi - lo) / 2)[:, var] * (1 + _INFLATE)
-    A, dA = _jacobians(b, c)
+    A, dA, H, dist = _jacobians(b, c)
     V = _vertices(len(var))  # (2^d, d)
     tv = V[None] * r[:, None]  # (m, 2^d, d)
     M = A[:, None] + np.einsum("mvd,mdnl->mvnl", tv, dA)  # linear in q − c
     n, l = A.shape[1:]
     lin, S = worst_corners(M.reshape(-1, n, l), b.tolerances)
     lin = lin.reshape(m, -1)
-    quad = 0.5 * np.einsum("mi,ik,mk->m", r, b.third, r)
-    upper = (lin.max(axis=1) + quad + b.remainder) * (1 + ROUNDING) + b.margin
+    N = _hessian_norms(H, b.tolerances)
+    T = np.einsum("iklt,mt->mikl", b.fourth, _box_levers(b, dist, r))
+    rest = np.einsum("mi,mik,mk->m", r, N, r) / 2 + np.einsum("mikl,mi,mk,ml->m", T, r, r, r) / 6
+    upper = (lin.max(axis=1) + rest + b.remainder) * (1 + ROUNDING) + b.margin
     # samples: the centre (its own worst corner) and each vertex (its linear model's corner)
     _, Sc = worst_corners(A, b.tolerances)
     Qv = np.repeat(c[:, None], len(V), axis=1)
@@ -286,7 +345,7 @@ def evaluate_boxes(b: ChainBounds, lo: NDArray, hi: NDArray) -> BoxBatch:
     idx = np.arange(m) * e.shape[1] + k
     sign = np.where(full_errors(b, Q[idx], Sall[idx]) >= e[np.arange(m), k], 1, -1)
     G1 = np.linalg.norm(dA, axis=2) @ b.tolerances  # (m, d): first-order change per joint
-    score = r * (G1 + r @ b.third.T)
+    score = r * (G1 + np.einsum("mik,mk->mi", N, r) + np.einsum("mikl,mk,ml->mi", T, r, r) / 2)
     split = np.array(var)[np.argmax(score, axis=1)] if var else np.zeros(m, dtype=int)
     return BoxBatch(upper, e[np.arange(m), k], Q[idx], (Sall[idx] * sign[:, None]).astype(np.int8),
                     split)  # fmt: skip
