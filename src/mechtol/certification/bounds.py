@@ -17,13 +17,15 @@ point of the tolerance box.
 Per sub-box ``B = c ± r`` of the region, with ``δ`` in the tolerance box ``|δ| ≤ Δ`` and
 ``e(q, δ) = f(q, x₀ + δ) − f(q, x₀)`` the full-model error (:func:`evaluate_boxes`):
 
-    ‖e‖ ≤ max over t ∈ vert(r) of max over corners s of ‖(J(c) + Σ_i t_i ∂_i J(c)) (s∘Δ)‖
-          + ½ Σ_ik r_i r_k T_ik + ρ                                                    (eq. 2)
+    ‖W e‖ ≤ max over t ∈ vert(r) of max over corners s of ‖W (J(c) + Σ_i t_i ∂_i J(c)) (s∘Δ)‖
+            + ½ Σ_ik r_i r_k N_ik + ⅙ Σ_ikl r_i r_k r_l T_ikl + ρ                      (eq. 2)
 
 The first term is exact for the part of ``J(q) δ`` linear in ``q − c`` (a bilinear function
 of ``(t, δ)`` is convex in each, so its norm peaks at vertices of both boxes);
-``T_ik = Σ_j Δ_j sup ‖∂²J_j/∂q_i∂q_k‖`` bounds its Taylor remainder in ``q`` and
-``ρ = ½ Σ_jk Δ_j Δ_k sup ‖∂²f/∂x_j∂x_k‖`` the remainder in ``δ``, both from eq. 1.
+``N_ik = max_s ‖W ∂²J/∂q_i∂q_k(c) (s∘Δ)‖`` is the second-order term at the centre (eq. 1,
+``m = 3``, exact), ``T_ikl = ‖W‖ Σ_j Δ_j sup_B ‖∂³J_j/∂q_i∂q_k∂q_l‖`` bounds the Taylor
+remainder in ``q`` (eq. 1, ``m = 4``, with ``sup_B ‖g_s‖`` of the sub-box) and
+``ρ = ½ ‖W‖ Σ_jk Δ_j Δ_k sup ‖∂²f/∂x_j∂x_k‖`` the remainder in ``δ`` (eq. 1, ``m = 2``).
 """
 
 from __future__ import annotations
@@ -192,7 +194,8 @@ class BoxBatch:
     corner : ndarray of int8, shape (m, l)
         With which corner.
     split : ndarray of int, shape (m,)
-        The joint to bisect (largest ``r_i (Σ_j Δ_j ‖∂_i J_j‖ + Σ_k T_ik r_k)``).
+        The joint to bisect: the largest
+        ``r_i (Σ_j Δ_j ‖∂_i J_j‖ + Σ_k N_ik r_k + ½ Σ_kl T_ikl r_k r_l)``.
     """
 
     upper: NDArray[np.float64]
