@@ -34,6 +34,7 @@ Verdict = Literal["certified", "violated", "undecided"]
 #: The verdicts, once: the bound holds, a counterexample was found, the budget ran out.
 VERDICTS: tuple[str, ...] = ("certified", "violated", "undecided")
 EXCEEDING = 16  # poses above C kept for a re-synthesis
+BATCH = 4096  # sub-boxes bisected per round, the largest bounds first
 CHUNK = 256  # sub-boxes per task (fixed: the partition, hence the answer, is the executor's)
 
 
@@ -163,11 +164,16 @@ def _setup(source, tolerances, region, bound) -> tuple[ChainMechanism, ChainBoun
     return mech, b, float(acc.bound), region
 
 
-def _run(b: ChainBounds, lo: NDArray, hi: NDArray, executor: Executor | None):
-    """Evaluate the sub-boxes in fixed chunks, on ``executor`` or here, in order."""
+def _run(b: ChainBounds, lo: NDArray, hi: NDArray, executor: Executor | None, deadline: float):
+    """Evaluate the sub-boxes in fixed chunks, on ``executor`` or here, in order; here, the
+    chunks after ``deadline`` are left (the result is the evaluated prefix)."""
     parts = [(b, lo[i : i + CHUNK], hi[i : i + CHUNK]) for i in range(0, len(lo), CHUNK)]
     if executor is None or len(parts) == 1:
-        res = [_task(p) for p in parts]
+        res = []
+        for p in parts:
+            if res and time.perf_counter() > deadline:
+                break
+            res.append(_task(p))
     else:
         futures = [executor.submit(_task, p) for p in parts]
         res = [f.result() for f in futures]
@@ -244,40 +250,59 @@ def certify(
 
 
 def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> dict:
-    """Generations of bisection; returns the leaves' bounds and the best sample."""
-    lo, hi = region.lo[None].copy(), region.hi[None].copy()
-    done_upper = np.zeros(0)  # bounds of the leaves that need no more work
-    best = {"error": -1.0, "pose": region.center, "corner": None}
+    """Rounds of bisection, the largest bounds first; returns the leaves' largest bound and
+    the best sample."""
+    lo, hi, parent = region.lo[None].copy(), region.hi[None].copy(), np.array([np.inf])
+    active = {"lo": lo[:0], "hi": hi[:0], "up": np.zeros(0), "split": np.zeros(0, int)}
+    done = [np.zeros(0)]  # bounds of the leaves that need no more work
+    best = {"error": -1.0, "pose": region.center, "corner": None, "exceeding": None}
     boxes, stopped = 0, False
-    exceeding = np.zeros((0, region.dof))
     while True:
-        up, low, pose, corner, split = _run(b, lo, hi, executor)
-        boxes += len(lo)
-        k = int(np.argmax(low))
-        if low[k] > best["error"]:
-            best = {"error": float(low[k]), "pose": pose[k], "corner": corner[k]}
-        violated = best["error"] > C
-        over = np.flatnonzero(low > C)
-        if over.size and not len(exceeding):
-            exceeding = pose[over[np.argsort(-low[over], kind="stable")][:EXCEEDING]]
-        need = up > C if not violated else np.zeros(len(up), bool)
-        if rtol is not None:
-            need |= up > (1 + rtol) * best["error"]
-        need &= hi[np.arange(len(hi)), split] > lo[np.arange(len(lo)), split]
-        done_upper = np.concatenate([done_upper, up[~need]])
-        if not need.any():
-            break
-        order = np.flatnonzero(need)[np.argsort(-up[need], kind="stable")]
-        room = (max_boxes - boxes) // 2
-        if room < 1 or time.perf_counter() - t0 > budget:
+        up, low, pose, corner, split = _run(b, lo, hi, executor, t0 + budget)
+        boxes += len(up)
+        if len(up) < len(lo):  # out of time within the round: the parents' bounds hold
             stopped = True
-            done_upper = np.concatenate([done_upper, up[need]])
+            done.append(parent[len(up) :])
+        _update(best, low, pose, corner, C)
+        new = {"lo": lo[: len(up)], "hi": hi[: len(up)], "up": up, "split": split}
+        active = {k: np.concatenate([active[k], new[k]]) for k in active}
+        need = _needs_split(active, C, rtol, best["error"])
+        done.append(active["up"][~need])
+        active = {k: v[need] for k, v in active.items()}
+        room = min((max_boxes - boxes) // 2, BATCH)
+        if stopped or not need.any() or room < 1 or time.perf_counter() - t0 > budget:
+            stopped |= bool(need.any())
             break
-        keep, rest = order[:room], order[room:]
-        done_upper = np.concatenate([done_upper, up[rest]])
-        lo, hi = _bisect(lo[keep], hi[keep], split[keep])
-    return {"bound": float(done_upper.max()), "best": best, "boxes": boxes, "stopped": stopped,
-            "exceeding": exceeding}  # fmt: skip
+        order = np.argsort(-active["up"], kind="stable")
+        take, keep = order[:room], order[room:]
+        lo, hi = _bisect(active["lo"][take], active["hi"][take], active["split"][take])
+        parent = np.tile(active["up"][take], 2)
+        active = {k: v[keep] for k, v in active.items()}
+    done.append(active["up"])
+    exceeding = best["exceeding"] if best["exceeding"] is not None else np.zeros((0, region.dof))
+    return {"bound": float(np.concatenate(done).max()), "best": best, "boxes": boxes,
+            "stopped": stopped, "exceeding": exceeding}  # fmt: skip
+
+
+def _update(best: dict, low, pose, corner, C: float) -> None:
+    """The best sample so far, and the first round's poses above ``C``."""
+    k = int(np.argmax(low))
+    if low[k] > best["error"]:
+        best.update(error=float(low[k]), pose=pose[k], corner=corner[k])
+    over = np.flatnonzero(low > C)
+    if over.size and best["exceeding"] is None:
+        best["exceeding"] = pose[over[np.argsort(-low[over], kind="stable")][:EXCEEDING]]
+
+
+def _needs_split(active: dict, C: float, rtol, worst: float) -> NDArray[np.bool_]:
+    """Bound above ``C`` while no sample is (with ``rtol``: or above ``(1 + rtol)`` × the best
+    sample), and still splittable."""
+    up = active["up"]
+    need = up > C if worst <= C else np.zeros(len(up), bool)
+    if rtol is not None:
+        need |= up > (1 + rtol) * worst
+    rows = np.arange(len(up))
+    return need & (active["hi"][rows, active["split"]] > active["lo"][rows, active["split"]])
 
 
 def _bisect(lo: NDArray, hi: NDArray, dim: NDArray) -> tuple[NDArray, NDArray]:
