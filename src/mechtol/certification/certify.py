@@ -20,7 +20,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import positive_scalar
+from .._validation import finite_vector, positive_scalar
 from ..errors import InputError
 from ..kinematics.mechanism import ChainMechanism
 from ..tolerancing.accuracy import Accuracy
@@ -137,6 +137,22 @@ def _requirement(source, bound) -> Accuracy:
     return Accuracy.of(bound)
 
 
+def _tolerances(tolerances, l: int) -> NDArray:
+    d = finite_vector(getattr(tolerances, "tolerances", tolerances), "tolerances", l)
+    if np.any(d < 0):
+        raise InputError(f"tolerances must be >= 0, got {d.tolist()}")
+    return d
+
+
+def _reduced(region: Region, fixed: tuple[int, ...]) -> Region:
+    """The region with the joints that cannot change the norm fixed at their low end."""
+    if not fixed:
+        return region
+    hi = region.hi.copy()
+    hi[list(fixed)] = region.lo[list(fixed)]
+    return Region(region.lo, hi)
+
+
 def _setup(source, tolerances, region, bound) -> tuple[ChainMechanism, ChainBounds, float, Region]:
     mech = _mechanism(source)
     acc = _requirement(source, bound)
@@ -147,19 +163,9 @@ def _setup(source, tolerances, region, bound) -> tuple[ChainMechanism, ChainBoun
         raise InputError(f"region must be a Region, got {type(region).__name__}")
     region.check(mech.chain.dof)
     names = list(mech.variables_map.values())
-    raw = getattr(tolerances, "tolerances", tolerances)
-    from .._validation import finite_vector
-
-    d = finite_vector(raw, "tolerances", len(names))
-    if np.any(d < 0):
-        raise InputError(f"tolerances must be >= 0, got {d.tolist()}")
+    d = _tolerances(tolerances, len(names))
     rows = mech._rows
-    fixed = invariant_joints(mech.chain, names, rows, acc.weights)
-    if fixed:  # the norm does not depend on them: any value of their range is the worst
-        lo = region.lo.copy()
-        hi = region.hi.copy()
-        hi[list(fixed)] = lo[list(fixed)]
-        region = Region(lo, hi)
+    region = _reduced(region, invariant_joints(mech.chain, names, rows, acc.weights))
     b = ChainBounds.build(mech.chain, names, rows, d, region, acc.weights)
     return mech, b, float(acc.bound), region
 
