@@ -193,7 +193,8 @@ class _null:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 ok, 1 bad input, 2 usage, 3 internal error,
-    4 rejects found by ``validate``)."""
+    4 rejects found by ``validate`` (or a violation found by ``certify``), 5 ``certify``
+    undecided within its budget)."""
     # wide tables when piped to a file or CI log; the terminal's width otherwise
     console = Console(width=None if sys.stdout.isatty() else 180)
     err = Console(stderr=True, width=None if sys.stderr.isatty() else 180)
@@ -211,7 +212,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             if args.command == "cases":
                 _cases_table(console)
                 return EXIT_OK
-            if args.command in ("analyze", "synthesize", "validate", "sweep"):
+            if args.command in ("analyze", "synthesize", "validate", "sweep", "certify"):
                 return run_study(args, console, err, _json_safe)
             return _reproduce(args, console)
     except MechtolError as exc:

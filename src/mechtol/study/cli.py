@@ -39,7 +39,7 @@ def reject_text(mc) -> str:
 
 
 def add_commands(sub) -> None:
-    """Register the three study commands on the CLI's subparsers."""
+    """Register the study commands on the CLI's subparsers."""
     a = sub.add_parser("analyze", help="sensitivity, RI1/RI2 and important parameters of a study")
     s = sub.add_parser("synthesize", help="synthesise the tolerance table of a study")
     v = sub.add_parser("validate", help="validate a given tolerance table for a study")
@@ -57,6 +57,12 @@ def add_commands(sub) -> None:
     s.add_argument("--report", type=folder_arg, help="write an HTML and Markdown report here")
     s.add_argument("--output", type=Path,
                    help="write the issued table: .toml (read by validate --tolerances) or .csv")
+    s.add_argument("--certify", action="store_true",
+                   help="synthesise until the table is certified over the study's [poses] region")
+    from .cli_certify import _budget, add_certify
+
+    _budget(s)
+    add_certify(sub)
     v.add_argument("--tolerances", type=Path, required=True, help="tolerance table (TOML)")
     v.add_argument("--samples", type=positive_int, default=10_000, help="Monte Carlo samples")
     v.add_argument("--seed", type=nonnegative_int, default=0, help="Monte Carlo seed")
@@ -94,6 +100,11 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
     check_outputs(args)  # before anything is computed
     if args.command == "sweep":
         return _sweep(args, console, err, json_safe)
+    if args.command == "certify" or getattr(args, "certify", False):
+        from .cli_certify import run_certify, run_synthesize_certified
+
+        run_one = run_certify if args.command == "certify" else run_synthesize_certified
+        return run_one(args, console, json_safe)
     with _progress(args.quiet or args.json, err) as step:
         study = load_study(args.spec)
         if args.command == "analyze":
@@ -125,8 +136,8 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
     else:
         for table in tables(result):
             console.print(table)
-        if paths:
-            console.print(f"report: {_e(', '.join(str(p) for p in paths))}")
+        for p in paths:
+            console.print(f"{'report' if p.suffix in ('.html', '.md') else 'table'}: {_e(str(p))}")
     if args.command == "validate" and not result.passed:
         return EXIT_REJECTS
     if args.command == "synthesize" and not result.validation.passed:

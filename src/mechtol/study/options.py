@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-__all__ = ["check_outputs", "folder_arg", "nonnegative_int", "output_file_arg", "positive_int"]
+__all__ = ["check_outputs", "folder_arg", "nonnegative_int", "output_file_arg", "positive_float",
+           "positive_int"]
 
 PLOT_FORMATS = (".png", ".pdf", ".svg")
 
@@ -29,6 +30,17 @@ def positive_int(text: str) -> int:
 def nonnegative_int(text: str) -> int:
     """An integer ≥ 0 (a seed)."""
     return _whole(text, 0)
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (seconds: ``120``, ``0.5``)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
 
 
 def folder_arg(text: str) -> Path:

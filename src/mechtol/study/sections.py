@@ -103,6 +103,8 @@ def region_of(spec: StudySpec, chain, angle: float, path: Path, text: str) -> ND
         out = np.flatnonzero((R[:, 0] < lim[:, 0] - 1e-12) | (R[:, 1] > lim[:, 1] + 1e-12))
         if out.size:
             i = int(out[0])
+            k = angle if rev[i] else 1.0
+            lim_text = f"[{lim[i, 0] / k:.6g}, {lim[i, 1] / k:.6g}]"
             raise SpecError(f"{where}: poses.region.ranges row {i} ({reg.ranges[i]}) leaves the "
-                            f"limits of joint {i + 1} of {chain.name}")  # fmt: skip
+                            f"limits {lim_text} of joint {i + 1} of {chain.name}")  # fmt: skip
     return R

@@ -66,11 +66,10 @@ def table_csv(result) -> str:
 
 
 def write_table(result, path: str | Path) -> Path:
-    """Write the issued table of a synthesis to ``path`` (``.toml`` or ``.csv``)."""
-    from .workflow import Synthesis
-
+    """Write the issued table of a synthesis to ``path`` (``.toml`` or ``.csv``): anything
+    with its ``study``, ``issued`` table and ``box``."""
     p = Path(path)
-    if not isinstance(result, Synthesis):
+    if not all(hasattr(result, a) for a in ("study", "issued", "box")):
         raise MechtolError("--output writes the table of synthesize")
     if p.suffix.lower() not in (".toml", ".csv"):
         raise MechtolError(f"--output {p}: give a .toml or .csv file name")

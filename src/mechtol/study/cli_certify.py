@@ -1,0 +1,183 @@
+"""``mechtol certify`` and ``synthesize --certify``: a table certified over the study's
+``[poses] region`` under the full model (:mod:`mechtol.certification`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from .options import nonnegative_int, positive_float, positive_int
+from .safety import escape_rich as _e
+from .spec import SpecError, locate
+
+__all__ = ["EXIT_UNDECIDED", "add_certify", "region_of_study", "run_certify"]
+
+EXIT_UNDECIDED = 5  # certify: neither certified nor violated within the budget
+
+
+def add_certify(sub) -> None:
+    """Register ``certify`` on the CLI's subparsers, and ``--certify`` on ``synthesize``."""
+    c = sub.add_parser("certify", help="certify a tolerance table over the study's region")
+    c.add_argument("spec", type=Path, help="study file (TOML) with a [poses] region")
+    c.add_argument("--tolerances", type=Path, required=True, help="tolerance table (TOML)")
+    _budget(c)
+    c.add_argument("--json", action="store_true", help="print one JSON document")
+    c.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def _budget(p) -> None:
+    p.add_argument("--time-budget", type=positive_float, default=120.0,
+                   help="seconds of branch and bound at most (default %(default)s)")
+    p.add_argument("--max-boxes", type=positive_int, default=200_000,
+                   help="sub-boxes of the region at most (default %(default)s)")
+    p.add_argument("--scheduler", help="Dask scheduler address (tcp://…; needs mechtol[dask])")
+    p.add_argument("--workers", type=nonnegative_int, default=0,
+                   help="local worker processes for the sub-boxes (default 0: here)")
+
+
+def region_of_study(study):
+    """The study's region as a :class:`~mechtol.certification.Region`, or a refusal in
+    study-file terms (no region; requirements certify cannot bound yet)."""
+    from ..certification import Region
+
+    if study.region is None:
+        raise SpecError(f"{study.path}: poses.region: certify needs a region of poses; add "
+                        "[poses] region = { ranges = [[lo, hi], …] } (one row per "
+                        "joint)")  # fmt: skip
+    if study.blocks or study.mechanism.orientation_scale is not None:
+        key = "orientation_bound" if study.blocks else "orientation_length"
+        raise SpecError(f"{locate(study.spec_text, study.path, 'accuracy', key)}: accuracy.{key}"
+                        ": certify bounds the tool position only; remove it to certify the "
+                        "position requirement")  # fmt: skip
+    if study.accuracy is not None and study.accuracy.per_axis:
+        raise SpecError(f"{locate(study.spec_text, study.path, 'accuracy', 'per_axis')}: "
+                        "accuracy.per_axis: certify bounds the Euclidean norm; give "
+                        "accuracy.bound")  # fmt: skip
+    return Region(study.region[:, 0], study.region[:, 1])
+
+
+def _executor(args):
+    if args.scheduler:
+        from .sweep import dask_executor
+
+        return dask_executor(args.scheduler), False
+    if args.workers:
+        from .signals import local_executor
+
+        return local_executor(args.workers), True
+    return None, False
+
+
+def run_certify(args: argparse.Namespace, console: Console, json_safe) -> int:
+    """``mechtol certify``: the verdict, exit 0 certified, 4 violated, 5 undecided."""
+    from .certify import certify_study
+    from .study import load_study
+    from .workflow import read_tolerances
+
+    study = load_study(args.spec)
+    region = region_of_study(study)
+    tol = read_tolerances(study, args.tolerances)
+    ex, own = _executor(args)
+    try:
+        result = certify_study(study, tol, region, max_boxes=args.max_boxes,
+                               time_budget=args.time_budget, executor=ex)  # fmt: skip
+    finally:
+        if own:
+            ex.shutdown(cancel_futures=True)
+    if args.json:
+        doc = {"command": "certify", **result.to_dict()}
+        print(json.dumps(json_safe(doc), indent=2, ensure_ascii=False, allow_nan=False))
+    else:
+        console.print(certificate_table(study, result.certificate))
+    return exit_code(result.certificate.verdict)
+
+
+def exit_code(verdict: str) -> int:
+    """0 certified, 4 violated (as validate's rejects), 5 undecided."""
+    return {"certified": 0, "violated": 4}.get(verdict, EXIT_UNDECIDED)
+
+
+def certificate_table(study, c, title: str | None = None) -> Table:
+    """The certificate as a table: verdict, bound, sampled worst, counterexample, work."""
+    from .certify import _pose_out
+
+    t = Table(title=title or f"{_e(study.name)}: over the region, {study.requirement_text()}")
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+    t.add_row("verdict", c.verdict)
+    t.add_row("upper bound of the worst error (full model, whole region and box)",
+              f"{c.bound * 1e6:.4f} µm")  # fmt: skip
+    t.add_row("worst error found (sampled + local search)", f"{c.sampled_worst * 1e6:.4f} µm")
+    if c.counterexample is not None:
+        unit = study.spec.mechanism.angle_unit
+        pose = ", ".join(f"{v:.4g}" for v in _pose_out(study, c.pose))
+        t.add_row("counterexample pose", f"({pose}) {unit}")
+        t.add_row("counterexample corner", " ".join("+" if s > 0 else "−" for s in c.corner))
+    t.add_row("sub-boxes", f"{c.boxes:,}")
+    t.add_row("time", f"{c.time:.2f} s")
+    t.caption = {"certified": "the table holds at every pose of the region",
+                 "violated": "REJECTS: a pose of the region exceeds the requirement",
+                 }.get(c.verdict, "UNDECIDED within the budget: raise --time-budget or "
+                                  "--max-boxes")  # fmt: skip
+    return t
+
+
+class _Issued:
+    """What the table writers read (study, issued table, box) of a certified synthesis."""
+
+    def __init__(self, result) -> None:
+        self.study, self.issued, self.box = result.study, result.issued, result.table.box
+
+
+def run_synthesize_certified(args: argparse.Namespace, console: Console, json_safe) -> int:
+    """``synthesize --certify``: synthesise on the study's poses, certify the issued table
+    over the region, add the counterexamples, repeat; exit as ``certify``."""
+    from .certify import synthesize_certified_study
+    from .study import load_study
+
+    study = load_study(args.spec)
+    region = region_of_study(study)
+    if args.method not in (None, "exact") or args.compare:
+        raise SpecError(f"{args.spec}: --certify synthesises with the exact method (no "
+                        "--method, no --compare)")  # fmt: skip
+    ex, own = _executor(args)
+    try:
+        result = synthesize_certified_study(
+            study, region, poses=study.mechanism.poses.values, max_boxes=args.max_boxes,
+            time_budget=args.time_budget, executor=ex,
+        )  # fmt: skip
+    finally:
+        if own:
+            ex.shutdown(cancel_futures=True)
+    paths = []
+    if args.output:
+        from .table import write_table
+
+        paths.append(write_table(_Issued(result), args.output))
+    c = result.table.certificate
+    if args.json:
+        doc = {"command": "synthesize", **result.to_dict()}
+        if paths:
+            doc["output"] = [str(p) for p in paths]
+        print(json.dumps(json_safe(doc), indent=2, ensure_ascii=False, allow_nan=False))
+    else:
+        console.print(_issued_table(study, result))
+        console.print(certificate_table(study, c, f"{_e(study.name)}: the issued table over "
+                                        f"the region, {study.requirement_text()}"))  # fmt: skip
+        if paths:
+            console.print(f"table: {_e(', '.join(str(p) for p in paths))}")
+    return exit_code(c.verdict)
+
+
+def _issued_table(study, result) -> Table:
+    t = Table(title=f"{_e(study.name)}: tolerances (exact, certified over the region after "
+                    f"{len(result.table.rounds)} round(s), {len(result.table.poses)} poses)")
+    t.add_column("parameter")
+    t.add_column("± tolerance", justify="right")
+    for n, text in zip(study.variables, result.issued.texts):
+        t.add_row(_e(n), _e(text))
+    return t
