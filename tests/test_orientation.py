@@ -160,3 +160,44 @@ def test_an_ellipsoid_method_is_refused_in_study_file_terms(tmp_path):
     path.write_text(POSE.read_text().replace('method = "exact"', 'method = "caro"'))
     with pytest.raises(SpecError, match=r"accuracy\.orientation_bound"):
         synthesize(load_study(path))
+
+
+def test_review_findings_stay_fixed(tmp_path, capsys):
+    """An adversarial review's findings: rounding steps down the failing requirement's
+    tolerances; an orientation bound needs rotation rows in rad; an infeasible minimum names
+    the bound that fails; each requirement's worst is reported at its own pose."""
+    from mechtol.errors import InputError
+    from mechtol.kinematics.mechanism import ChainMechanism
+    from mechtol.kinematics.robots import robot
+    from mechtol.model import Poses
+    from mechtol.tolerancing.box import InfeasibleToleranceError
+
+    big = tmp_path / "big.toml"
+    big.write_text(POSE.read_text().replace('bound = "50 um"', 'bound = "5 mm"')
+                   .replace('"20 arcsec"', '"1 deg"').replace("count = 100", "count = 40"))  # fmt: skip
+    r = synthesize(load_study(big))
+    assert r.validation.passed and len(r.issued.stepped_down) < 60  # was 480, then REJECTS
+    arm = robot("puma560")
+    mech = ChainMechanism(arm, {"a2": "a2", "d4": "d4"}, Poses(np.zeros((2, 6))),
+                          orientation_scale=0.1)  # fmt: skip
+    with pytest.raises(InputError, match="orientation_scale=1"):
+        ToleranceProblem.of(mech, Accuracy.split(50e-6, 1e-4))
+    J = np.zeros((1, 6, 2))
+    J[0, 0, 0] = J[0, 4, 1] = 1.0  # x1 moves the point, x2 turns the tool
+    with pytest.raises(InfeasibleToleranceError, match="orientation accuracy bound C = 0.0001"):
+        synthesize_tolerances(J, Accuracy.split(1e-3, 1e-4), minimum=[1e-6, 1e-3])
+    assert main(["synthesize", str(POSE), "--json", "--quiet"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    for block in ("position", "orientation"):
+        per_pose = doc[block]["worst_linear_per_pose"]
+        assert doc[block]["worst_linear_pose"] == max(per_pose, key=per_pose.get)
+
+
+def test_a_validation_report_without_contributions_is_written(tmp_path, capsys):
+    """Regression: a validate report (no contributions) drew its ellipsoid with no rows."""
+    spec = EXAMPLES / "puma560_dh.toml"
+    table = tmp_path / "t.toml"
+    assert main(["synthesize", str(spec), "--output", str(table), "--quiet"]) == 0
+    assert main(["validate", str(spec), "--tolerances", str(table), "--samples", "200",
+                 "--report", str(tmp_path / "r"), "--quiet"]) == 0  # fmt: skip
+    assert (tmp_path / "r" / "report.html").exists()

@@ -54,7 +54,7 @@ def test_rates_are_read_with_their_unit(text, rate):
         ('"1000 ppm"', '"150 %"', 11, "between 0 and 100 %"),
         ('"a2" = 4', '"b*" = 4', 12, "matches no varying parameter"),
         ("[-30, 30], [-60, 0]", "[-30, 30]", 7, "5 rows for the 6 joints"),
-        ("[-20, 20]", "[-200, 20]", 7, "leaves the limits of joint 5"),
+        ("[-20, 20]", "[-200, 20]", 7, r"leaves the limits \[-100, 100\] of joint 5"),
     ],
 )
 def test_bad_sections_are_refused_with_their_line(tmp_path, old, new, line, message):

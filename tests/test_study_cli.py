@@ -69,7 +69,7 @@ def test_report_has_the_tables_and_embedded_figures(puma_report):
     shares = [float(c) for c in re.findall(r"<td>([\d.]+)</td></tr>", table)]
     assert len(shares) == 11 and shares == sorted(shares, reverse=True)
     # the worst pose of the verdict is listed among the binding poses, with its joint values
-    worst = re.search(r"linear, at (P\d+)\)", page).group(1)
+    worst = re.search(r"linear, binding at (P\d+)\)", page).group(1)
     binding = page.split("<h2>Binding poses")[1].split("</table>")[0]
     row = re.search(rf"<tr><td>{worst}</td>.*?</tr>", binding).group(0)
     assert re.search(r"\(-?[\d.]+(, -?[\d.e-]+){5}\) deg", row)

@@ -289,9 +289,8 @@ def _synthesis_tables(r) -> list[Table]:
         t.add_row(_e(n), nominal, _e(r.issued.texts[i]), *grade, share)
     down = r.issued.stepped_down
     t.caption = (
-        f"the printed table, verified: worst error "
-        f"{st.error_text(v.linear.worst, v.linear.block_errors)} (linear, binding at "
-        f"{_e(v.linear.worst_pose)}), {st.error_text(v.worst_nonlinear, v.nonlinear_blocks)} "
+        f"the printed table, verified: worst error {_e(linear_text(st, v))}, "
+        f"{_e(st.error_text(v.worst_nonlinear, v.nonlinear_blocks, v.linear.poses))} "
         "(full model); " + ("no rejects" if v.passed else "REJECTS")
         + (f"; stepped down after rounding: {_e(', '.join(dict.fromkeys(down)))}" if down else "")
     )
@@ -317,6 +316,14 @@ def _synthesis_tables(r) -> list[Table]:
         c.caption = "each method's issued table (rounded, printed), validated as the headline's"
         out.append(c)
     return out
+
+
+def linear_text(st, v) -> str:
+    """The linear worst error and where: one pose, or each requirement's own."""
+    lin = v.linear
+    if st.blocks:
+        return f"{st.error_text(lin.worst, lin.block_errors, lin.poses)} (linear)"
+    return f"{st.error_text(lin.worst)} (linear, binding at {lin.worst_pose})"
 
 
 def _by_contribution(contrib) -> list[int]:

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MechtolError
-from .cli import reject_text
+from .cli import linear_text, reject_text
 from .safety import REPORT_MARK, check_report_dir
 from .safety import escape_markdown as _md
 from .safety import escape_tex as _tex
@@ -79,8 +79,9 @@ def _figures(result, tolerances: np.ndarray, mc, out: Path) -> list[tuple[str, P
         lengths = []
     else:
         lengths = [i for i, n in enumerate(st.variables) if not st.is_angle(n)]
-        if st.blocks:  # lengths move the tool point, not its rotation
-            rows, c = list(st.accuracy.blocks[0]), st.accuracy.bound[0]
+        # lengths move the tool point, not its rotation: the position rows and bound
+        rows, c = ((list(st.accuracy.blocks[0]), st.accuracy.bound[0]) if st.blocks
+                   else (list(range(len(st.mechanism.outputs))), st.bound))  # fmt: skip
     if len(lengths) >= 3:
         pick = sorted(lengths, key=lambda i: -np.linalg.norm(s.jacobians[k][rows, i]))[:3]
         ax = plots.plot_box_projections(
@@ -291,8 +292,8 @@ def _write_report(result, out: Path) -> list[Path]:
         )
     verdict = "no rejects" if val.passed else "REJECTS"
     summary = (
-        f"Worst error {st.error_text(lin.worst, lin.block_errors)} (linear, at "
-        f"{lin.worst_pose}), {st.error_text(val.worst_nonlinear, val.nonlinear_blocks)} "
+        f"Worst error {linear_text(st, val)}, "
+        f"{st.error_text(val.worst_nonlinear, val.nonlinear_blocks, lin.poses)} "
         "(full model); Monte Carlo "
         f"({mc.model}, {mc.samples} samples): rejects {reject_text(mc)}, yield "
         f"{mc.yield_:.3%}. Verdict: {verdict}."

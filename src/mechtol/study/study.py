@@ -123,13 +123,17 @@ class Study:
         return f"position ≤ {p * 1e6:g} µm, orientation ≤ {o / ANGLE_UNITS[self.angle_unit]:g} " \
                f"{self.angle_unit}"  # fmt: skip
 
-    def error_text(self, worst: float, blocks: NDArray | None = None) -> str:
+    def error_text(
+        self, worst: float, blocks: NDArray | None = None, poses: tuple[str, ...] = ()
+    ) -> str:
         """A worst error / C as the user reads it: µm, or with separate bounds each block's
-        worst over the poses in its unit (``blocks``: per pose and block, / each bound)."""
+        worst over the poses in its unit (``blocks``: per pose and block, / each bound),
+        each with the pose where it occurs when ``poses`` are given."""
         if not self.blocks or blocks is None:
             return f"{worst * self.bound * 1e6:.4f} µm"
         units = ("µm", self.angle_unit)
-        return ", ".join(f"{v} {u}" for v, u in zip(self.block_values(blocks), units))
+        at = [f" at {poses[i]}" for i in np.argmax(blocks, axis=0)] if poses else ["", ""]
+        return ", ".join(f"{v} {u}{a}" for v, u, a in zip(self.block_values(blocks), units, at))
 
     def block_values(self, blocks: NDArray) -> list[str]:
         """Each block's worst (over the rows of ``blocks``, errors / each bound) in its unit:

@@ -102,6 +102,7 @@ class SweepResult:
 def _evaluate(task: tuple) -> tuple[float, float, str]:
     """One design (a module-level function, so that processes and Dask can run it)."""
     from ..design.sensitivity import sensitivity
+    from ..tolerancing.problem import ToleranceProblem
     from ..tolerancing.synthesis import synthesize_tolerances
 
     chain, vmap, Q, axes, scale, bound, lo, hi, names, values = task
@@ -110,8 +111,15 @@ def _evaluate(task: tuple) -> tuple[float, float, str]:
     c = replace(chain, values=vals)
     mech = ChainMechanism(c, vmap, Poses(Q), axes, orientation_scale=scale)
     try:
-        ri2 = sensitivity(mech).global_ri2
-        box = synthesize_tolerances(mech, bound, minimum=lo, maximum=hi)
+        s = sensitivity(mech)
+        blocks = getattr(bound, "blocks", None)
+        if blocks is None:
+            ri2 = s.global_ri2
+        else:  # the tool point's RI2 (as analyze), the rotation rows apart
+            J = s.jacobians[:, list(blocks[0])]
+            ri2 = float(np.linalg.norm(J.reshape(-1, J.shape[2]), 2))
+        problem = ToleranceProblem.of(s, bound, mechanism=mech)  # the sensitivity once
+        box = synthesize_tolerances(problem, minimum=lo, maximum=hi)
         return float(ri2), float(np.log10(box.volume)), ""
     except MechtolError as exc:  # an infeasible design is a result, not a crash
         return float("nan"), float("nan"), str(exc)

@@ -438,6 +438,8 @@ def _block_fields(st: Study, v: BoxValidation, per_pose: bool = False) -> dict[s
             "bound": c, "unit": "m" if name == "position" else "rad",
             "worst_linear": float(lin[:, b].max() * c),
             "worst_nonlinear": float(non[:, b].max() * c),
+            "worst_linear_pose": v.linear.poses[int(np.argmax(lin[:, b]))],
+            "worst_nonlinear_pose": v.linear.poses[int(np.argmax(non[:, b]))],
             "worst_linear_per_pose": dict(zip(v.linear.poses, (lin[:, b] * c).tolist())),
         }  # fmt: skip
     c = st.accuracy.bound[0]
@@ -446,6 +448,7 @@ def _block_fields(st: Study, v: BoxValidation, per_pose: bool = False) -> dict[s
         out["worst_error_per_pose_m"] = dict(zip(v.linear.poses, (lin[:, 0] * c).tolist()))
     else:
         out["worst_linear_m"] = float(lin[:, 0].max() * c)
+        out["worst_linear_pose"] = out["position"]["worst_linear_pose"]
     return out
 
 

@@ -32,12 +32,13 @@ class InfeasibleToleranceError(InputError):
         The pose that limits it.
     """
 
-    def __init__(self, smallest_bound: float, pose: str, bound: float):
+    def __init__(self, smallest_bound: float, pose: str, bound: float, which: str = ""):
         self.smallest_bound = float(smallest_bound)
         self.pose = pose
         excess = self.smallest_bound / bound - 1 if bound > 0 else float("inf")
+        of = f"{which} " if which else ""
         super().__init__(
-            f"the minimum tolerances alone exceed the accuracy bound C = {bound:.6g} (by "
+            f"the minimum tolerances alone exceed the {of}accuracy bound C = {bound:.6g} (by "
             f"{excess:.2g} relative): the smallest achievable C is {self.smallest_bound:.10g}, "
             f"limited by pose {pose}"
         )

@@ -405,13 +405,15 @@ def _check_minimum(st: Setup, M: NDArray, corners, lo: NDArray) -> None:
     d = lo.copy()
     for i, v in st.fixed.items():
         d[i] = v / st.acc.scale
-    worst, _ = st.problem.worst_corners(d * st.acc.scale)
+    worst, _ = st.problem.worst_blocks(d * st.acc.scale)  # (k, blocks)
     # strict (rounding apart): a minimum box within the solver's tolerance above C left the
     # cone program without interior and the solver reported a bare "infeasible"
     if worst.max() > 1 + 8 * np.finfo(float).eps:
-        k = int(np.argmax(worst))
+        k, b = np.unravel_index(int(np.argmax(worst)), worst.shape)
         label = st.problem.poses.labels[k]
-        raise InfeasibleToleranceError(worst[k] * st.acc.scale, label, st.acc.scale)
+        acc = st.acc
+        C, which = (acc.bound[b], acc.labels[b]) if acc.blocks is not None else (acc.scale, "")
+        raise InfeasibleToleranceError(worst[k, b] * C, label, C, which)
 
 
 def _influence(st, M, corners, z, poses, grad=None) -> Influence:

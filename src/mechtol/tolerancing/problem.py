@@ -119,6 +119,12 @@ class ToleranceProblem:
         if len(self.poses) != k:
             raise InputError(f"{len(self.poses)} poses given for {k} Jacobians")
         self.accuracy.check(n)
+        scale = getattr(self.mechanism, "orientation_scale", None)
+        if "orientation" in self.accuracy.labels and scale not in (None, 1.0):
+            raise InputError(
+                f"an orientation bound is in rad, but the mechanism's rotation rows are "
+                f"L·δω with L = {scale:g} m: build it with orientation_scale=1"
+            )
 
     # ------------------------------------------------------------------ construction
     @classmethod

@@ -302,6 +302,16 @@ def _default_unit(unit: str) -> str:
     return unit if unit in _SCALES else "1"
 
 
+def _failing_rows(problem, val, k: int, full: bool) -> list[int]:
+    """The rows of the requirement that fails at pose ``k``: all of them, or with separate
+    position and orientation bounds the failing block's (its share decides what to step)."""
+    acc = problem.accuracy
+    if acc.blocks is None:
+        return list(range(problem.jacobians.shape[1]))
+    errs = val.nonlinear_blocks if full else val.linear.block_errors
+    return list(acc.blocks[int(np.argmax(errs[k]))])
+
+
 def issue_table(
     problem: ToleranceProblem,
     tolerances: ArrayLike,
@@ -387,8 +397,10 @@ def issue_table(
             break  # a method's box with linear rejects is issued as it is (and flagged)
         lin, non = val.linear.errors, val.nonlinear_errors
         k = int(np.argmax(np.maximum(lin, non)))
-        corner = val.nonlinear_corners[k] if non[k] >= lin[k] else val.linear.corners[k]
-        parts = M[k] * (corner * si)  # contribution vectors of each tolerance
+        full = non[k] >= lin[k]
+        corner = val.nonlinear_corners[k] if full else val.linear.corners[k]
+        rows = _failing_rows(problem, val, k, full)
+        parts = M[k][rows] * (corner * si)  # contribution vectors of each tolerance
         if problem.accuracy.per_axis:
             share = np.abs(parts).max(axis=0)
         else:
