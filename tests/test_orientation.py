@@ -173,8 +173,8 @@ def test_review_findings_stay_fixed(tmp_path, capsys):
     from mechtol.tolerancing.box import InfeasibleToleranceError
 
     big = tmp_path / "big.toml"
-    big.write_text(POSE.read_text().replace('bound = "50 um"', 'bound = "5 mm"')
-                   .replace('"20 arcsec"', '"1 deg"').replace("count = 100", "count = 40"))  # fmt: skip
+    text = POSE.read_text().replace('bound = "50 um"', 'bound = "5 mm"')
+    big.write_text(text.replace('"20 arcsec"', '"1 deg"').replace("count = 100", "count = 40"))
     r = synthesize(load_study(big))
     assert r.validation.passed and len(r.issued.stepped_down) < 60  # was 480, then REJECTS
     arm = robot("puma560")
@@ -184,7 +184,7 @@ def test_review_findings_stay_fixed(tmp_path, capsys):
         ToleranceProblem.of(mech, Accuracy.split(50e-6, 1e-4))
     J = np.zeros((1, 6, 2))
     J[0, 0, 0] = J[0, 4, 1] = 1.0  # x1 moves the point, x2 turns the tool
-    with pytest.raises(InfeasibleToleranceError, match="orientation accuracy bound C = 0.0001"):
+    with pytest.raises(InfeasibleToleranceError, match=r"orientation accuracy bound C = 0\.0001"):
         synthesize_tolerances(J, Accuracy.split(1e-3, 1e-4), minimum=[1e-6, 1e-3])
     assert main(["synthesize", str(POSE), "--json", "--quiet"]) == 0
     doc = json.loads(capsys.readouterr().out)
