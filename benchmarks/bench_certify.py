@@ -57,7 +57,8 @@ def row(label, mech, region, d, rtol, executor, starts):
     decision = certify(mech, d, region, C, executor=executor)
     t_decision = time.perf_counter() - t
     t = time.perf_counter()
-    tight = certify(mech, d, region, C, rtol=rtol, executor=executor, time_budget=300)
+    tight = certify(mech, d, region, C, rtol=rtol, executor=executor, time_budget=120,
+                    max_boxes=2_000_000)  # fmt: skip
     t_tight = time.perf_counter() - t
     t = time.perf_counter()
     found = search_worst(mech, d, region, samples=20_000, starts=starts, rng=0)
