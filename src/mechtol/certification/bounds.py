@@ -320,35 +320,38 @@ def _hessian_norms(H: NDArray, tolerances: NDArray) -> NDArray:
     return N
 
 
+def _samples(b: ChainBounds, lo, hi, V, S, Sc) -> tuple[NDArray, NDArray, NDArray]:
+    """Full-model errors at the centre (its own worst corner) and at each vertex (its linear
+    model's corner), both signs: the best ``(error, pose, corner)`` of each sub-box."""
+    m, l = len(lo), S.shape[-1]
+    c, var = (lo + hi) / 2, list(b.varying)
+    Qv = np.repeat(c[:, None], len(V), axis=1)
+    Qv[:, :, var] += V[None] * ((hi - lo) / 2)[:, var][:, None]
+    Qv = np.clip(Qv, lo[:, None], hi[:, None])  # vertices in the box, exactly
+    Q = np.concatenate([c[:, None], Qv], axis=1).reshape(-1, c.shape[1])
+    Sall = np.concatenate([Sc[:, None], S.reshape(m, -1, l)], axis=1).reshape(-1, l)
+    plus, minus = full_errors(b, Q, Sall), full_errors(b, Q, -Sall)
+    e = np.maximum(plus, minus).reshape(m, -1)
+    idx = np.arange(m) * e.shape[1] + np.argmax(e, axis=1)
+    sign = np.where(plus[idx] >= minus[idx], 1, -1)
+    return e.max(axis=1), Q[idx], (Sall[idx] * sign[:, None]).astype(np.int8)
+
+
 def evaluate_boxes(b: ChainBounds, lo: NDArray, hi: NDArray) -> BoxBatch:
     """Eq. 2 and the full-model samples on the sub-boxes ``[lo, hi]`` ``(m, dof)`` at once."""
-    m = len(lo)
-    c = (lo + hi) / 2
-    var = list(b.varying)
+    m, var = len(lo), list(b.varying)
     r = ((hi - lo) / 2)[:, var] * (1 + _INFLATE)
-    A, dA, H, dist = _jacobians(b, c)
+    A, dA, H, dist = _jacobians(b, (lo + hi) / 2)
     V = _vertices(len(var))  # (2^d, d)
-    tv = V[None] * r[:, None]  # (m, 2^d, d)
-    M = A[:, None] + np.einsum("mvd,mdnl->mvnl", tv, dA)  # linear in q − c
+    M = A[:, None] + np.einsum("mvd,mdnl->mvnl", V[None] * r[:, None], dA)  # linear in q − c
     n, l = A.shape[1:]
     lin, S = worst_corners(M.reshape(-1, n, l), b.tolerances)
-    lin = lin.reshape(m, -1)
     N = _hessian_norms(H, b.tolerances)
     T = np.einsum("iklt,mt->mikl", b.fourth, _box_levers(b, dist, r))
     rest = np.einsum("mi,mik,mk->m", r, N, r) / 2 + np.einsum("mikl,mi,mk,ml->m", T, r, r, r) / 6
-    upper = (lin.max(axis=1) + rest + b.remainder) * (1 + ROUNDING) + b.margin
-    # samples: the centre (its own worst corner) and each vertex (its linear model's corner)
-    _, Sc = worst_corners(A, b.tolerances)
-    Qv = np.repeat(c[:, None], len(V), axis=1)
-    Qv[:, :, var] += tv
-    Q = np.concatenate([c[:, None], Qv], axis=1).reshape(-1, c.shape[1])
-    Sall = np.concatenate([Sc[:, None], S.reshape(m, -1, l)], axis=1).reshape(-1, l)
-    e = np.maximum(full_errors(b, Q, Sall), full_errors(b, Q, -Sall)).reshape(m, -1)
-    k = np.argmax(e, axis=1)
-    idx = np.arange(m) * e.shape[1] + k
-    sign = np.where(full_errors(b, Q[idx], Sall[idx]) >= e[np.arange(m), k], 1, -1)
+    upper = (lin.reshape(m, -1).max(axis=1) + rest + b.remainder) * (1 + ROUNDING) + b.margin
+    lower, pose, corner = _samples(b, lo, hi, V, S, worst_corners(A, b.tolerances)[1])
     G1 = np.linalg.norm(dA, axis=2) @ b.tolerances  # (m, d): first-order change per joint
     score = r * (G1 + np.einsum("mik,mk->mi", N, r) + np.einsum("mikl,mk,ml->mi", T, r, r) / 2)
     split = np.array(var)[np.argmax(score, axis=1)] if var else np.zeros(m, dtype=int)
-    return BoxBatch(upper, e[np.arange(m), k], Q[idx], (Sall[idx] * sign[:, None]).astype(np.int8),
-                    split)  # fmt: skip
+    return BoxBatch(upper, lower, pose, corner, split)

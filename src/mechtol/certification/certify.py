@@ -265,6 +265,7 @@ def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> di
     boxes, stopped = 0, False
     while True:
         up, low, pose, corner, split = _run(b, lo, hi, executor, t0 + budget)
+        up = np.minimum(up, parent[: len(up)])  # a parent's bound holds in its halves too
         boxes += len(up)
         if len(up) < len(lo):  # out of time within the round: the parents' bounds hold
             stopped = True
