@@ -84,7 +84,7 @@ def main() -> None:
           "| bound / best found | boxes | time (s) |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|")
     for label, mech, region, d in cases(args.quick):
-        print(row(label, mech, region, np.asarray(d), args.rtol, ex, 4 if args.quick else 16),
+        print(row(label, mech, region, np.asarray(d), args.rtol, ex, 4 if args.quick else 8),
               flush=True)  # fmt: skip
     study = load_study(ROOT / "examples" / "puma560_dh.toml")
     region = Region.of([[0, 0], [0, 90], [-90, 0], [-45, 45], [-45, 45], [0, 0]],
