@@ -204,3 +204,14 @@ def test_orientation_rows_are_refused():
     mech = ChainMechanism(chain, {"a1": "a1"}, Poses([[0.0, 0.0]]), orientation_scale=0.1)
     with pytest.raises(InputError, match=r"orientation_scale=0\.1"):
         certify(mech, [1e-6], Region([0.0, 0.0], [1.0, 1.0]), 1e-5)
+
+
+def test_a_problem_carries_the_requirement():
+    from mechtol import ToleranceProblem
+
+    mech = planar(["a1", "a2"])
+    region = Region.of([[0, 0], [20, 120]], angle_unit="deg")
+    problem = ToleranceProblem.of(mech, 1e-5)
+    a = certify(problem, [5e-6, 3e-6], region)
+    b = certify(mech, [5e-6, 3e-6], region, 1e-5)
+    assert a.requirement == 1e-5 and (a.verdict, a.bound, a.boxes) == (b.verdict, b.bound, b.boxes)
