@@ -19,7 +19,7 @@ A1, A2 = 0.5, 0.3
 
 def planar(variables):
     chain = Chain.from_dh([DHRow(a=A1), DHRow(a=A2)])
-    return ChainMechanism(chain, {v: v for v in variables}, Poses([[0.0, 0.0]]), axes="xy")
+    return ChainMechanism(chain, {v: v for v in variables}, Poses([[0.0, 1.0]]), axes="xy")
 
 
 def test_planar_2r_link_lengths_closed_form():
