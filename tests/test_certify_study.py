@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from mechtol import InputError
 from mechtol.certification import certify
 from mechtol.study import load_study
 from mechtol.study.certify import certify_study, study_region, synthesize_certified_study
@@ -43,6 +44,8 @@ def study(tmp_path_factory):
 def test_region_in_the_study_angle_unit(study):
     r = study_region(study, [[0, 90], [10, 170]])
     assert np.allclose(np.degrees(r.hi), [90, 170])
+    with pytest.raises(InputError, match=r"no \[poses\] region"):
+        study_region(study)  # the study file has none
 
 
 def test_certify_study_json_in_the_issue_format(study):

@@ -11,15 +11,24 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..certification import Certificate, CertifiedTable, Region, certify, synthesize_certified
+from ..errors import InputError
 from .study import Study
 
 __all__ = ["StudyCertificate", "StudyCertifiedSynthesis", "certify_study", "study_region",
            "synthesize_certified_study"]  # fmt: skip
 
 
-def study_region(study: Study, ranges: ArrayLike) -> Region:
-    """The region ``[[lo, hi], …]`` of a study file (one row per joint, revolute joints in the
+def study_region(study: Study, ranges: ArrayLike | None = None) -> Region:
+    """The region ``[[lo, hi], …]`` of a study (one row per joint, revolute joints in the
     study's ``angle_unit``, prismatic ones in m; ``lo = hi`` fixes a joint), in SI.
+
+    Parameters
+    ----------
+    study : Study
+        The study (its chain and angle unit).
+    ranges : array_like, shape (dof, 2), optional
+        The ranges; by default those of the study file's ``[poses] region = { ranges = … }``
+        (``study.spec.poses.region``, a mapping or an object with ``ranges``).
 
     Examples
     --------
@@ -29,6 +38,12 @@ def study_region(study: Study, ranges: ArrayLike) -> Region:
     >>> study_region(study, [[0, 90], [45, 45]]).hi.round(4).tolist()
     [1.5708, 0.7854]
     """
+    if ranges is None:
+        spec = getattr(getattr(study.spec, "poses", None), "region", None)
+        ranges = spec.get("ranges") if isinstance(spec, dict) else getattr(spec, "ranges", None)
+        if ranges is None:
+            raise InputError(f"{study.path}: the study has no [poses] region; give "
+                             "region = { ranges = [[lo, hi], …] } (one per joint)")  # fmt: skip
     unit = study.spec.mechanism.angle_unit
     return Region.of(ranges, angle_unit=unit, joint_types=study.chain.joint_types)
 
