@@ -2,10 +2,10 @@
 
 Branch and bound over the region (:mod:`mechtol.certification.bounds` gives each sub-box a
 rigorous upper bound and full-model samples): sub-boxes whose bound exceeds ``C`` while no
-sample does are bisected, generation by generation, until every bound is within ``C``
-(``certified``), a sample exceeds it (``violated``: the pose and corner are re-evaluated with
-the mechanism's own performance function), or the box or time budget runs out
-(``undecided``).  A generation's sub-boxes are cut into fixed chunks that run on any
+sample does are bisected, round by round and the largest bounds first, until every bound
+is within ``C`` (``certified``), a sample exceeds it (``violated``: the pose and corner are
+re-evaluated with the mechanism's own performance function), or the box or time budget
+runs out (``undecided``).  A round's sub-boxes are cut into fixed chunks that run on any
 :class:`concurrent.futures.Executor` (Dask included) and are gathered in order, so every
 executor gives the serial answer.
 """
@@ -222,7 +222,8 @@ def certify(
     max_boxes : int
         Sub-boxes to evaluate at most.
     time_budget : float
-        Seconds; checked between generations.
+        Seconds; checked between rounds and, in a serial run, between chunks (a sub-box not
+        evaluated in time keeps its parent's bound: the answer stays rigorous).
     executor : concurrent.futures.Executor, optional
         Runs the chunks of sub-boxes (a Dask client's ``get_executor()`` too); the answer is
         the serial one.
