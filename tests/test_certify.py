@@ -94,19 +94,22 @@ def cases(draw):
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(cases(), st.integers(0, 2**31))
-def test_bounds_are_above_every_sampled_full_model_error(case, seed):
+@given(cases(), st.integers(0, 2**31), st.booleans())
+def test_bounds_are_above_every_sampled_full_model_error(case, seed, weighted):
     """Property: the certified bound (one box, and refined) ≥ the full-model error at every
-    sampled pose of the region and point of the tolerance box (corners and inside)."""
+    sampled pose of the region and point of the tolerance box (corners and inside), with or
+    without weights."""
     chain, names, d, region, axes = case
     mech = ChainMechanism(chain, {n: n for n in names}, Poses([region.lo]), axes=axes)
-    coarse = certify(mech, d, region, 1e3)  # one box: the loosest enclosure
-    fine = certify(mech, d, region, 1e3, rtol=0.05, max_boxes=2000)
+    w = np.random.default_rng(seed).uniform(0.2, 3.0, len(axes)) if weighted else None
+    acc = Accuracy(1e3, weights=w)
+    coarse = certify(mech, d, region, acc)  # one box: the loosest enclosure
+    fine = certify(mech, d, region, acc, rtol=0.05, max_boxes=2000)
     gen = np.random.default_rng(seed)
     Q = region.sample(400, gen)
     S = np.where(gen.random((400, len(d))) < 0.5, -1.0, 1.0)
     S[200:] *= gen.random((200, len(d)))  # points inside the box too
-    b = ChainBounds.build(chain, names, mech._rows, d, region)
+    b = ChainBounds.build(chain, names, mech._rows, d, region, w)
     e = full_errors(b, Q, S).max()
     assert max(e, fine.sampled_worst) <= fine.bound <= coarse.bound * (1 + 1e-12)
     assert fine.sampled_worst <= fine.bound
