@@ -57,7 +57,8 @@ def row(label, mech, region, d, rtol, executor, starts):
     decision = certify(mech, d, region, C, executor=executor)
     t_decision = time.perf_counter() - t
     t = time.perf_counter()
-    tight = certify(mech, d, region, C, rtol=rtol, executor=executor, time_budget=300)
+    tight = certify(mech, d, region, C, rtol=rtol, executor=executor, time_budget=120,
+                    max_boxes=2_000_000)  # fmt: skip
     t_tight = time.perf_counter() - t
     t = time.perf_counter()
     found = search_worst(mech, d, region, samples=20_000, starts=starts, rng=0)
@@ -83,7 +84,7 @@ def main() -> None:
           "| bound / best found | boxes | time (s) |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|")
     for label, mech, region, d in cases(args.quick):
-        print(row(label, mech, region, np.asarray(d), args.rtol, ex, 4 if args.quick else 16),
+        print(row(label, mech, region, np.asarray(d), args.rtol, ex, 4 if args.quick else 8),
               flush=True)  # fmt: skip
     study = load_study(ROOT / "examples" / "puma560_dh.toml")
     region = Region.of([[0, 0], [0, 90], [-90, 0], [-45, 45], [-45, 45], [0, 0]],

@@ -19,7 +19,7 @@ A1, A2 = 0.5, 0.3
 
 def planar(variables):
     chain = Chain.from_dh([DHRow(a=A1), DHRow(a=A2)])
-    return ChainMechanism(chain, {v: v for v in variables}, Poses([[0.0, 0.0]]), axes="xy")
+    return ChainMechanism(chain, {v: v for v in variables}, Poses([[0.0, 1.0]]), axes="xy")
 
 
 def test_planar_2r_link_lengths_closed_form():
@@ -94,19 +94,22 @@ def cases(draw):
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(cases(), st.integers(0, 2**31))
-def test_bounds_are_above_every_sampled_full_model_error(case, seed):
+@given(cases(), st.integers(0, 2**31), st.booleans())
+def test_bounds_are_above_every_sampled_full_model_error(case, seed, weighted):
     """Property: the certified bound (one box, and refined) ≥ the full-model error at every
-    sampled pose of the region and point of the tolerance box (corners and inside)."""
+    sampled pose of the region and point of the tolerance box (corners and inside), with or
+    without weights."""
     chain, names, d, region, axes = case
     mech = ChainMechanism(chain, {n: n for n in names}, Poses([region.lo]), axes=axes)
-    coarse = certify(mech, d, region, 1e3)  # one box: the loosest enclosure
-    fine = certify(mech, d, region, 1e3, rtol=0.05, max_boxes=2000)
+    w = np.random.default_rng(seed).uniform(0.2, 3.0, len(axes)) if weighted else None
+    acc = Accuracy(1e3, weights=w)
+    coarse = certify(mech, d, region, acc)  # one box: the loosest enclosure
+    fine = certify(mech, d, region, acc, rtol=0.05, max_boxes=2000)
     gen = np.random.default_rng(seed)
     Q = region.sample(400, gen)
     S = np.where(gen.random((400, len(d))) < 0.5, -1.0, 1.0)
     S[200:] *= gen.random((200, len(d)))  # points inside the box too
-    b = ChainBounds.build(chain, names, mech._rows, d, region)
+    b = ChainBounds.build(chain, names, mech._rows, d, region, w)
     e = full_errors(b, Q, S).max()
     assert max(e, fine.sampled_worst) <= fine.bound <= coarse.bound * (1 + 1e-12)
     assert fine.sampled_worst <= fine.bound
@@ -204,3 +207,14 @@ def test_orientation_rows_are_refused():
     mech = ChainMechanism(chain, {"a1": "a1"}, Poses([[0.0, 0.0]]), orientation_scale=0.1)
     with pytest.raises(InputError, match=r"orientation_scale=0\.1"):
         certify(mech, [1e-6], Region([0.0, 0.0], [1.0, 1.0]), 1e-5)
+
+
+def test_a_problem_carries_the_requirement():
+    from mechtol import ToleranceProblem
+
+    mech = planar(["a1", "a2"])
+    region = Region.of([[0, 0], [20, 120]], angle_unit="deg")
+    problem = ToleranceProblem.of(mech, 1e-5)
+    a = certify(problem, [5e-6, 3e-6], region)
+    b = certify(mech, [5e-6, 3e-6], region, 1e-5)
+    assert a.requirement == 1e-5 and (a.verdict, a.bound, a.boxes) == (b.verdict, b.bound, b.boxes)
