@@ -10,6 +10,7 @@ import importlib
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the same names, for type checkers and editors
+    from .certification import Certificate, Region, certify, synthesize_certified
     from .design.dimensioning import DesignGrid, RobustDesign, evaluate_grid, robust_dimensions
     from .design.multiobjective import EpsilonDesign, ParetoFront, epsilon_constraint, pareto_front
     from .design.sensitivity import (
@@ -103,6 +104,10 @@ _LAZY = {
     "WorstCase": ".tolerancing.validation",
     "ZhuOptions": ".tolerancing.options",
     "candidate_corners": ".tolerancing.corners",
+    "certify": ".certification",
+    "Certificate": ".certification",
+    "Region": ".certification",
+    "synthesize_certified": ".certification",
     "check_jacobian": ".design.sensitivity",
     "compare_methods": ".tolerancing.comparison",
     "epsilon_constraint": ".design.multiobjective",
@@ -142,6 +147,7 @@ __all__ = [
     "BoxValidation",
     "BrahmiaOptions",
     "CaroOptions",
+    "Certificate",
     "Chain",
     "ChainMechanism",
     "CostModel",
@@ -166,6 +172,7 @@ __all__ = [
     "Output",
     "ParetoFront",
     "Poses",
+    "Region",
     "RobustDesign",
     "Sensitivity",
     "SensitivityEllipsoid",
@@ -180,6 +187,7 @@ __all__ = [
     "ZhuOptions",
     "__version__",
     "candidate_corners",
+    "certify",
     "check_jacobian",
     "compare_methods",
     "epsilon_constraint",
@@ -195,6 +203,7 @@ __all__ = [
     "sensitivity",
     "sensitivity_jacobian",
     "stacked_robustness_indices",
+    "synthesize_certified",
     "synthesize_tolerances",
     "validate_box",
     "worst_case",
