@@ -157,10 +157,21 @@ class LoopMechanism:
         if self.closure_jacobians is not None:
             gX, gq, gy = (np.asarray(a, dtype=float) for a in self.closure_jacobians(X, q, y))
             return gX, gq, gy
-        gX = _fd_batched(lambda Z: self.closure(Z, q, y), X)
+        gX = self._g_X(X, q, y)
         gq = _fd_batched(lambda Z: self.closure(X, Z, y), q)
-        gy = numerical_jacobian(lambda v: self.closure(X, q, v), y)
-        return gX, gq, gy
+        return gX, gq, self._g_y(X, q, y)
+
+    def _g_X(self, X: NDArray, q: NDArray, y: NDArray) -> NDArray:
+        """``∂g/∂X`` alone: Newton's step needs no other partial (by differences, the others
+        would cost four times as many closure calls)."""
+        if self.closure_jacobians is not None:
+            return np.asarray(self.closure_jacobians(X, q, y)[0], dtype=float)
+        return _fd_batched(lambda Z: self.closure(Z, q, y), X)
+
+    def _g_y(self, X: NDArray, q: NDArray, y: NDArray) -> NDArray:
+        if self.closure_jacobians is not None:
+            return np.asarray(self.closure_jacobians(X, q, y)[2], dtype=float)
+        return numerical_jacobian(lambda v: self.closure(X, q, v), y)
 
     def forward(self, y: ArrayLike | None = None, q: ArrayLike | None = None) -> NDArray:
         """End-effector pose ``X`` solving ``g(X, q, y) = 0`` at every pose, shape (k, nX).
@@ -182,7 +193,7 @@ class LoopMechanism:
             g = self.closure(X, qv, yv)
             if np.all(np.abs(g) <= self.tol * scale * scale):
                 return X
-            gX = self._partials(X, qv, yv)[0]
+            gX = self._g_X(X, qv, yv)
             try:
                 X = X - np.linalg.solve(gX, g[..., None])[..., 0]
             except np.linalg.LinAlgError:
@@ -232,7 +243,7 @@ class LoopMechanism:
             return None
         q = poses
         X = self.forward(x, None if q is self.poses.values else q)
-        gX, _, gy = self._partials(X, q, x)
+        gX, gy = self._g_X(X, q, x), self._g_y(X, q, x)
         cond = _cond(gX)
         labels = self.poses.labels
         if np.any(~np.isfinite(cond)):
