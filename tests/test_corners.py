@@ -98,3 +98,44 @@ def test_the_batch_enumeration_equals_the_per_pose_one(n, l, seed, kind):
         one = candidate_corners(J[q])
         assert {tuple(r) for r in batch[q].tolist()} == {tuple(r) for r in one.tolist()}
         assert len(batch[q]) == len(one)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(2, 3),
+    st.integers(3, 9),
+    st.integers(0, 2**31),
+    st.lists(st.sampled_from(["zero", "duplicate", "parallel", "coplanar"]), min_size=1,
+             max_size=4),
+)  # fmt: skip
+def test_structured_arrangements_against_brute_force(n, l, seed, ops):
+    """Property: with zero, duplicated, parallel and coplanar columns shared by every pose (as
+    a robot's are), the vectorised structured path gives each pose the set of
+    candidate_corners, and its worst corner is the worst of all 2^l corners."""
+    from mechtol.tolerancing.corners import _structured
+
+    rng = np.random.default_rng(seed)
+    J = rng.normal(size=(20, n, l))
+    for op in ops:
+        a, b, c = rng.choice(l, 3, replace=False)
+        if op == "zero":
+            J[:, :, a] = 0.0
+        elif op == "duplicate":
+            J[:, :, a] = J[:, :, b]
+        elif op == "parallel":
+            J[:, :, a] = rng.choice([-3.0, -0.5, 2.0]) * J[:, :, b]
+        else:  # three hyperplanes through one ray (in the plane: a third line)
+            J[:, :, a] = 0.6 * J[:, :, b] - 1.3 * J[:, :, c]
+    batch = candidate_corners_batch(J)
+    norms = np.linalg.norm(J, axis=1)
+    U = J / np.where(norms > 0, norms, 1.0)[:, None, :]
+    for q in range(len(J)):
+        one = candidate_corners(J[q])
+        assert {tuple(r) for r in batch[q].tolist()} == {tuple(r) for r in one.tolist()}
+        assert len(batch[q]) == len(one)
+        for d in rng.random((3, l)) * rng.choice([1e-3, 1.0, 1e3], (3, l)):
+            e = np.linalg.norm((batch[q] * d) @ J[q].T, axis=1).max()
+            assert np.isclose(e, brute_force(J[q], d), rtol=1e-12, atol=0)
+        r = int(np.linalg.matrix_rank(U[q], tol=1e-9))
+        if r in (2, 3) and l - np.sum(norms[q] == 0) >= 2:  # the vectorised path takes it
+            assert _structured(U[q : q + 1], r)[0] is not None

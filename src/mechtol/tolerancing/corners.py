@@ -234,17 +234,20 @@ _GENERAL = 1e-6  # margins below which a pose is not "general position": the per
 def candidate_corners_batch(J: NDArray) -> list[NDArray[np.int8]]:
     """:func:`candidate_corners` (one of each ± pair) of every pose of ``J`` ``(k, n, l)``.
 
-    Poses whose column arrangement is in general position in a plane or in 3-space (rank 2 or
-    3, no two columns within ``1e-6`` of parallel, no third hyperplane within ``1e-6`` of a
-    ray) are enumerated together, vectorised over poses: in the plane the cells lie between
-    consecutive lines; in space every cell has a vertex ray ``a_i × a_j`` where the signs of
-    the other columns are those of ``a_k · v`` and the two through it take all four patterns.
-    Every other pose goes through :func:`candidate_corners`.  The sets are the same (as sets).
+    Poses of rank 2 or 3 (the smallest of those singular values above ``1e-6`` of the
+    largest) are enumerated together, vectorised over poses.  In general position (no two
+    columns within ``1e-6`` of parallel, no third hyperplane within ``1e-6`` of a ray): in the
+    plane the cells lie between consecutive lines; in space every cell has a vertex ray
+    ``a_i × a_j`` where the signs of the other columns are those of ``a_k · v`` and the two
+    through it take all four patterns.  Structured poses (a robot's zero, repeated, parallel
+    or coplanar columns) go through :func:`_structured`.  A pose with a margin between
+    ``1e-10`` and ``1e-6`` (neither clearly degenerate nor clearly not), and every other rank,
+    goes through :func:`candidate_corners`.  The sets are the same (as sets).
     """
     J = np.asarray(J, dtype=float)
     k, _, l = J.shape
     out: list[NDArray[np.int8] | None] = [None] * k
-    if 3 <= l <= 64 and 0 < k:  # the packed keys of _canonical_unique hold 64 signs
+    if 3 <= l <= 64 and 0 < k:  # the packed keys of the unique rows hold 64 signs
         norms = np.linalg.norm(J, axis=1)  # (k, l)
         ok = np.all(norms > 0, axis=1)
         U = J / np.where(norms > 0, norms, 1.0)[:, None, :]
@@ -253,18 +256,30 @@ def candidate_corners_batch(J: NDArray) -> list[NDArray[np.int8]]:
         for r, fn in ((2, _general_2d), (3, _general_3d)):
             if r > s.shape[1]:
                 continue
-            idx = np.flatnonzero(ok & (rank == r) & (s[:, r - 1] > _GENERAL * s[:, 0]))
-            sample = idx[:16]
-            for q, S in zip(sample, fn(U[sample])):
-                out[q] = S
-            if idx.size > 64 and all(out[q] is None for q in sample):
-                continue  # structured (a robot's parallel or coplanar columns): per pose
-            step = max(1, 2_000_000 // (2 * l * l * l))  # bounded memory: ~4 l²/2 rows of l
-            for c in range(sample.size, idx.size, step):
-                part = idx[c : c + step]
-                for q, S in zip(part, fn(U[part])):
-                    out[q] = S
+            idx = np.flatnonzero((rank == r) & (s[:, r - 1] > _GENERAL * s[:, 0]))
+            _fill(out, idx[ok[idx]], lambda part, fn=fn: fn(U[part]), 2 * l**3)
+            rest = np.array([q for q in idx if out[q] is None], dtype=int)
+            _fill(out, rest, lambda part, r=r: _structured(U[part], r), l**3, sample=False)
     return [candidate_corners(J[q]) if S is None else S for q, S in enumerate(out)]
+
+
+def _fill(out: list, idx: NDArray, fn, cost: int, sample: bool = True) -> None:
+    """``out[q] = fn(chunk)[...]`` over chunks of ``idx`` of bounded memory (``cost`` bytes a
+    pose).  With ``sample``, a first 16 poses that all fail stop the rest (structured
+    robots are never in general position: the general path would be wasted there)."""
+    start = 0
+    if sample:
+        head = idx[:16]
+        for q, S in zip(head, fn(head)):
+            out[q] = S
+        if idx.size > 64 and all(out[q] is None for q in head):
+            return
+        start = head.size
+    step = max(1, 4_000_000 // cost)
+    for c in range(start, idx.size, step):
+        part = idx[c : c + step]
+        for q, S in zip(part, fn(part)):
+            out[q] = S
 
 
 def _basis_batch(U: NDArray, r: int) -> NDArray:
@@ -335,3 +350,133 @@ def _general_3d(U: NDArray) -> list[NDArray[np.int8] | None]:
         for q, rows in zip(g, _canonical_unique(S.reshape(g.size, 4 * P, l))):
             out[q] = rows
     return out
+
+
+# ----------------------------------------------- structured arrangements, many poses at once
+def _structured(U: NDArray, r: int) -> list[NDArray[np.int8] | None]:
+    """Cells of rank-``r`` (2 or 3) arrangements with zero, parallel and coplanar columns,
+    vectorised over poses (unit columns ``U`` ``(k, n, l)``, exact zeros allowed).
+
+    One column per direction carries the signs of its parallel copies; in the plane the
+    cells lie between consecutive distinct lines; in space every cell has a vertex ray
+    ``a_i × a_j``, near which the hyperplanes not through it keep the signs of ``a_k · v``
+    and those through it (a set ``Z``, ordered by angle in ``v⊥``) take the ``2|Z|`` patterns
+    of their sectors.  Each ray is taken once, from its two smallest columns.  A pose where a
+    distance or margin lies between ``1e-10`` and ``1e-6`` gives None (the per-pose code).
+    """
+    A = _basis_batch(U, r)  # (k, r, l)
+    k, _, l = A.shape
+    rep, factor, live, bad = _directions(A, np.linalg.norm(U, axis=1) > 0)
+    isrep = live & (rep == np.arange(l))
+    if r == 2:  # the plane itself: every direction is a line of the one leaf
+        e = np.eye(2)
+        leaf = (A, np.arange(k), np.tile(e[0], (k, 1)), np.tile(e[1], (k, 1)), isrep)
+        rows, pose, narrow = _sectors(*leaf, np.ones((k, l), np.int8))
+    else:
+        rows, pose, narrow = _rays_3d(A, isrep, bad)
+    bad[narrow] = True
+    # +1 on exact zero columns, as candidate_corners does, before it takes one of each ± pair:
+    # so a zero column gets both signs where the other cell of the pair (near -v) is kept
+    dead = ~live[pose].all(axis=1)
+    rows, pose = np.concatenate([rows, -rows[dead]]), np.concatenate([pose, pose[dead]])
+    rows[~live[pose]] = 1
+    rows *= (rows[np.arange(len(rows)), rep[pose, 0]] * factor[pose, 0])[:, None]
+    rows[(live & ~isrep)[pose]] = 1  # copies are filled in from their column once rows are few
+    kept, pose = _unique_per_pose(rows, pose)
+    full = np.take_along_axis(kept, rep[pose], axis=1) * factor[pose]
+    return _split(full, pose, k, bad)
+
+
+def _directions(A: NDArray, live: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Per pose, the first column of each direction (``rep``), the sign of each column
+    relative to it (``factor``), the nonzero columns and the poses with an unclear pair."""
+    l = A.shape[2]
+    sg = np.where(np.einsum("kri,krj->kij", A, A) >= 0, 1.0, -1.0)
+    dist = np.linalg.norm(A[:, :, :, None] - sg[:, None] * A[:, :, None, :], axis=1)
+    both = live[:, :, None] & live[:, None, :]
+    same = both & (dist <= _REL)
+    bad = np.any(both & (dist > _REL) & (dist <= _GENERAL), axis=(1, 2))
+    rep = np.where(live, np.argmax(same, axis=1), np.arange(l))
+    factor = np.take_along_axis(sg, rep[:, None, :], axis=1)[:, 0].astype(np.int8)
+    return rep, factor, live, bad
+
+
+def _rays_3d(A: NDArray, isrep: NDArray, bad: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """The cells around every vertex ray of rank-3 arrangements (one column per direction)."""
+    l = A.shape[2]
+    i, j = np.triu_indices(l, 1)
+    pair = isrep[:, i] & isrep[:, j] & ~bad[:, None]  # (k, P)
+    v = np.cross(A[:, :, i], A[:, :, j], axis=1)  # (k, 3, P)
+    nv = np.linalg.norm(v, axis=1)
+    v = v / np.where(nv > 0, nv, 1.0)[:, None, :]
+    d = np.einsum("kip,kil->kpl", v, A)  # (k, P, l)
+    cols = np.arange(l)
+    through = isrep[:, None, :] & (np.abs(d) <= _REL)
+    through |= (cols == i[:, None]) | (cols == j[:, None])
+    unclear = isrep[:, None, :] & ~through & (np.abs(d) <= _GENERAL)
+    bad = bad | np.any(pair & (np.any(unclear, axis=2) | (nv <= _GENERAL)), axis=1)
+    # a ray is taken from its two smallest columns: no other column through it below j
+    first = np.sum(through & (cols < j[:, None]), axis=2) == 1
+    qs, ps = np.nonzero(pair & first & ~bad[:, None])
+    fixed = np.where(d[qs, ps] > 0, np.int8(1), np.int8(-1))
+    Z = through[qs, ps]
+    simple = Z.sum(axis=1) == 2  # the usual ray: its two hyperplanes take all four patterns
+    rows = np.repeat(fixed[simple][:, None], 4, axis=1)  # (rays, 4, l)
+    n = np.arange(len(rows))
+    rows[n, :, i[ps[simple]]] = [1, 1, -1, -1]
+    rows[n, :, j[ps[simple]]] = [1, -1, 1, -1]
+    at = np.repeat(qs[simple], 4)
+    qs, ps, fixed, Z = qs[~simple], ps[~simple], fixed[~simple], Z[~simple]
+    p1 = A[qs, :, i[ps]]  # in v⊥: v = a_i × a_j
+    p2 = np.cross(v[qs, :, ps], p1)
+    more, pose, narrow = _sectors(A[qs], qs, p1, p2, Z, fixed)
+    pose = np.concatenate([at, pose])
+    return np.concatenate([rows.reshape(-1, l), more]), pose, narrow
+
+
+def _sectors(
+    A: NDArray, qs: NDArray, p1: NDArray, p2: NDArray, Z: NDArray, fixed: NDArray
+) -> tuple[NDArray, NDArray, NDArray]:
+    """For each of ``n`` leaves (columns ``A`` ``(n, r, l)`` of pose ``qs``, plane basis
+    ``p1, p2`` ``(n, r)``, lines ``Z`` ``(n, l)``): the rows ``fixed`` with ``Z`` replaced by the
+    signs of every sector of the lines ``Z`` in that plane, both signs.  Returns the rows
+    ``(R, l)``, their poses, and the poses of leaves with a sector narrower than ``1e-6``."""
+    nz = Z.sum(axis=1)
+    if nz.size == 0:
+        return np.zeros((0, A.shape[2]), np.int8), qs[:0], qs[:0]
+    x = np.einsum("ni,nil->nl", p1, A)
+    y = np.einsum("ni,nil->nl", p2, A)
+    ang = np.where(Z, np.mod(np.arctan2(y, x) + np.pi / 2, np.pi), np.inf)
+    zmax = int(nz.max())
+    angs = np.sort(ang, axis=1)[:, :zmax]
+    s = np.arange(zmax)
+    valid = s < nz[:, None]
+    nxt = np.where(s + 1 < nz[:, None], angs[:, np.minimum(s + 1, zmax - 1)], angs[:, :1] + np.pi)
+    narrow = np.any(valid & (nxt - angs <= _GENERAL), axis=1)
+    mid = np.where(valid, (angs + nxt) / 2, 0.0)
+    w = np.cos(mid)[..., None] * p1[:, None] + np.sin(mid)[..., None] * p2[:, None]
+    pat = np.where(np.einsum("nsi,nil->nsl", w, A) > 0, np.int8(1), np.int8(-1))
+    plus = np.where(Z[:, None], pat, fixed[:, None])[valid]  # (R, l)
+    minus = np.where(Z[:, None], -pat, fixed[:, None])[valid]
+    pose = np.repeat(qs, nz)
+    return np.concatenate([plus, minus]), np.concatenate([pose, pose]), qs[narrow]
+
+
+def _unique_per_pose(S: NDArray[np.int8], pose: NDArray) -> tuple[NDArray, NDArray]:
+    """The distinct rows of each pose (compared as packed bit keys), grouped by pose."""
+    packed = np.packbits(S > 0, axis=1)
+    keys = np.zeros(len(S), dtype=np.uint64)
+    for b in range(packed.shape[1]):
+        keys = (keys << np.uint64(8)) | packed[:, b].astype(np.uint64)
+    order = np.lexsort((keys, pose))
+    ks, ps = keys[order], pose[order]
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = (ks[1:] != ks[:-1]) | (ps[1:] != ps[:-1])
+    return S[order[first]], ps[first]
+
+
+def _split(S: NDArray[np.int8], pose: NDArray, k: int, bad: NDArray) -> list:
+    """Rows grouped by pose (sorted) as one array a pose; None for the ``bad`` poses."""
+    counts = np.bincount(pose, minlength=k)
+    groups = np.split(S, np.cumsum(counts)[:-1])
+    return [None if bad[q] or counts[q] == 0 else groups[q] for q in range(k)]
