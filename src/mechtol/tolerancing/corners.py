@@ -372,17 +372,26 @@ def _structured(U: NDArray, r: int) -> list[NDArray[np.int8] | None]:
         e = np.eye(2)
         leaf = (A, np.arange(k), np.tile(e[0], (k, 1)), np.tile(e[1], (k, 1)), isrep)
         rows, pose, narrow = _sectors(*leaf, np.ones((k, l), np.int8))
-    else:
-        rows, pose, narrow = _rays_3d(A, isrep, bad)
+    else:  # columns that copy another at every pose (a robot's structure) leave the pairs
+        used = np.flatnonzero(isrep.any(axis=0))
+        sub, pose, narrow = _rays_3d(A[:, :, used], isrep[:, used], bad)
+        rows = np.ones((len(sub), l), np.int8)
+        rows[:, used] = sub
     bad[narrow] = True
     # +1 on exact zero columns, as candidate_corners does, before it takes one of each ± pair:
     # so a zero column gets both signs where the other cell of the pair (near -v) is kept
     dead = ~live[pose].all(axis=1)
     rows, pose = np.concatenate([rows, -rows[dead]]), np.concatenate([pose, pose[dead]])
-    rows[~live[pose]] = 1
-    rows *= (rows[np.arange(len(rows)), rep[pose, 0]] * factor[pose, 0])[:, None]
-    rows[(live & ~isrep)[pose]] = 1  # copies are filled in from their column once rows are few
-    kept, pose = _unique_per_pose(rows, pose)
+    # rows compared as bit keys of the columns that count (one per direction, and the zero
+    # ones), negated where the first column is -1: the copies are filled in once rows are few
+    flip = live[pose, 0] & (rows[:, 0] < 0)
+    counted, zeros = _keys(isrep | ~live), _keys(~live)
+    keys = (_keys(rows > 0) | zeros[pose]) & counted[pose]
+    keys = np.where(flip, keys ^ counted[pose], keys)
+    pose, keep = _unique_pairs(pose, keys, 8 * -(-l // 8))
+    kept = rows[keep]
+    kept[~live[pose]] = 1
+    kept *= np.where(flip[keep], np.int8(-1), np.int8(1))[:, None]
     full = np.take_along_axis(kept, rep[pose], axis=1) * factor[pose]
     return _split(full, pose, k, bad)
 
@@ -410,10 +419,10 @@ def _rays_3d(A: NDArray, isrep: NDArray, bad: NDArray) -> tuple[NDArray, NDArray
     nv = np.linalg.norm(v, axis=1)
     v = v / np.where(nv > 0, nv, 1.0)[:, None, :]
     d = np.einsum("kip,kil->kpl", v, A)  # (k, P, l)
-    cols = np.arange(l)
-    through = isrep[:, None, :] & (np.abs(d) <= _REL)
+    cols, ad = np.arange(l), np.abs(d)
+    through = isrep[:, None, :] & (ad <= _REL)
     through |= (cols == i[:, None]) | (cols == j[:, None])
-    unclear = isrep[:, None, :] & ~through & (np.abs(d) <= _GENERAL)
+    unclear = isrep[:, None, :] & ~through & (ad <= _GENERAL)
     bad = bad | np.any(pair & (np.any(unclear, axis=2) | (nv <= _GENERAL)), axis=1)
     # a ray is taken from its two smallest columns: no other column through it below j
     first = np.sum(through & (cols < j[:, None]), axis=2) == 1
@@ -462,17 +471,30 @@ def _sectors(
     return np.concatenate([plus, minus]), np.concatenate([pose, pose]), qs[narrow]
 
 
-def _unique_per_pose(S: NDArray[np.int8], pose: NDArray) -> tuple[NDArray, NDArray]:
-    """The distinct rows of each pose (compared as packed bit keys), grouped by pose."""
-    packed = np.packbits(S > 0, axis=1)
-    keys = np.zeros(len(S), dtype=np.uint64)
+def _keys(B: NDArray[np.bool_]) -> NDArray[np.uint64]:
+    """Each row of booleans ``(m, l)``, ``l ≤ 64``, packed into one integer."""
+    packed = np.packbits(B, axis=1)
+    keys = np.zeros(len(B), dtype=np.uint64)
     for b in range(packed.shape[1]):
         keys = (keys << np.uint64(8)) | packed[:, b].astype(np.uint64)
+    return keys
+
+
+def _unique_pairs(pose: NDArray, keys: NDArray[np.uint64], bits: int) -> tuple[NDArray, NDArray]:
+    """The distinct ``(pose, key)`` pairs (keys of ``bits`` bits), sorted by pose: their poses
+    and first indices."""
+    if len(pose) and int(pose.max()).bit_length() + bits <= 64:  # one sort of one key
+        ks = (pose.astype(np.uint64) << np.uint64(bits)) | keys
+        order = np.argsort(ks, kind="stable")
+        ks = ks[order]
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = ks[1:] != ks[:-1]
+        return pose[order[first]], order[first]
     order = np.lexsort((keys, pose))
     ks, ps = keys[order], pose[order]
     first = np.ones(len(order), dtype=bool)
     first[1:] = (ks[1:] != ks[:-1]) | (ps[1:] != ps[:-1])
-    return S[order[first]], ps[first]
+    return ps[first], order[first]
 
 
 def _split(S: NDArray[np.int8], pose: NDArray, k: int, bad: NDArray) -> list:
