@@ -22,6 +22,7 @@ from mechtol import (
     compare_methods,
     robust_dimensions,
     sensitivity,
+    sensitivity_jacobian,
     stacked_robustness_indices,
     synthesize_tolerances,
     worst_case,
@@ -75,8 +76,10 @@ def ri2_all_postures(design, points=POINTS) -> np.ndarray:
         {"d2": "d2", "r2": "r2", "d3": "d3"},
         Poses(np.concatenate(sols)),
     )
-    # one batched analysis for every posture of every point, then split per point
-    per_point = np.split(sensitivity(arm).jacobians, np.cumsum([len(S) for S in sols])[:-1])
+    # one batched Jacobian for every posture of every point (no per-pose analysis: only the
+    # stacked RI2 is wanted), then split per point
+    J_all = sensitivity_jacobian(arm)
+    per_point = np.split(J_all, np.cumsum([len(S) for S in sols])[:-1])
     combos = np.array(list(itertools.product(*[range(len(S)) for S in sols])))
     J = np.stack([per_point[i][combos[:, i]] for i in range(len(points))], axis=1)
     return stacked_robustness_indices(J)[1]

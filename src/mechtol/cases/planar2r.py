@@ -19,6 +19,8 @@ from mechtol import (
     robust_dimensions,
     robustness_indices,
     sensitivity,
+    sensitivity_jacobian,
+    stacked_robustness_indices,
     synthesize_tolerances,
 )
 from mechtol.models import (
@@ -56,7 +58,8 @@ def ri2(design) -> float:
 
 @lru_cache(maxsize=100_000)
 def _ri2(l1: float, l2: float) -> float:
-    return sensitivity(planar_2r(l1, l2, TARGETS)).global_ri2
+    # the stacked index alone, as Sensitivity.global_ri2 computes it (no per-pose analysis)
+    return float(stacked_robustness_indices(sensitivity_jacobian(planar_2r(l1, l2, TARGETS)))[1])
 
 
 def ri2_closed_form(l1, l2):

@@ -111,7 +111,6 @@ def sensitivity_jacobian(
     cols = _split_wrt(mechanism, wrt)
     if not cols:
         raise InputError(f"{_name(mechanism)} has no design {wrt}: nothing to differentiate")
-    _check_performance(mechanism, xv, pv, q)
     J = None
     if jacobian in ("auto", "analytic"):
         J = _analytic(mechanism, xv, pv, q, wrt)
@@ -123,10 +122,14 @@ def sensitivity_jacobian(
             raise InputError(
                 f"jacobian={jacobian!r}; use 'auto', 'analytic', 'central' or 'complex'"
             )
+        _check_performance(mechanism, xv, pv, q)  # before differencing it
         J = _numerical(mechanism, xv, pv, q, wrt, method)
     J = np.asarray(J, dtype=float)
     expected = (q.shape[0], len(mechanism.outputs), len(cols))
     if J.shape != expected:
+        # an analytic Jacobian is checked without evaluating the model (a forward solve for
+        # a closed loop); on a mismatch the performance is the likelier culprit
+        _check_performance(mechanism, xv, pv, q)
         raise InputError(
             f"{_name(mechanism)}: the Jacobian has shape {J.shape}, expected {expected} "
             "(poses, outputs, variations)"
