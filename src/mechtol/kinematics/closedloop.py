@@ -37,15 +37,19 @@ Closure = Callable[[NDArray, NDArray, NDArray], NDArray]
 _NEAR_SINGULAR = 1e4
 
 
-def _fd_batched(fun: Callable[[NDArray], NDArray], z: NDArray) -> NDArray:
-    """Central differences of ``fun`` (k, m) with respect to each column of ``z`` (k, c)."""
-    cols = []
-    for j in range(z.shape[1]):
-        h = np.finfo(float).eps ** (1 / 3) * np.maximum(np.abs(z[:, j]), 1.0)
-        e = np.zeros_like(z)
-        e[:, j] = h
-        cols.append((fun(z + e) - fun(z - e)) / (2 * h[:, None]))
-    return np.stack(cols, axis=-1)
+def _fd_batched(fun: Callable[[NDArray, NDArray], NDArray], z: NDArray, other: NDArray) -> NDArray:
+    """Central differences of ``fun(z, other)`` (k, m) with respect to each column of ``z``
+    (k, c), row by row.  The 2c shifted copies go through one call, ``other`` (k, ·) repeated
+    alongside (the closure is vectorised over poses): one call instead of 2c."""
+    k, c = z.shape
+    h = np.finfo(float).eps ** (1 / 3) * np.maximum(np.abs(z), 1.0)
+    shifted = np.repeat(z[None] + 0.0, 2 * c, axis=0)  # (2c, k, c); + 0.0 as z + e gives
+    j = np.arange(c)
+    shifted[j, :, j] += h.T
+    shifted[c + j, :, j] -= h.T
+    F = fun(shifted.reshape(2 * c * k, c), np.tile(other, (2 * c, 1)))
+    F = np.asarray(F, dtype=float).reshape(2 * c, k, -1)
+    return np.stack([(F[i] - F[c + i]) / (2 * h[:, i, None]) for i in range(c)], axis=-1)
 
 
 def _cond(A: NDArray) -> NDArray:
@@ -158,7 +162,7 @@ class LoopMechanism:
             gX, gq, gy = (np.asarray(a, dtype=float) for a in self.closure_jacobians(X, q, y))
             return gX, gq, gy
         gX = self._g_X(X, q, y)
-        gq = _fd_batched(lambda Z: self.closure(X, Z, y), q)
+        gq = _fd_batched(lambda Z, Xt: self.closure(Xt, Z, y), q, X)
         return gX, gq, self._g_y(X, q, y)
 
     def _g_X(self, X: NDArray, q: NDArray, y: NDArray) -> NDArray:
@@ -166,7 +170,7 @@ class LoopMechanism:
         would cost four times as many closure calls)."""
         if self.closure_jacobians is not None:
             return np.asarray(self.closure_jacobians(X, q, y)[0], dtype=float)
-        return _fd_batched(lambda Z: self.closure(Z, q, y), X)
+        return _fd_batched(lambda Z, Q: self.closure(Z, Q, y), X, q)
 
     def _g_y(self, X: NDArray, q: NDArray, y: NDArray) -> NDArray:
         if self.closure_jacobians is not None:
@@ -218,7 +222,7 @@ class LoopMechanism:
             g = self.closure(Xv, q, yv)
             if np.all(np.abs(g) <= self.tol * max(1.0, float(np.abs(yv).max())) ** 2):
                 return q
-            gq = _fd_batched(lambda Z: self.closure(Xv, Z, yv), q)
+            gq = _fd_batched(lambda Z, Xt: self.closure(Xt, Z, yv), q, Xv)
             q = q - np.linalg.solve(gq, g[..., None])[..., 0]
         raise MechtolError(f"{self.name}: the inverse model did not converge (unreachable X?)")
 
