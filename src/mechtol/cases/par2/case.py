@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from mechtol import (
+    ToleranceProblem,
     compare_methods,
     numerical_jacobian,
     sensitivity,
@@ -96,15 +97,17 @@ def reproduce() -> CaseReport:
     table_rows, table_data = par2_tables.rows(J, Q)
     rows.extend(table_rows)
     dense = par2(dense_postures())
+    # one problem per pose set: the methods, the exact boxes and every validation share its
+    # Jacobians and nominal model (each verb would otherwise build its own)
+    p13, p_dense = ToleranceProblem.of(mech, ACCURACY), ToleranceProblem.of(dense, ACCURACY)
     comparison = compare_methods(
-        mech,
-        ACCURACY,
+        p13,
         minimum=0.5e-6,
         methods=("exact", "caro-modified", "brahmia", "sufficient"),
         options={"brahmia": {"reduce": ["Lb1", "Lb2"]}},
     )
     exact = comparison[0].box
-    exact_dense = synthesize_tolerances(dense, ACCURACY, minimum=0.5e-6)
+    exact_dense = synthesize_tolerances(p_dense, minimum=0.5e-6)
     rows.extend(_floor_rows(design_data["workspace"]))
     paper_jy = synthesize_tolerances(
         Jy, ACCURACY, method="caro-modified", options={"floor": par2_tables.FLOOR}, minimum=0.5e-6
@@ -119,7 +122,7 @@ def reproduce() -> CaseReport:
         (f"exact box for the {len(dense.poses)} grid postures", exact_dense.tolerances, "grid"),
     )
     for name, box, src in boxes:
-        rows.append(_validation_row(name, box, mech, dense, src))
+        rows.append(_validation_row(name, box, p13, p_dense, src))
     for label, b in (("13 postures", exact), (f"{len(dense.poses)} grid postures", exact_dense)):
         rows.append(
             info(
@@ -317,10 +320,11 @@ def _floor_rows(ws) -> list[Comparison]:
     return out
 
 
-def _validation_row(name: str, box, mech, dense, source: str):
-    """Validate a box under the closed-loop model and the full FKM on both pose sets."""
-    v13 = validate_box(mech, box, ACCURACY)
-    vd = validate_box(dense, box, ACCURACY)
+def _validation_row(name: str, box, p13, dense, source: str):
+    """Validate a box under the closed-loop model and the full FKM on both pose sets (the
+    problems of the 13 postures and of the grid)."""
+    v13 = validate_box(p13, box)
+    vd = validate_box(dense, box)
     text = (
         f"13 postures: {v13.linear.worst * 10:.3f} µm linear, "
         f"{v13.worst_nonlinear * 10:.3f} µm full model at {v13.linear.worst_pose}; "
