@@ -78,6 +78,8 @@ def test_grid_with_no_feasible_design_says_so():
         ({"starts": 2.5}, "whole number"),
         ({"starts": 0}, "whole number"),
         ({"set_rtol": -1.0}, "set_rtol"),
+        ({"workers": 0}, "workers"),
+        ({"workers": 1.5}, "workers"),
     ],
 )
 def test_bad_optimiser_options_are_rejected(kw, msg):
@@ -88,3 +90,14 @@ def test_bad_optimiser_options_are_rejected(kw, msg):
 def test_an_index_must_return_one_number():
     with pytest.raises(InputError, match="must return one number"):
         robust_dimensions(lambda x: np.array([x[0], x[0]]), [(-1, 1)], starts=1)
+
+
+@pytest.mark.parametrize("method", ["SLSQP", "Nelder-Mead"])
+def test_parallel_local_searches_give_the_sequential_result(method):
+    # a closure (not picklable) with a shared offset: the forked workers inherit it
+    offset = np.array([0.3, -0.2])
+    f = lambda x: float(np.sin(3 * x[0]) + 0.1 * np.sum((x - offset) ** 2))  # noqa: E731
+    one = robust_dimensions(f, [(-4, 4), (-4, 4)], starts=5, rng=3, method=method)
+    two = robust_dimensions(f, [(-4, 4), (-4, 4)], starts=5, rng=3, method=method, workers=2)
+    assert np.array_equal(one.x, two.x) and one.minimum == two.minimum
+    assert np.array_equal(one.optimal_set, two.optimal_set) and one.converged == two.converged

@@ -175,9 +175,11 @@ def reproduce() -> CaseReport:
             note="RI2 = √(n + |Σ cos θ2i|) exactly, so the bound is √n",
         )
     )
+    # the six searches are independent (and seconds each): two processes, same result
     opt = robust_dimensions(
-        ri2_best, BOUNDS, names=DIMENSIONS, starts=6, rng=1, method="Nelder-Mead", set_rtol=1e-8
-    )
+        ri2_best, BOUNDS, names=DIMENSIONS, starts=6, rng=1, method="Nelder-Mead", set_rtol=1e-8,
+        workers=2,
+    )  # fmt: skip
     rows.append(
         compare_claim(
             "RI2 minimiser is unique",

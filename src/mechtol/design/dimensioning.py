@@ -12,6 +12,7 @@ check the optimiser.
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -231,6 +232,37 @@ def _local(
     return res.x, float(res.fun), bool(res.success)
 
 
+_JOB: tuple | None = None  # what forked workers search with: inherited, never pickled
+
+
+def _local_searches(
+    objective: Callable[[NDArray], float],
+    x0s: list[NDArray],
+    b: NDArray,
+    cons: list[dict],
+    method: Method,
+    workers: int,
+) -> list[tuple[NDArray, float, bool]]:
+    """:func:`_local` from every start, in order; with ``workers > 1`` in forked processes
+    (the objective may be a closure: a fork inherits it, nothing is pickled but the starts
+    and the results)."""
+    global _JOB
+    n = min(workers, len(x0s))
+    if n < 2 or "fork" not in mp.get_all_start_methods() or mp.current_process().daemon:
+        return [_local(objective, x0, b, cons, method) for x0 in x0s]
+    _JOB = (objective, b, cons, method)
+    try:
+        with mp.get_context("fork").Pool(n) as pool:
+            return pool.map(_local_job, x0s, chunksize=1)
+    finally:
+        _JOB = None
+
+
+def _local_job(x0: NDArray) -> tuple[NDArray, float, bool]:
+    objective, b, cons, method = _JOB
+    return _local(objective, x0, b, cons, method)
+
+
 def _distinct(points: list[NDArray], scale: NDArray, rtol: float) -> NDArray:
     out: list[NDArray] = []
     for p in points:
@@ -252,6 +284,7 @@ def robust_dimensions(
     secondary: Index | None = None,
     secondary_criterion: str = "secondary criterion",
     method: Method = "SLSQP",
+    workers: int = 1,
 ) -> RobustDesign:
     """Minimise a robustness index over the design variables (Caro 2005, sec. 3).
 
@@ -286,6 +319,9 @@ def robust_dimensions(
     method : {"SLSQP", "Nelder-Mead"}
         Local optimiser: SLSQP (smooth index and constraints) or Nelder-Mead
         (non-smooth index; constraints and unevaluable designs act as walls).
+    workers : int
+        Processes for the local searches of the starts (forked where the platform can;
+        otherwise one): they are independent, so the result is the same for any number.
 
     Returns
     -------
@@ -307,6 +343,8 @@ def robust_dimensions(
         raise InputError(f"starts must be a whole number >= 1, got {starts!r}")
     if not np.isfinite(set_rtol) or set_rtol <= 0:
         raise InputError(f"set_rtol must be finite and > 0, got {set_rtol!r}")
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise InputError(f"workers must be a whole number >= 1, got {workers!r}")
     gen = np.random.default_rng(rng)
     f = _scalar(index, criterion)
     atol = 1e-9
@@ -316,8 +354,7 @@ def robust_dimensions(
         raise InputError("no feasible design found inside the bounds; check bounds and constraints")
 
     found: list[tuple[float, NDArray]] = []
-    for x0 in x0s:
-        x, _, _ = _local(lambda z: float(f(z)[0]), x0, b, cons, method)
+    for x, _, _ in _local_searches(lambda z: float(f(z)[0]), x0s, b, cons, method, workers):
         if _feasible(x, constraints, index, 1e-7):
             found.append((float(f(x)[0]), x))
     if not found:
