@@ -99,3 +99,14 @@ def test_pareto_front_is_monotone_and_reports_infeasible_epsilons():
         epsilon_constraint(_f, _g, [(0.1, 1), (0.1, 1)], 0.01)
     with pytest.raises(InputError, match="bounds must be finite"):
         pareto_front(_f, _g, [(1, 0)], [1.0])
+
+
+def test_pareto_front_polishes_in_parallel_give_the_same_front():
+    eps = [0.01, 0.1, 0.5, 1.0, 2.0]
+    one = pareto_front(_f, _g, [(0.1, 1), (0.1, 1)], eps)
+    two = pareto_front(_f, _g, [(0.1, 1), (0.1, 1)], eps, workers=2)
+    assert np.array_equal(one.designs, two.designs, equal_nan=True)
+    assert np.array_equal(one.objectives, two.objectives, equal_nan=True)
+    assert np.array_equal(one.constraints, two.constraints, equal_nan=True)
+    with pytest.raises(InputError, match="workers"):
+        pareto_front(_f, _g, [(0.1, 1), (0.1, 1)], eps, workers=0)

@@ -232,35 +232,27 @@ def _local(
     return res.x, float(res.fun), bool(res.success)
 
 
-_JOB: tuple | None = None  # what forked workers search with: inherited, never pickled
+_JOB: Callable | None = None  # what forked workers run: inherited, never pickled
 
 
-def _local_searches(
-    objective: Callable[[NDArray], float],
-    x0s: list[NDArray],
-    b: NDArray,
-    cons: list[dict],
-    method: Method,
-    workers: int,
-) -> list[tuple[NDArray, float, bool]]:
-    """:func:`_local` from every start, in order; with ``workers > 1`` in forked processes
-    (the objective may be a closure: a fork inherits it, nothing is pickled but the starts
-    and the results)."""
+def forked_map(fn: Callable, items: Sequence, workers: int) -> list:
+    """``[fn(x) for x in items]``, in order; with ``workers > 1`` in forked processes where
+    the platform has fork (``fn`` may be a closure: a fork inherits it, only the items and
+    the results are pickled).  For independent, deterministic calls: the same list."""
     global _JOB
-    n = min(workers, len(x0s))
+    n = min(workers, len(items))
     if n < 2 or "fork" not in mp.get_all_start_methods() or mp.current_process().daemon:
-        return [_local(objective, x0, b, cons, method) for x0 in x0s]
-    _JOB = (objective, b, cons, method)
+        return [fn(x) for x in items]
+    _JOB = fn
     try:
         with mp.get_context("fork").Pool(n) as pool:
-            return pool.map(_local_job, x0s, chunksize=1)
+            return pool.map(_job, items, chunksize=1)
     finally:
         _JOB = None
 
 
-def _local_job(x0: NDArray) -> tuple[NDArray, float, bool]:
-    objective, b, cons, method = _JOB
-    return _local(objective, x0, b, cons, method)
+def _job(x: object) -> object:
+    return _JOB(x)
 
 
 def _distinct(points: list[NDArray], scale: NDArray, rtol: float) -> NDArray:
@@ -354,7 +346,10 @@ def robust_dimensions(
         raise InputError("no feasible design found inside the bounds; check bounds and constraints")
 
     found: list[tuple[float, NDArray]] = []
-    for x, _, _ in _local_searches(lambda z: float(f(z)[0]), x0s, b, cons, method, workers):
+    def search(x0: NDArray) -> tuple[NDArray, float, bool]:
+        return _local(lambda z: float(f(z)[0]), x0, b, cons, method)
+
+    for x, _, _ in forked_map(search, x0s, workers):
         if _feasible(x, constraints, index, 1e-7):
             found.append((float(f(x)[0]), x))
     if not found:

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
 from ..errors import InputError, MechtolError
+from .dimensioning import forked_map
 
 __all__ = ["EpsilonDesign", "ParetoFront", "epsilon_constraint", "pareto_front"]
 
@@ -147,6 +148,7 @@ def pareto_front(
     polish: bool = True,
     objective_name: str = "objective",
     constraint_name: str = "constraint",
+    workers: int = 1,
 ) -> ParetoFront:
     """Optimise ``objective`` subject to ``constraint(x) ≤ ε`` for each ε.
 
@@ -168,6 +170,8 @@ def pareto_front(
         Refine each grid optimum with Nelder-Mead.
     objective_name, constraint_name : str
         Names, for reports.
+    workers : int
+        Processes for the polishes (one per ε, independent: the same front for any number).
 
     Returns
     -------
@@ -181,6 +185,8 @@ def pareto_front(
         raise InputError(f"epsilons must be finite numbers, got {epsilons!r}")
     if int(grid) != grid or grid < 2:
         raise InputError(f"grid must be an integer ≥ 2, got {grid!r}")
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise InputError(f"workers must be a whole number >= 1, got {workers!r}")
     l = len(b)
     names = tuple(names) if names is not None else tuple(f"x{i + 1}" for i in range(l))
     if len(names) != l:
@@ -190,28 +196,24 @@ def pareto_front(
     mesh = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, l)
     vals = np.array([ev(x) for x in mesh])
     sign = 1.0 if maximize else -1.0
-    out_x, out_f, out_g = [], [], []
-    for e in eps:
+    starts = {}  # the best grid design meeting each ε
+    for n, e in enumerate(eps):
         ok = np.isfinite(vals[:, 0]) & (vals[:, 1] <= e)
-        if not ok.any():
-            out_x.append(np.full(l, np.nan))
-            out_f.append(np.nan)
-            out_g.append(np.nan)
-            continue
-        i = np.flatnonzero(ok)[np.argmax(sign * vals[ok, 0])]
-        x = mesh[i]
-        if polish:
-            x = _polish(ev, x, b, e, sign, np.full(l, 1.0 / (grid - 1)))
-        f, g = ev(x)
-        out_x.append(x)
-        out_f.append(f)
-        out_g.append(g)
+        if ok.any():
+            starts[n] = mesh[np.flatnonzero(ok)[np.argmax(sign * vals[ok, 0])]]
+    if polish:  # independent searches, one per ε
+        step = np.full(l, 1.0 / (grid - 1))
+        done = forked_map(lambda t: _polish(ev, t[1], b, eps[t[0]], sign, step),
+                          list(starts.items()), workers)  # fmt: skip
+        starts = dict(zip(starts, done))
+    out_x = np.array([starts.get(n, np.full(l, np.nan)) for n in range(len(eps))])
+    fg = np.array([ev(starts[n]) if n in starts else (np.nan, np.nan) for n in range(len(eps))])
     return ParetoFront(
         names,
         eps,
-        np.array(out_f),
-        np.array(out_g),
-        np.array(out_x),
+        fg[:, 0],
+        fg[:, 1],
+        out_x,
         objective_name,
         constraint_name,
         float(np.nanmin(vals[:, 1], initial=np.inf)),

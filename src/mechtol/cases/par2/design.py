@@ -102,7 +102,7 @@ def rows() -> tuple[list[Comparison], dict[str, object]]:
             )
     front = pareto_front(
         _area, _max_kappa, BOUNDS["problem"], EPSILONS, names=NAMES,
-        objective_name="S_w", constraint_name="max κ_J",
+        objective_name="S_w", constraint_name="max κ_J", workers=2,
     )  # fmt: skip
     out.append(
         info(
