@@ -37,15 +37,19 @@ Closure = Callable[[NDArray, NDArray, NDArray], NDArray]
 _NEAR_SINGULAR = 1e4
 
 
-def _fd_batched(fun: Callable[[NDArray], NDArray], z: NDArray) -> NDArray:
-    """Central differences of ``fun`` (k, m) with respect to each column of ``z`` (k, c)."""
-    cols = []
-    for j in range(z.shape[1]):
-        h = np.finfo(float).eps ** (1 / 3) * np.maximum(np.abs(z[:, j]), 1.0)
-        e = np.zeros_like(z)
-        e[:, j] = h
-        cols.append((fun(z + e) - fun(z - e)) / (2 * h[:, None]))
-    return np.stack(cols, axis=-1)
+def _fd_batched(fun: Callable[[NDArray, NDArray], NDArray], z: NDArray, other: NDArray) -> NDArray:
+    """Central differences of ``fun(z, other)`` (k, m) with respect to each column of ``z``
+    (k, c), row by row.  The 2c shifted copies go through one call, ``other`` (k, ·) repeated
+    alongside (the closure is vectorised over poses): one call instead of 2c."""
+    k, c = z.shape
+    h = np.finfo(float).eps ** (1 / 3) * np.maximum(np.abs(z), 1.0)
+    shifted = np.repeat(z[None] + 0.0, 2 * c, axis=0)  # (2c, k, c); + 0.0 as z + e gives
+    j = np.arange(c)
+    shifted[j, :, j] += h.T
+    shifted[c + j, :, j] -= h.T
+    F = fun(shifted.reshape(2 * c * k, c), np.tile(other, (2 * c, 1)))
+    F = np.asarray(F, dtype=float).reshape(2 * c, k, -1)
+    return np.stack([(F[i] - F[c + i]) / (2 * h[:, i, None]) for i in range(c)], axis=-1)
 
 
 def _cond(A: NDArray) -> NDArray:
@@ -157,10 +161,21 @@ class LoopMechanism:
         if self.closure_jacobians is not None:
             gX, gq, gy = (np.asarray(a, dtype=float) for a in self.closure_jacobians(X, q, y))
             return gX, gq, gy
-        gX = _fd_batched(lambda Z: self.closure(Z, q, y), X)
-        gq = _fd_batched(lambda Z: self.closure(X, Z, y), q)
-        gy = numerical_jacobian(lambda v: self.closure(X, q, v), y)
-        return gX, gq, gy
+        gX = self._g_X(X, q, y)
+        gq = _fd_batched(lambda Z, Xt: self.closure(Xt, Z, y), q, X)
+        return gX, gq, self._g_y(X, q, y)
+
+    def _g_X(self, X: NDArray, q: NDArray, y: NDArray) -> NDArray:
+        """``∂g/∂X`` alone: Newton's step needs no other partial (by differences, the others
+        would cost four times as many closure calls)."""
+        if self.closure_jacobians is not None:
+            return np.asarray(self.closure_jacobians(X, q, y)[0], dtype=float)
+        return _fd_batched(lambda Z, Q: self.closure(Z, Q, y), X, q)
+
+    def _g_y(self, X: NDArray, q: NDArray, y: NDArray) -> NDArray:
+        if self.closure_jacobians is not None:
+            return np.asarray(self.closure_jacobians(X, q, y)[2], dtype=float)
+        return numerical_jacobian(lambda v: self.closure(X, q, v), y)
 
     def forward(self, y: ArrayLike | None = None, q: ArrayLike | None = None) -> NDArray:
         """End-effector pose ``X`` solving ``g(X, q, y) = 0`` at every pose, shape (k, nX).
@@ -182,7 +197,7 @@ class LoopMechanism:
             g = self.closure(X, qv, yv)
             if np.all(np.abs(g) <= self.tol * scale * scale):
                 return X
-            gX = self._partials(X, qv, yv)[0]
+            gX = self._g_X(X, qv, yv)
             try:
                 X = X - np.linalg.solve(gX, g[..., None])[..., 0]
             except np.linalg.LinAlgError:
@@ -207,7 +222,7 @@ class LoopMechanism:
             g = self.closure(Xv, q, yv)
             if np.all(np.abs(g) <= self.tol * max(1.0, float(np.abs(yv).max())) ** 2):
                 return q
-            gq = _fd_batched(lambda Z: self.closure(Xv, Z, yv), q)
+            gq = _fd_batched(lambda Z, Xt: self.closure(Xt, Z, yv), q, Xv)
             q = q - np.linalg.solve(gq, g[..., None])[..., 0]
         raise MechtolError(f"{self.name}: the inverse model did not converge (unreachable X?)")
 
@@ -232,7 +247,7 @@ class LoopMechanism:
             return None
         q = poses
         X = self.forward(x, None if q is self.poses.values else q)
-        gX, _, gy = self._partials(X, q, x)
+        gX, gy = self._g_X(X, q, x), self._g_y(X, q, x)
         cond = _cond(gX)
         labels = self.poses.labels
         if np.any(~np.isfinite(cond)):
