@@ -111,7 +111,8 @@ def certificate_table(study, c, title: str | None = None) -> Table:
     t.add_row("verdict", c.verdict)
     t.add_row("upper bound of the worst error (full model, whole region and box)",
               f"{c.bound * 1e6:.4f} µm")  # fmt: skip
-    t.add_row("worst error found (sub-box samples, re-evaluated)", f"{c.sampled_worst * 1e6:.4f} µm")
+    t.add_row("worst error found (sub-box samples, re-evaluated)",
+              f"{c.sampled_worst * 1e6:.4f} µm")  # fmt: skip
     if c.counterexample is not None:
         unit = study.spec.mechanism.angle_unit
         pose = ", ".join(f"{v:.4g}" for v in _pose_out(study, c.pose))
