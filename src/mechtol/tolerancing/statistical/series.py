@@ -1,0 +1,260 @@
+"""The tail of a weighted sum of χ²₁ variables, ``P(Σ λ_i Z_i² > x)``, with certified bounds.
+
+Ruben's (1962) expansion writes ``Q = Σ λ_i Z_i²`` (λ_i ≥ β > 0) as a mixture of scaled χ²
+variables with non-negative weights,
+
+    P(Q > x) = Σ_k c_k P(χ²_{m+2k} > x/β),   Σ_k c_k = 1,   c_k ≥ 0,
+
+whose generating function is ``G(z) = Π_i (β/λ_i)^{1/2} (1 - a_i z)^{-1/2}``, ``a_i = 1 - β/λ_i``.
+Every term is ≤ c_k, so after K terms the tail lies in ``[T_K, T_K + (1 - Σ_{k<K} c_k)]``: an
+interval, not an estimate.  The coefficients come from the first-order ODE ``D G' = N G``
+(``D = Π (1 - a_i z)``, ``N = -D'/2``), a recurrence of order ``r`` per term, vectorised over
+poses; :func:`ruben_coefficients` is the quadratic recurrence of Ruben, kept as the independent
+check of the tests.  Farebrother (1984, Applied Statistics algorithm AS 204) is the classical
+implementation of the same series.
+
+Eigenvalues below ``FLOOR`` × λmax would need ~20 λmax/λ_min terms; they are bounded instead:
+``Q_s = Σ_small λ_i Z_i² ≤ ε χ²_s``, ``P(Q > x) ≤ P(Q_b > x - u) + P(ε χ²_s > u)`` with ``u`` chosen
+so the second term is below 1e-6 of the tail, and ``P(Q > x) ≥ P(Q_b > x)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.special import gammaincc
+
+__all__ = ["FLOOR", "chi2_mixture_stoploss", "chi2_mixture_tail", "ruben_coefficients"]
+
+FLOOR = 1e-3  # eigenvalues below FLOOR λmax are bounded, not expanded
+CHUNK = 128  # terms per block of the series
+ROUNDING = 8 * np.finfo(float).eps  # absolute rounding allowance per term
+
+
+def ruben_coefficients(lam: ArrayLike, terms: int) -> NDArray[np.float64]:
+    """Ruben's mixture weights ``c_0 … c_{terms-1}`` of one weight vector, by the quadratic
+    recurrence ``c_k = (1/2k) Σ_{j<k} g_{k-j} c_j``, ``g_n = Σ_i a_i^n`` (β = min λ).
+
+    Examples
+    --------
+    >>> ruben_coefficients([1.0, 1.0], 3).tolist()   # equal weights: Q = χ²₂ exactly
+    [1.0, 0.0, 0.0]
+    """
+    lam = np.asarray(lam, dtype=float)
+    beta = lam.min()
+    a = 1.0 - beta / lam
+    g = np.array([np.sum(a**n) for n in range(terms)])
+    c = np.zeros(terms)
+    c[0] = np.prod(np.sqrt(beta / lam))
+    for k in range(1, terms):
+        c[k] = np.dot(g[k:0:-1], c[:k]) / (2 * k)
+    return c
+
+
+def _polynomial(a: NDArray) -> NDArray:
+    """Coefficients ``d_0 … d_r`` of ``Π_i (1 - a_i z)`` for each row of ``a`` (P, r)."""
+    P, r = a.shape
+    d = np.zeros((P, r + 1))
+    d[:, 0] = 1.0
+    for i in range(r):
+        d[:, 1:] = d[:, 1:] - a[:, i : i + 1] * d[:, :-1]
+    return d
+
+
+class _Series:
+    """Ruben's weights of many poses, block by block.
+
+    With ``N = -D'/2`` the recurrence of ``D G' = N G`` reads
+    ``c_{k+1} = -Σ_{j<r} d_{j+1} (k + (1 - j)/2) c_{k-j} / (k + 1)``."""
+
+    def __init__(self, lam: NDArray, beta: NDArray):
+        P, r = lam.shape
+        safe = np.where(lam > 0, lam, 1.0)
+        a = np.where(lam > 0, np.clip(1.0 - beta[:, None] / safe, 0.0, None), 0.0)
+        self.d = _polynomial(a)[:, 1:]  # d_1 … d_r
+        self.r = r
+        c0 = np.prod(np.where(lam > 0, np.sqrt(beta[:, None] / safe), 1.0), axis=1)
+        self.hist = np.zeros((P, r))  # c_{k-r+1}, …, c_k (oldest first)
+        self.hist[:, -1] = c0
+        self.k = 0
+
+    def block(self, rows: NDArray, size: int) -> NDArray:
+        """The weights ``c_k … c_{k+size-1}`` of the poses ``rows``: (P_active, size)."""
+        r = self.r
+        C = np.empty((len(rows), r + size))  # c_{k-r+1} … c_{k+size}
+        C[:, :r] = self.hist[rows]
+        D = self.d[rows][:, ::-1]  # d_r … d_1, aligned with c_{k-r+1} … c_k
+        half = (1 - np.arange(r)[::-1]) / 2  # (1 - j)/2 for j = r-1 … 0
+        for i in range(size):
+            k = self.k + i
+            nxt = -np.einsum("pj,pj->p", D * (k + half), C[:, i : i + r]) / (k + 1)
+            C[:, r + i] = np.maximum(nxt, 0.0)
+        self.hist[rows] = C[:, size : size + r]
+        return C[:, r - 1 : r - 1 + size]
+
+    def advance(self, size: int) -> None:
+        self.k += size
+
+
+def _split(lam: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Kept eigenvalues (small ones zeroed), their count, β, and the small ones' max ε and count."""
+    lam = np.clip(np.asarray(lam, dtype=float), 0.0, None)
+    top = lam.max(axis=1)
+    small = lam < FLOOR * top[:, None]
+    kept = np.where(small, 0.0, lam)
+    m = (~small).sum(axis=1)
+    beta = np.where(kept > 0, kept, np.inf).min(axis=1)
+    beta = np.where(np.isfinite(beta), beta, 1.0)
+    eps = np.where(small, lam, 0.0).max(axis=1)
+    return kept, m, beta, eps
+
+
+def _run(lam, m, beta, X, stoploss: bool, rtol, atol, kmax):
+    """Partial sums and remainders of the series at thresholds ``X`` (P, q)."""
+    P, q = X.shape
+    series = _Series(lam, beta)
+    total = np.zeros((P, q))
+    mass = np.zeros(P)  # Σ c_k (tail) or Σ c_k 2β a_k (stop-loss)
+    full = lam.sum(axis=1) if stoploss else np.ones(P)
+    z = X / (2.0 * beta[:, None])
+    active = np.arange(P)
+    rem = full.copy()
+    while active.size and series.k < kmax:
+        c = series.block(active, CHUNK)
+        shape = m[active, None] / 2.0 + series.k + np.arange(CHUNK)  # (p, CHUNK) Gamma shapes
+        for j in range(q):
+            zj = z[active, j][:, None]
+            if stoploss:
+                val = 2 * beta[active, None] * (shape * gammaincc(shape + 1, zj)
+                                                - zj * gammaincc(shape, zj))  # fmt: skip
+            else:
+                val = gammaincc(shape, zj)
+            total[active, j] += np.sum(c * np.clip(val, 0.0, None), axis=1)
+        w = 2 * beta[active, None] * shape if stoploss else 1.0
+        mass[active] += np.sum(c * w, axis=1)
+        series.advance(CHUNK)
+        rem[active] = np.maximum(full[active] - mass[active], 0.0)
+        # the float sum of the weights carries ~ε per term: below that the remainder is noise
+        floor = (atol + ROUNDING * series.k) * full[active]
+        done = rem[active] <= np.maximum(rtol * total[active].min(axis=1), floor)
+        active = active[~done]
+    err = rem + ROUNDING * series.k * full
+    return total, err
+
+
+def chi2_mixture_tail(
+    weights: ArrayLike,
+    x: ArrayLike = 1.0,
+    *,
+    rtol: float = 1e-4,
+    atol: float = 1e-13,
+    kmax: int = 100_000,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Certified bounds on ``P(Σ_i λ_i Z_i² > x)``, Z_i independent standard normal.
+
+    Parameters
+    ----------
+    weights : array_like, shape (P, r) or (r,)
+        ``λ_i ≥ 0`` of each of ``P`` quadratic forms (eigenvalues of ``M Σ Mᵀ``).
+    x : float or array_like, shape (P,)
+        The threshold (1 for the normalised requirement).
+    rtol, atol : float
+        The series stops when its remainder is below ``rtol`` × the partial sum, or below
+        ``atol`` (then the tail is certified to be below about ``atol``).
+    kmax : int
+        Most terms per form; a form that needs more gets a wider interval.
+
+    Returns
+    -------
+    lower, upper : ndarray, shape (P,)
+        ``lower ≤ P(Q > x) ≤ upper`` (floating rounding apart: 8 ε per term).
+
+    Examples
+    --------
+    >>> from scipy.stats import chi2
+    >>> lo, hi = chi2_mixture_tail([0.05, 0.05, 0.05])      # equal weights: 0.05 χ²₃
+    >>> bool(lo[0] <= chi2.sf(20, 3) <= hi[0])
+    True
+    >>> lo, hi = chi2_mixture_tail([[0.04, 0.01], [0.03, 0.0]])
+    >>> bool(np.all(hi - lo <= 1e-4 * lo))
+    True
+    """
+    lam = np.atleast_2d(np.asarray(weights, dtype=float))
+    P = len(lam)
+    x = np.broadcast_to(np.asarray(x, dtype=float), (P,)).copy()
+    lo, hi = np.zeros(P), np.ones(P)
+    top = lam.max(axis=1, initial=0.0)
+    pos = (top > 0) & (x > 0)
+    hi[~pos & (x > 0)] = 0.0  # Q = 0 almost surely
+    lo[x <= 0] = 1.0  # almost surely (Q ≥ 0 and P(Q = 0) < 1 for a non-zero form)
+    # P(λmax χ²₁ > x) ≤ P(Q > x) ≤ P(λmax χ²_r > x): forms far below atol need no series
+    from scipy.stats import chi2
+
+    r = lam.shape[1]
+    crude_hi = np.where(pos, chi2.sf(x / np.where(pos, top, 1.0), r), hi)
+    far = pos & (crude_hi <= atol)
+    hi[far] = crude_hi[far]
+    lo[far] = chi2.sf(x[far] / top[far], 1)
+    pos &= ~far
+    if not pos.any():
+        return lo, hi
+    idx = np.flatnonzero(pos)
+    kept, m, beta, eps = _split(lam[idx])
+    sub = lam[idx]
+    xs = x[idx]
+    r_small = ((sub > 0) & (sub < FLOOR * top[idx, None])).sum(axis=1)
+    # u: the small eigenvalues exceed u with probability ≤ 1e-6 of a lower bound on the tail
+    crude = chi2.sf(xs / top[idx], 1)
+    u = np.where(r_small > 0, eps * chi2.isf(np.maximum(1e-6 * crude, 1e-300),
+                                             np.maximum(r_small, 1)), 0.0)  # fmt: skip
+    X = np.column_stack([xs, np.maximum(xs - u, 0.0)])
+    total, err = _run(kept, m, beta, X, False, rtol, atol, kmax)
+    small_tail = np.where(r_small > 0, chi2.sf(u / np.where(eps > 0, eps, 1.0),
+                                               np.maximum(r_small, 1)), 0.0)  # fmt: skip
+    lo[idx] = np.clip(total[:, 0], 0.0, 1.0)
+    hi[idx] = np.clip(total[:, 1] + err + small_tail, 0.0, 1.0)
+    return lo, hi
+
+
+def chi2_mixture_stoploss(
+    weights: ArrayLike,
+    t: ArrayLike,
+    *,
+    rtol: float = 1e-4,
+    atol: float = 1e-16,
+    kmax: int = 100_000,
+) -> NDArray[np.float64]:
+    """A certified upper bound on the stop-loss ``E (Q - t)₊`` of ``Q = Σ_i λ_i Z_i²``.
+
+    Eigenvalues below ``FLOOR`` × λmax are raised to it (the stop-loss grows with each λ).
+
+    Parameters
+    ----------
+    weights : array_like, shape (P, r)
+        ``λ_i ≥ 0``.
+    t : array_like, shape (P, q)
+        Thresholds per form.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy.stats import chi2
+    >>> sl = chi2_mixture_stoploss([[1.0]], [[2.0]])    # E (χ²₁ - 2)₊, by quadrature
+    >>> from scipy.integrate import quad
+    >>> ref = quad(lambda u: chi2.sf(u, 1), 2, np.inf)[0]
+    >>> bool(ref <= sl[0, 0] <= ref * (1 + 1e-3))
+    True
+    """
+    lam = np.atleast_2d(np.clip(np.asarray(weights, dtype=float), 0.0, None))
+    T = np.atleast_2d(np.asarray(t, dtype=float))
+    top = lam.max(axis=1, initial=0.0)
+    out = np.zeros(T.shape)
+    pos = top > 0
+    if not pos.any():
+        return out
+    raised = np.maximum(lam[pos], FLOOR * top[pos, None])
+    beta = raised.min(axis=1)
+    m = np.full(len(raised), raised.shape[1])
+    total, err = _run(raised, m, beta, T[pos], True, rtol, atol, kmax)
+    out[pos] = total + err[:, None]
+    return out
