@@ -1,0 +1,580 @@
+"""Statistical synthesis: the largest table whose reject rate meets a target at every pose.
+
+``target``: maximise ``Σ w_j ln Δ_j`` (or minimise a cost) subject to ``rate_k(Δ) ≤ target``
+at every pose.  In the proxy variances ``v_j = g_j Δ_j²`` (``g = 1/k²`` for normal errors)
+the eigenvalue bound ``λmax(M_k diag(v) M_kᵀ) ≤ τ`` is a linear matrix inequality, and
+
+* ``τ = τ_r`` (the rate of ``τ χ²_r`` equals the target) is sufficient: an inner convex
+  approximation, the start;
+* ``τ = τ_1`` (the rate of ``τ χ²_1`` equals the target) is necessary: an outer relaxation,
+  whose optimum bounds the best possible table (the reported ``optimality_gap``);
+* between them each pose gets the ``τ_k`` at which the shape of its eigenvalues meets the target
+  exactly, re-solved until the ``τ_k`` settle (a fixed point; each step is convex).
+
+The table is then scaled to the target, rounded down to ``digits`` significant digits, and
+certified by the rate of :mod:`.rate` at every pose.  ``rss`` is the classical stack-up:
+``Σ_j ‖M_k e_j‖² Δ_j² ≤ 1`` at every pose (the root-sum-square of the contributions within C).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ...errors import InputError
+from ..box import check_bounded, setup
+from ..cost import CostModel
+from ..options import Status
+from .distributions import ErrorDistribution
+from .rate import Blocks, RejectRate, block_rates, block_rows, eigenvalues, reject_rate
+
+__all__ = ["StatisticalTable", "statistical_tolerances"]
+
+StatMethod = Literal["target", "rss"]
+
+
+@dataclass(frozen=True)
+class StatisticalTable:
+    """A tolerance table synthesised for a reject-rate target (or by RSS).
+
+    Attributes
+    ----------
+    method : {"target", "rss"}
+        How it was made.
+    names, units : tuple of str
+        The variables and the units of their tolerances.
+    tolerances : ndarray
+        The issued half-widths Δ (SI), rounded down, certified.
+    distribution : ErrorDistribution
+        The errors' distribution.
+    target : float or None
+        The reject-rate target per pose (None for RSS).
+    rate : RejectRate
+        The certified rate of the issued table at every pose.
+    objective : str
+        ``volume``, ``weighted volume`` or the cost model.
+    objective_value : float
+        ``Σ w ln Δ`` or the cost of the issued table.
+    status : str
+        ``optimal`` (gap ≤ 1e-6), ``optimal (inaccurate)`` (certified to meet the target,
+        gap larger), ``not converged`` (the fixed point did not settle; still certified) or
+        ``heuristic`` (RSS: the rate is reported, not controlled).
+    optimality_gap : float or None
+        ``(U - value) / Σ w`` with ``U`` the outer relaxation's optimum: no table meeting the
+        target has a weighted geometric-mean tolerance above ``exp(gap)`` × this one's (volume
+        objective).
+    iterations : int
+        Convex solves of the fixed point.
+    solve_time : float
+        Wall time in seconds.
+    binding_poses : tuple of str
+        Poses whose rate is within 1 % of the target.
+    note : str
+        Anything to say.
+    """
+
+    method: str
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    tolerances: NDArray[np.float64]
+    distribution: ErrorDistribution
+    target: float | None
+    rate: RejectRate = field(repr=False)
+    objective: str
+    objective_value: float
+    status: Status
+    optimality_gap: float | None = None
+    iterations: int = 0
+    solve_time: float = 0.0
+    binding_poses: tuple[str, ...] = ()
+    note: str = ""
+
+    @property
+    def met(self) -> bool:
+        """The certified rate is within the target at every pose."""
+        return self.target is None or self.rate.worst_rate <= self.target
+
+    def gain_over(self, tolerances: ArrayLike) -> float:
+        """The geometric mean of ``self.tolerances / tolerances`` (e.g. the worst-case table)."""
+        other = np.asarray(getattr(tolerances, "tolerances", tolerances), dtype=float)
+        return float(np.exp(np.mean(np.log(self.tolerances / other))))
+
+    def __repr__(self) -> str:
+        tol = ", ".join(f"{n}=±{v:.3g}" for n, v in list(zip(self.names, self.tolerances))[:6])
+        more = " …" if len(self.names) > 6 else ""
+        gap = "" if self.optimality_gap is None else f", gap {self.optimality_gap:.2%}"
+        aim = "" if self.target is None else f" ≤ {self.target * 1e6:.4g} ppm"
+        return (f"StatisticalTable({self.method}{aim}, {self.status}{gap}: {tol}{more}; worst "
+                f"{self.rate.worst_rate * 1e6:.4g} ppm at {self.rate.worst_pose})")  # fmt: skip
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-JSON form."""
+        return {
+            "method": self.method,
+            "names": list(self.names),
+            "units": list(self.units),
+            "tolerances": self.tolerances.tolist(),
+            "distribution": self.distribution.to_dict(),
+            "target": self.target,
+            "objective": self.objective,
+            "objective_value": self.objective_value,
+            "status": self.status,
+            "optimality_gap": self.optimality_gap,
+            "iterations": self.iterations,
+            "solve_time": self.solve_time,
+            "binding_poses": list(self.binding_poses),
+            "rate": self.rate.to_dict(),
+            "note": self.note,
+        }
+
+
+def _target(value) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+        0.0 < value < 1.0
+    ):
+        raise InputError(f"the reject-rate target must be a fraction in (0, 1) (1 ppm = 1e-6), "
+                         f"got {value!r}")  # fmt: skip
+    return float(value)
+
+
+def statistical_tolerances(
+    source,
+    target: float | None = None,
+    distribution: ErrorDistribution | str = "normal",
+    *,
+    bound=None,
+    method: StatMethod = "target",
+    minimum: ArrayLike | Mapping[str, float] | None = None,
+    maximum: ArrayLike | Mapping[str, float] | None = None,
+    groups: Sequence[Sequence[str]] = (),
+    fixed: Mapping[str, float] | None = None,
+    weights: ArrayLike | Mapping[str, float] | None = None,
+    cost: CostModel | None = None,
+    blocks: Blocks = None,
+    max_rounds: int = 30,
+    digits: int = 3,
+    refine: bool = True,
+) -> StatisticalTable:
+    """The largest table whose reject rate is at most ``target`` at every pose.
+
+    Parameters
+    ----------
+    source : ToleranceProblem, Mechanism, Sensitivity or array_like
+        The problem, or what to build it from (with ``bound``).
+    target : float
+        The reject rate allowed per pose, a fraction (``1e-6`` for 1 ppm, ``2.7e-3``);
+        required by ``method="target"``, ignored by ``rss``.
+    distribution : ErrorDistribution or str
+        The errors' distribution (a kind name means ``k = 3``).
+    bound : float or Accuracy, optional
+        The requirement, when ``source`` is not a problem.
+    method : {"target", "rss"}
+        The reject-rate target (module docstring), or the classical RSS stack-up.
+    minimum, maximum, groups, fixed, weights, cost
+        As for :func:`~mechtol.synthesize_tolerances`.
+    blocks : sequence of sequences of int, optional
+        Row blocks with separate norm bounds; each gets ``target / blocks`` (union bound).
+    max_rounds : int
+        Most convex solves of the fixed point.
+    digits : int
+        Significant digits of the issued table (rounded down, then certified).
+    refine : bool
+        After the fixed point, a local optimisation (SLSQP in ln Δ) with the rate itself as
+        the constraint at the most loaded poses (volume objective, no groups).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mechtol.tolerancing.statistical import statistical_tolerances
+    >>> J = np.array([[[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]]])      # 2 outputs, 3 contributors
+    >>> t = statistical_tolerances(J, 1e-3, bound=10e-6)
+    >>> t.met, t.status, bool(t.rate.worst_rate > 0.98e-3)
+    (True, 'optimal (inaccurate)', True)
+    """
+    t0 = time.perf_counter()
+    dist = distribution if isinstance(distribution, ErrorDistribution) else (
+        ErrorDistribution(distribution))  # fmt: skip
+    if method not in ("target", "rss"):
+        raise InputError(f"statistical method {method!r}; use 'target' or 'rss'")
+    if isinstance(max_rounds, bool) or not isinstance(max_rounds, int) or max_rounds < 1:
+        raise InputError(f"max_rounds must be an integer >= 1, got {max_rounds!r}")
+    if isinstance(digits, bool) or not isinstance(digits, int) or not 1 <= digits <= 15:
+        raise InputError(f"digits must be an integer in 1..15, got {digits!r}")
+    st = setup(source, bound, minimum, maximum, groups, fixed, weights)
+    check_bounded(st, cost, "exact")
+    rows = block_rows(st.problem, blocks)
+    g = dist.proxy_factor(st.problem.names)
+    prog = _Program(st, rows, g, cost)
+    if method == "rss":
+        return _rss(st, prog, dist, digits, t0)
+    if target is None:
+        raise InputError("give the reject-rate target (a fraction: 1e-6 for 1 ppm)")
+    return _target_table(st, prog, dist, _target(target), max_rounds, digits, refine, t0)
+
+
+class _Program:
+    """The convex programs in ``y_j = v_j c_j²`` (``v = g Δ²`` the proxy variances, ``c_j``
+    the largest effect of variable ``j``): variables of very different effect stay equally
+    well conditioned, as in the exact method."""
+
+    def __init__(self, st, rows, g, cost):
+        self.st, self.rows, self.g, self.cost = st, rows, g, cost
+        M = st.M
+        c = np.linalg.norm(M, axis=1).max(axis=0)
+        self.c = np.maximum(c, 1e-8 * c.max()) if c.max() > 0 else np.ones(M.shape[2])
+        self.scale = g * self.c**2  # y = scale Δ²
+
+    def tolerances(self, y: NDArray) -> NDArray:
+        return np.sqrt(np.maximum(y, 0.0) / self.scale)
+
+    def y_of(self, d: NDArray) -> NDArray:
+        return self.scale * d**2
+
+    def build(self, cons_of_y):
+        """The program with the constraints ``cons_of_y(y)``; :meth:`run` solves it (cvxpy
+        compiles it once: the τ of the LMIs are parameters)."""
+        import cvxpy as cp
+
+        st, l = self.st, len(self.c)
+        y = cp.Variable(l, pos=True)
+        lo = self.y_of(np.maximum(st.lo, 1e-300))
+        cons = [y >= lo]
+        fin = np.isfinite(st.hi)
+        if fin.any():
+            cons.append(y[fin] <= self.y_of(st.hi)[fin])
+        for grp in st.groups:
+            cons += [y[j] / self.scale[j] == y[grp[0]] / self.scale[grp[0]] for j in grp[1:]]
+        for i, v in st.fixed.items():
+            cons.append(y[i] == self.scale[i] * v**2)
+        cons += cons_of_y(y)
+        if self.cost is None:
+            # Σ w ln y as a geometric mean (second-order cones, as in the exact method: the
+            # exponential-cone form ends "inaccurate" here); compiled once per active set
+            w = st.weights
+            obj = cp.Maximize(cp.geo_mean(y, p=list(w), max_denom=2**20) if np.any(w != 1)
+                              else cp.geo_mean(y))  # fmt: skip
+        else:
+            d = cp.multiply(1.0 / np.sqrt(self.scale), cp.sqrt(y))
+            ref = self.cost.cost(np.full(l, st.acc.scale)) or 1.0
+
+            def power(e, p):
+                return cp.hstack([cp.power(e[i], p[i]) for i in range(l)])
+
+            obj = cp.Minimize(cp.sum(self.cost.terms(d, (cp.multiply, cp.inv_pos, cp.exp,
+                                                         power))) / ref)  # fmt: skip
+        return cp.Problem(obj, cons), y, lo
+
+    @staticmethod
+    def run(built) -> NDArray:
+        from ..exact import solve
+
+        prob, y, lo = built
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            solve(prob)
+        return np.clip(np.asarray(y.value, dtype=float), lo, None)
+
+    def solve(self, cons_of_y) -> NDArray:
+        return self.run(self.build(cons_of_y))
+
+    def lmi(self, active: dict[tuple[int, int], float], params: dict | None = None):
+        """``λmax(A diag(y) Aᵀ) ≤ τ`` for each active (pose, block); with ``params`` the τ
+        are cvxpy parameters stored there by key (re-solved without recompiling)."""
+        import cvxpy as cp
+
+        def cons(y):
+            out = []
+            for key, tau in active.items():
+                p, b = key
+                if params is not None:
+                    params[key] = cp.Parameter(nonneg=True, value=tau)
+                    tau = params[key]
+                A = self.st.M[p][self.rows[b]] / self.c
+                n = len(A)
+                if n == 1:
+                    out.append((A[0] ** 2) @ y <= tau)
+                    continue
+                K = np.einsum("il,jl->ijl", A, A).reshape(n * n, -1)
+                S = cp.reshape(K @ y, (n, n), order="C")
+                out.append(tau * np.eye(n) - S >> 0)
+            return out
+
+        return cons
+
+    def value(self, d: NDArray) -> float:
+        if self.cost is not None:
+            return self.cost.cost(d)
+        return float(self.st.weights @ np.log(d))
+
+    def objective_text(self) -> str:
+        if self.cost is not None:
+            return f"{self.cost.model} cost"
+        return "volume" if np.all(self.st.weights == 1) else "weighted volume"
+
+
+def _block_upper(prog: _Program, d: NDArray, kind: str) -> NDArray:
+    """Upper rate of every (pose, block): (k, B), proxy Gaussian of the table ``d``."""
+    v = prog.g * d**2
+    return np.column_stack([block_rates(eigenvalues(prog.st.M[:, r, :], v), kind)[1]
+                            for r in prog.rows])  # fmt: skip
+
+
+def _scale_to(lam: NDArray, kind: str, target: float) -> NDArray:
+    """Largest ``t`` with ``rate(t λ) ≤ target`` for each row of ``lam`` (bisection in log t)."""
+    from scipy.stats import chi2
+
+    top = np.maximum(lam.max(axis=1), 1e-300)
+    r = lam.shape[1]
+    # bracket: the χ²_r and χ²_1 quantiles, widened for the bounds of the other kinds
+    lo = np.log(1.0 / (top * chi2.isf(target, r))) - 1.0
+    hi = np.log(1.0 / (top * chi2.isf(target, 1))) + 0.5
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        ok = block_rates(lam, kind, np.exp(mid))[1] <= target
+        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+        if np.max(hi - lo) < 1e-7:
+            break
+    return np.exp(lo)
+
+
+def _tau_shape(n: int, kind: str, target: float, single: bool) -> float:
+    """τ with ``rate(τ (1, …, 1)) = target`` (n equal eigenvalues: inner), or with one
+    eigenvalue (``single``: outer)."""
+    lam = np.zeros((1, n))
+    lam[0, :] = 1.0
+    if single:
+        lam[0, :-1] = 0.0
+    return float(_scale_to(lam, kind, target)[0])
+
+
+def _initial(prog: _Program, taus: list[float]) -> dict[tuple[int, int], float]:
+    """The most loaded poses at a reference table plus each variable's strongest pose."""
+    M = prog.st.M
+    l = M.shape[2]
+    yref = np.full(l, 1.0 / l)
+    v = yref / prog.c**2
+    load = np.column_stack([eigenvalues(M[:, r, :], v)[:, -1] for r in prog.rows])  # (k, B)
+    chosen = set(np.argsort(-load.max(axis=1))[: 2 * l + 20].tolist())
+    chosen |= set(np.argmax(np.linalg.norm(M, axis=1), axis=0).tolist())
+    return {(int(p), b): taus[b] for p in sorted(chosen) for b in range(len(prog.rows))}
+
+
+def _target_table(st, prog: _Program, dist, target, max_rounds, digits, refine, t0):
+    kind, B = dist.kind, len(prog.rows)
+    share = target / B  # union bound: each block gets its share
+    inner = [_tau_shape(len(r), kind, share, single=False) for r in prog.rows]
+    outer = [_tau_shape(len(r), kind, target, single=True) for r in prog.rows]
+    _check_minimum(st, prog, dist, target)
+    active = _initial(prog, inner)
+    rounds, settled, built, params = 0, False, None, {}
+    while rounds < max_rounds:
+        rounds += 1
+        if built is None:
+            params = {}
+            built = prog.build(prog.lmi(active, params))
+        for key, par in params.items():
+            par.value = active[key]
+        d = prog.tolerances(prog.run(built))
+        rates = _block_upper(prog, d, kind)
+        added = {(int(p), int(b)): inner[b] for p, b in np.argwhere(rates > share * (1 + 1e-9))
+                 if (int(p), int(b)) not in active}  # fmt: skip
+        change = _update(prog, active, d, kind, share, inner)
+        if added:
+            active.update(added)
+            built = None
+        elif change < 1e-3:
+            settled = True
+            break
+    d = _scale_free(st, prog, d, dist, target)
+    if refine:
+        # the fixed point's last table may miss the target slightly: compare both at it
+        r = _refine(st, prog, d, kind, share)
+        if r is not d:
+            r = _scale_free(st, prog, r, dist, target)
+            d = r if prog.value(r) > prog.value(d) else d
+    d = _issue(st, prog, d, dist, target, digits)
+    rate = reject_rate(st.problem, d, dist, blocks=[r.tolist() for r in prog.rows])
+    upper = prog.value(prog.tolerances(prog.solve(prog.lmi({key: outer[key[1]]
+                                                             for key in active}))))  # fmt: skip
+    value = prog.value(d)
+    gap = None
+    if prog.cost is None:
+        gap = max(upper - value, 0.0) / float(st.weights.sum())
+    status: Status = "not converged" if not settled else (
+        "optimal" if gap is not None and gap <= 1e-6 else "optimal (inaccurate)")  # fmt: skip
+    return _table("target", st, prog, d, dist, target, rate, value, status, gap, rounds, t0)
+
+
+REFINE_POSES = 30  # most loaded (pose, block) pairs kept as constraints of the local step
+
+
+def _refine(st, prog: _Program, d: NDArray, kind: str, share: float) -> NDArray:
+    """SLSQP in ``ln Δ`` of the free tolerances with ``ln(rate / share) ≤ 0`` at the most loaded
+    (pose, block) pairs; the result is scaled to the target over every pose afterwards, so a
+    pose left out cannot be broken.  Kept only if it improves the objective."""
+    from scipy.optimize import minimize
+
+    if prog.cost is not None or st.groups:
+        return d
+    free = _free(st) & (st.hi > st.lo)
+    if not free.any():
+        return d
+    rates = _block_upper(prog, d, kind)
+    order = np.argsort(-rates.ravel())[:REFINE_POSES]
+    pairs = [divmod(int(i), rates.shape[1]) for i in order]
+    mats = [(np.array([p for p, b in pairs if b == blk]), r) for blk, r in enumerate(prog.rows)]
+    mats = [(ps, r) for ps, r in mats if ps.size]
+
+    def table(x):
+        out = d.copy()
+        out[free] = np.exp(x)
+        return out
+
+    def cons(x):
+        v = prog.g * table(x) ** 2
+        ups = [block_rates(eigenvalues(st.M[ps][:, r, :], v), kind)[1] for ps, r in mats]
+        return -np.log(np.maximum(np.concatenate(ups), 1e-300) / share)
+
+    w = st.weights[free]
+    x0 = np.log(d[free])
+    bounds = list(zip(np.log(np.maximum(st.lo[free], 1e-300)), np.log(st.hi[free])))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = minimize(lambda x: -w @ x, x0, jac=lambda x: -w, method="SLSQP", bounds=bounds,
+                       constraints=[{"type": "ineq", "fun": cons}],
+                       options={"maxiter": 100, "ftol": 1e-9})  # fmt: skip
+    if not np.all(np.isfinite(res.x)):
+        return d
+    return np.clip(table(res.x), st.lo, st.hi)
+
+
+def _update(prog, active, d, kind, share, inner) -> float:
+    """Each active (pose, block) gets the τ at which its eigenvalue shape meets its share."""
+    keys = list(active)
+    v = prog.g * d**2
+    change = 0.0
+    for b, r in enumerate(prog.rows):
+        mine = [key for key in keys if key[1] == b]
+        if not mine:
+            continue
+        poses = np.array([p for p, _ in mine])
+        lam = eigenvalues(prog.st.M[poses][:, r, :], v)
+        top = lam[:, -1]
+        tau = np.where(top > 0, _scale_to(lam, kind, share) * top, inner[b])
+        # each step relaxes or tightens τ towards the shape's own value; never below the
+        # inner τ (n equal eigenvalues is the worst shape for a given λmax)
+        tau = np.maximum(tau, inner[b])
+        for key, t in zip(mine, tau):
+            change = max(change, abs(math.log(t / active[key])))
+            active[key] = float(t)
+    return change
+
+
+def _pose_upper(st, prog, d, dist) -> NDArray:
+    return _block_upper(prog, d, dist.kind).sum(axis=1)
+
+
+def _check_minimum(st, prog, dist, target) -> None:
+    d = np.maximum(st.lo, 0.0).copy()
+    for i, v in st.fixed.items():
+        d[i] = v
+    if not np.any(d > 0):
+        return
+    up = _pose_upper(st, prog, d, dist)
+    if up.max() > target:
+        k = int(np.argmax(up))
+        raise InputError(f"the minimum (and fixed) tolerances alone have a reject rate of "
+                         f"{up[k] * 1e6:.4g} ppm at pose {st.problem.poses.labels[k]}, above the "
+                         f"target {target * 1e6:.4g} ppm")  # fmt: skip
+
+
+def _free(st) -> NDArray:
+    free = np.ones(len(st.lo), bool)
+    free[list(st.fixed)] = False
+    return free
+
+
+def _scaled(st, d, s) -> NDArray:
+    out = np.where(_free(st), np.clip(d * s, st.lo, st.hi), d)
+    return out
+
+
+def _scale_free(st, prog, d, dist, target) -> NDArray:
+    """The free tolerances scaled by one factor (within their bounds) so that the worst pose
+    meets the target: the rate grows with every tolerance, so bisection finds it."""
+
+    def ok(s: float) -> bool:
+        return bool(_pose_upper(st, prog, _scaled(st, d, s), dist).max() <= target)
+
+    lo, hi = 0.5, 2.0
+    while not ok(lo) and lo > 1e-6:
+        hi, lo = lo, lo / 2
+    while ok(hi) and hi < 1e6 and not np.all(_scaled(st, d, hi)[_free(st)] >= st.hi[_free(st)]):
+        lo, hi = hi, hi * 2
+    for _ in range(40):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+        if hi / lo - 1 < 1e-9:
+            break
+    return _scaled(st, d, lo)
+
+
+def _round_down(d: NDArray, digits: int) -> NDArray:
+    e = np.floor(np.log10(np.where(d > 0, d, 1.0))) - (digits - 1)
+    q = 10.0**e
+    # a value already on the grid stays there (floating division may put it a hair below)
+    return np.where(d > 0, np.floor(d / q * (1 + 1e-12)) * q, 0.0)
+
+
+def _issue(st, prog, d, dist, target, digits) -> NDArray:
+    """Round down to ``digits`` significant digits (not below the minimum; fixed exact), then
+    check with the rate: stepping down until it passes (rounding down only lowers rates)."""
+    for _ in range(50):
+        out = np.maximum(_round_down(d, digits), st.lo)
+        for i, v in st.fixed.items():
+            out[i] = v
+        out = np.minimum(out, st.hi)
+        if target is None or _pose_upper(st, prog, out, dist).max() <= target:
+            return out
+        d = _scaled(st, d, 1 - 10.0 ** (-digits))
+    raise InputError("the rounded table could not be certified; give more digits")
+
+
+def _table(method, st, prog, d, dist, target, rate, value, status, gap, rounds, t0):
+    aim = target if target is not None else rate.worst_rate
+    bind = tuple(p for p, r in zip(rate.poses, rate.rates) if r >= 0.99 * aim and r > 0)
+    note = "" if rate.blocks == 1 else f"union bound over {rate.blocks} blocks"
+    return StatisticalTable(
+        method, st.problem.names, st.problem.units, _frozen(d), dist, target, rate,
+        prog.objective_text(), float(value), status, gap, rounds, time.perf_counter() - t0,
+        bind, note,
+    )  # fmt: skip
+
+
+def _rss(st, prog: _Program, dist, digits, t0) -> StatisticalTable:
+    """The classical stack-up: ``Σ_j ‖M_k e_j‖² Δ_j² ≤ 1`` at every pose (and block)."""
+    norms = np.concatenate([np.linalg.norm(st.M[:, r, :], axis=1) for r in prog.rows])  # (kB, l)
+    # in y = g c² Δ²: Σ_j (‖m_j‖² / (g_j c_j²)) y_j ≤ 1, linear in y
+    A = norms**2 / prog.scale
+
+    def cons(y):
+        return [A @ y <= 1.0]
+
+    d = prog.tolerances(prog.solve(cons))
+    d = d / max(1.0, float(np.sqrt((norms**2 @ d**2).max())) * (1 + 1e-12))
+    d = _issue(st, prog, d, dist, None, digits)
+    rate = reject_rate(st.problem, d, dist, blocks=[r.tolist() for r in prog.rows])
+    return _table("rss", st, prog, d, dist, None, rate, prog.value(d), "heuristic", None, 1, t0)
+
+
+def _frozen(a) -> NDArray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
