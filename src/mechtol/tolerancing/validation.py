@@ -316,7 +316,8 @@ class MonteCarlo:
     model : str
         ``linear`` or ``nonlinear``.
     distribution : str
-        ``uniform`` over the box or ``normal`` with Δ = k σ.
+        ``uniform`` over the box, ``normal`` with Δ = k σ, or ``truncnormal`` (that normal
+        truncated at ±Δ).
     pose_errors : ndarray, shape (keep, k)
         Error / C at every pose for the first ``keep`` samples (for plots like Caro fig. 16).
     undefined : int
@@ -377,7 +378,7 @@ def monte_carlo(
     bound: float | Accuracy | None = None,
     *,
     samples: int = 100_000,
-    distribution: Literal["uniform", "normal"] = "uniform",
+    distribution: Literal["uniform", "normal", "truncnormal"] = "uniform",
     sigma_level: float = 3.0,
     model: Literal["linear", "nonlinear"] = "linear",
     rng: np.random.Generator | int | None = None,
@@ -397,10 +398,11 @@ def monte_carlo(
         The requirement C (optional for a problem, which carries it).
     samples : int
         Number of sampled mechanisms.
-    distribution : {"uniform", "normal"}
-        Uniform in the box, or normal with σ = Δ / sigma_level (truncated to nothing).
+    distribution : {"uniform", "normal", "truncnormal"}
+        Uniform in the box, normal with σ = Δ / sigma_level (not truncated), or that normal
+        truncated at ±Δ.
     sigma_level : float
-        ``k`` in ``Δ = k σ`` for the normal distribution.
+        ``k`` in ``Δ = k σ`` for the normal distributions.
     model : {"linear", "nonlinear"}
         Linearised Jacobians or the full performance function.
     rng : numpy.random.Generator, int or None
@@ -428,8 +430,9 @@ def monte_carlo(
     samples = int(samples)
     if isinstance(sigma_level, bool) or not (np.isfinite(sigma_level) and sigma_level > 0):
         raise InputError(f"sigma_level must be a finite number > 0, got {sigma_level!r}")
-    if distribution not in ("uniform", "normal"):
-        raise InputError(f"distribution {distribution!r}; use 'uniform' or 'normal'")
+    if distribution not in ("uniform", "normal", "truncnormal"):
+        raise InputError(f"distribution {distribution!r}; use 'uniform', 'normal' or "
+                         "'truncnormal'")  # fmt: skip
     if model not in ("linear", "nonlinear"):
         raise InputError(f"model {model!r}; use 'linear' or 'nonlinear'")
     problem = ToleranceProblem.of(source, bound)
@@ -449,6 +452,11 @@ def monte_carlo(
         m = min(chunk, samples - start)
         if distribution == "uniform":
             dx = gen.uniform(-1.0, 1.0, size=(m, l)) * d
+        elif distribution == "truncnormal":  # inverse CDF on (Φ(-k), Φ(k))
+            from scipy.special import ndtr, ndtri
+
+            p = ndtr(sigma_level)
+            dx = ndtri(gen.uniform(1.0 - p, p, size=(m, l))) * (d / sigma_level)
         else:
             dx = gen.standard_normal((m, l)) * (d / sigma_level)
         if model == "linear":
