@@ -1,0 +1,383 @@
+"""Statistical tolerancing of a study: the table for a reject-rate target, and the rate of a
+given table (the glue between a built :class:`~mechtol.study.study.Study` and
+:mod:`mechtol.tolerancing.statistical`; the study file, the CLI and the report call these).
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..design.sensitivity import sensitivity
+from ..errors import InputError
+from ..model import Poses
+from ..tolerancing.box import ToleranceBox
+from ..tolerancing.problem import ToleranceProblem
+from ..tolerancing.statistical import (
+    DISTRIBUTIONS,
+    ErrorDistribution,
+    RejectRate,
+    StatisticalTable,
+    clopper_pearson,
+    reject_rate,
+    statistical_tolerances,
+)
+from ..tolerancing.synthesis import synthesize_tolerances
+from ..tolerancing.validation import monte_carlo
+from .study import Study
+
+__all__ = ["PoseMonteCarlo", "StatisticalSettings", "StatisticalSynthesis",
+           "StatisticalValidation", "parse_reject_rate", "pose_monte_carlo",
+           "statistical_synthesis", "statistical_validation"]  # fmt: skip
+
+Progress = Callable[[str], None]
+
+
+def _noop(step: str) -> None:
+    return None
+
+
+_RATE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(ppm|%|ppb)?\s*$")
+
+
+def parse_reject_rate(value: str | float) -> float:
+    """A reject rate as a fraction: ``"1000 ppm"``, ``"0.27 %"``, ``"3.4 ppm"`` or a number.
+
+    Examples
+    --------
+    >>> parse_reject_rate("1000 ppm"), parse_reject_rate("0.27 %"), parse_reject_rate(1e-6)
+    (0.001, 0.0027, 1e-06)
+    """
+    if isinstance(value, bool):
+        raise InputError(f"reject rate {value!r}: write it as '1000 ppm', '0.27 %' or a fraction")
+    if isinstance(value, int | float):
+        rate = float(value)
+    else:
+        m = _RATE.match(str(value))
+        if not m:
+            raise InputError(f"reject rate {value!r}: write it as '1000 ppm', '0.27 %' or a "
+                             "fraction")  # fmt: skip
+        unit = {None: 1.0, "%": 1e-2, "ppm": 1e-6, "ppb": 1e-9}[m.group(2)]
+        rate = float(m.group(1)) * unit
+    if not 0.0 < rate < 1.0:
+        raise InputError(f"reject rate {value!r} must lie strictly between 0 and 1 (100 %)")
+    return float(f"{rate:.12g}")  # "0.27 %" is 0.0027, not 0.0027000000000000001
+
+
+@dataclass(frozen=True)
+class StatisticalSettings:
+    """What ``[synthesis.statistical]`` of a study file says.
+
+    Parameters
+    ----------
+    reject_rate : float or str
+        The target per pose: a fraction or ``"1000 ppm"``, ``"0.27 %"`` (not needed to
+        validate a given table).
+    distribution : {"normal", "uniform", "truncnormal"}
+        The errors' distribution.
+    k : float or mapping of str to float
+        ``Δ = k σ``: one value, or by pattern of variable names (``{"*" = 3, "*.roll" = 2}``;
+        a later pattern overrides an earlier one).
+    method : {"target", "rss"}
+        The reject-rate target, or the classical RSS stack-up.
+    """
+
+    reject_rate: float | str | None = None
+    distribution: str = "normal"
+    k: float | Mapping[str, float] = 3.0
+    method: str = "target"
+
+    def __post_init__(self) -> None:
+        if self.reject_rate is not None:
+            object.__setattr__(self, "reject_rate", parse_reject_rate(self.reject_rate))
+        if self.distribution not in DISTRIBUTIONS:
+            raise InputError(f"distribution {self.distribution!r}; use one of "
+                             f"{', '.join(DISTRIBUTIONS)}")  # fmt: skip
+        if self.method not in ("target", "rss"):
+            raise InputError(f"statistical method {self.method!r}; use 'target' or 'rss'")
+        if isinstance(self.k, Mapping):
+            object.__setattr__(self, "k", dict(self.k))
+
+    def __hash__(self) -> int:
+        k = tuple(self.k.items()) if isinstance(self.k, dict) else self.k
+        return hash((self.reject_rate, self.distribution, k, self.method))
+
+    def distribution_for(self, names: Sequence[str]) -> ErrorDistribution:
+        """The :class:`ErrorDistribution` with ``k`` resolved over the variable ``names``."""
+        if not isinstance(self.k, dict):
+            return ErrorDistribution(self.distribution, self.k)  # type: ignore[arg-type]
+        chosen: dict[str, float] = {}
+        for pattern, v in self.k.items():
+            hits = fnmatch.filter(names, pattern)
+            if not hits:
+                raise InputError(f"k: {pattern!r} matches no varying parameter")
+            chosen.update(dict.fromkeys(hits, v))
+        return ErrorDistribution(self.distribution, chosen)
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-JSON form."""
+        return {"reject_rate": self.reject_rate, "distribution": self.distribution,
+                "k": self.k, "method": self.method}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class PoseMonteCarlo:
+    """Full-model Monte Carlo of a table at chosen poses, one pose at a time.
+
+    Attributes
+    ----------
+    poses : tuple of str
+        The poses sampled.
+    rejects : tuple of int
+        Rejected samples per pose.
+    samples : int
+        Samples per pose.
+    intervals : tuple of (float, float)
+        95 % Clopper–Pearson interval of each pose's rate.
+    model : str
+        ``nonlinear`` (the full model) or ``linear``.
+    """
+
+    poses: tuple[str, ...]
+    rejects: tuple[int, ...]
+    samples: int
+    intervals: tuple[tuple[float, float], ...]
+    model: str = "nonlinear"
+
+    @property
+    def rates(self) -> NDArray[np.float64]:
+        """The observed rate at each pose."""
+        return np.array(self.rejects, dtype=float) / self.samples
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-JSON form."""
+        return {
+            "model": self.model,
+            "samples": self.samples,
+            "rate_per_pose": dict(zip(self.poses, self.rates.tolist())),
+            "interval_per_pose": {p: list(i) for p, i in zip(self.poses, self.intervals)},
+        }
+
+
+def pose_monte_carlo(
+    problem: ToleranceProblem,
+    tolerances: ArrayLike,
+    distribution: ErrorDistribution,
+    poses: Sequence[int],
+    *,
+    samples: int = 100_000,
+    model: str = "nonlinear",
+    rng: np.random.Generator | int | None = None,
+) -> PoseMonteCarlo:
+    """The rate of ``tolerances`` at each of ``poses`` (indices) by Monte Carlo of the full
+    model (``model="nonlinear"``) or the linearised one, with exact intervals.
+
+    Per-variable ``k`` is sampled exactly for the normal kind (as ``Δ_j k/k_j`` at level
+    ``k``); the truncated normal needs one ``k`` for every variable.
+    """
+    d = problem.check_tolerances(tolerances)
+    ks = distribution.k_values(problem.names)
+    kind = distribution.kind
+    if kind == "truncnormal" and not np.all(ks == ks[0]):
+        raise InputError("the Monte Carlo of a truncated normal needs one k for every variable")
+    level = float(ks[0]) if kind != "uniform" else 3.0
+    d_mc = d * level / ks if kind == "normal" else d
+    mech = problem.require_mechanism("the full-model Monte Carlo") if model == "nonlinear" else None
+    gen = np.random.default_rng(rng)
+    labels, rejects, intervals = [], [], []
+    for i in poses:
+        sub = _one_pose(problem, int(i), mech)
+        mc = monte_carlo(sub, d_mc, samples=samples, distribution=kind, sigma_level=level,
+                         model=model, rng=gen)  # fmt: skip
+        n_bad = round(mc.reject_rate * mc.samples)
+        labels.append(problem.poses.labels[int(i)])
+        rejects.append(n_bad)
+        intervals.append(clopper_pearson(n_bad, mc.samples))
+    return PoseMonteCarlo(tuple(labels), tuple(rejects), int(samples), tuple(intervals), model)
+
+
+def _one_pose(problem: ToleranceProblem, i: int, mech) -> ToleranceProblem:
+    """The problem restricted to pose ``i`` (its full model at that pose only)."""
+    label = problem.poses.labels[i]
+    if mech is None:
+        J = problem.jacobians[i : i + 1]
+        return ToleranceProblem(J, problem.names, problem.units, problem.nominal,
+                                problem.variations, problem.outputs,
+                                Poses(problem.poses.values[i : i + 1], (label,)),
+                                problem.accuracy)  # fmt: skip
+    sub = mech.with_poses(Poses(problem.poses.values[i : i + 1], (label,)))
+    return ToleranceProblem.of(sensitivity(sub), problem.accuracy, mechanism=sub)
+
+
+@dataclass(frozen=True, repr=False)
+class StatisticalSynthesis:
+    """The statistical table of a study beside its worst-case (exact) table.
+
+    ``table`` is the certified statistical table; ``worst_case`` the exact method's box under
+    the same bounds (None when not asked); ``gain`` the geometric mean of the tolerance ratio
+    statistical / worst case, ``gains`` per tolerance; ``monte_carlo`` a full-model Monte Carlo
+    at the worst poses of the table (when asked).
+    """
+
+    study: Study
+    problem: ToleranceProblem
+    settings: StatisticalSettings
+    table: StatisticalTable
+    worst_case: ToleranceBox | None = None
+    monte_carlo: PoseMonteCarlo | None = None
+    gains: NDArray[np.float64] | None = field(default=None)
+
+    @property
+    def gain(self) -> float | None:
+        """Geometric mean of the per-tolerance gains over the worst-case table."""
+        return None if self.gains is None else float(np.exp(np.mean(np.log(self.gains))))
+
+    def __repr__(self) -> str:
+        g = "" if self.gain is None else f"; {self.gain:.3g}× the worst-case table"
+        return f"StatisticalSynthesis({self.table!r}{g})"
+
+    def to_dict(self) -> dict[str, object]:
+        st, t = self.study, self.table
+        return {
+            "study": st.name,
+            "settings": self.settings.to_dict(),
+            "method": t.method,
+            "status": t.status,
+            "target": t.target,
+            "optimality_gap": t.optimality_gap,
+            "tolerances": {
+                n: {"value": float(st.display(n, v)), "unit": st.unit_of(n), "si": float(v),
+                    "worst_case_si": None if self.worst_case is None
+                    else float(self.worst_case.tolerances[i]),
+                    "gain": None if self.gains is None else float(self.gains[i])}
+                for i, (n, v) in enumerate(zip(st.variables, t.tolerances))
+            },
+            "gain_geometric_mean": self.gain,
+            "rate": t.rate.to_dict(),
+            "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
+            "solve_time": t.solve_time,
+        }
+
+
+def _problem(study: Study, progress: Progress) -> ToleranceProblem:
+    progress("sensitivity")
+    s = sensitivity(study.mechanism)
+    return ToleranceProblem.of(s, study.requirement, mechanism=study.mechanism)
+
+
+def statistical_synthesis(
+    study: Study,
+    settings: StatisticalSettings,
+    *,
+    worst_case: bool = True,
+    samples: int = 0,
+    check_poses: int = 3,
+    seed: int = 0,
+    progress: Progress = _noop,
+) -> StatisticalSynthesis:
+    """The study's statistical table (its bounds, fixed values, groups, cost), certified.
+
+    Parameters
+    ----------
+    study : Study
+        A built study (:func:`~mechtol.study.load_study`).
+    settings : StatisticalSettings
+        Target, distribution, ``k``, method.
+    worst_case : bool
+        Also synthesise the exact worst-case table, for the gains.
+    samples : int
+        With ``samples > 0``, a full-model Monte Carlo of that many samples at each of the
+        ``check_poses`` worst poses of the table (seed ``seed``).
+    progress : callable
+        ``progress(step)`` before each stage.
+    """
+    if settings.method == "target" and settings.reject_rate is None:
+        raise InputError("synthesis.statistical.reject_rate is needed (e.g. '1000 ppm')")
+    problem = _problem(study, progress)
+    dist = settings.distribution_for(study.variables)
+    opts: dict[str, object] = {"minimum": study.minimum, "maximum": study.maximum,
+                               "groups": study.groups, "fixed": study.fixed or None}  # fmt: skip
+    progress(f"statistical synthesis ({settings.method}, {dist.describe()})")
+    table = statistical_tolerances(problem, settings.reject_rate, dist, method=settings.method,
+                                   cost=study.cost, **opts)  # fmt: skip
+    box = gains = None
+    if worst_case:
+        progress("worst-case synthesis (exact)")
+        box = synthesize_tolerances(problem, cost=study.cost, **opts)
+        gains = np.asarray(table.tolerances) / np.asarray(box.tolerances)
+    mc = None
+    if samples:
+        progress(f"Monte Carlo, full model ({samples} samples at {check_poses} poses)")
+        worst = np.argsort(-table.rate.rates)[:check_poses]
+        mc = pose_monte_carlo(problem, table.tolerances, dist, worst, samples=samples, rng=seed)
+    return StatisticalSynthesis(study, problem, settings, table, box, mc, gains)
+
+
+@dataclass(frozen=True, repr=False)
+class StatisticalValidation:
+    """The reject rate of a given table: per pose with its certified interval and Cpk-like
+    figure, and (when asked) a full-model Monte Carlo at the worst poses."""
+
+    study: Study
+    problem: ToleranceProblem
+    settings: StatisticalSettings
+    rate: RejectRate
+    monte_carlo: PoseMonteCarlo | None = None
+
+    @property
+    def passed(self) -> bool | None:
+        """The certified rate within the target at every pose (None without a target)."""
+        t = self.settings.reject_rate
+        return None if t is None else bool(self.rate.worst_rate <= t)
+
+    def __repr__(self) -> str:
+        return f"StatisticalValidation({self.rate!r})"
+
+    def to_dict(self) -> dict[str, object]:
+        r = self.rate
+        return {
+            "study": self.study.name,
+            "settings": self.settings.to_dict(),
+            "passed": self.passed,
+            "rate": r.to_dict(),
+            "worst_cpk": float(r.cpk.min()),
+            "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
+        }
+
+
+def statistical_validation(
+    study: Study,
+    tolerances: ArrayLike,
+    settings: StatisticalSettings,
+    *,
+    samples: int = 0,
+    check_poses: int = 3,
+    seed: int = 0,
+    progress: Progress = _noop,
+) -> StatisticalValidation:
+    """The reject rate of ``tolerances`` (SI, the study's variable order) at every pose.
+
+    ``rate.rates`` bounds the linearised rate from above (``rate.lower`` from below for normal
+    errors); ``rate.cpk`` is the Cp of a centred two-sided normal characteristic with the same
+    rate.  With ``samples``, a full-model Monte Carlo at the ``check_poses`` worst poses with
+    Clopper–Pearson intervals.
+    """
+    if isinstance(samples, bool) or int(samples) != samples or samples < 0:
+        raise InputError(f"samples must be an integer >= 0, got {samples!r}")
+    problem = _problem(study, progress)
+    dist = settings.distribution_for(study.variables)
+    progress(f"reject rate per pose ({dist.describe()})")
+    rate = reject_rate(problem, tolerances, dist)
+    mc = None
+    if samples:
+        progress(f"Monte Carlo, full model ({samples} samples at {check_poses} poses)")
+        worst = np.argsort(-rate.rates)[:check_poses]
+        mc = pose_monte_carlo(problem, tolerances, dist, worst, samples=int(samples), rng=seed)
+    return StatisticalValidation(study, problem, settings, rate, mc)
+
+
