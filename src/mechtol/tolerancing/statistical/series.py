@@ -226,7 +226,9 @@ def chi2_mixture_stoploss(
 ) -> NDArray[np.float64]:
     """A certified upper bound on the stop-loss ``E (Q - t)₊`` of ``Q = Σ_i λ_i Z_i²``.
 
-    Eigenvalues below ``FLOOR`` × λmax are raised to it (the stop-loss grows with each λ).
+    Eigenvalues below ``FLOOR`` × λmax are bounded as for the tail: with ``Q_s ≤ ε χ²_s``,
+    ``(a + b - t)₊ ≤ (a - (t - u))₊ + (b - u)₊`` for any ``u``, and ``u`` is taken where
+    ``P(ε χ²_s > u) = 1e-12``.
 
     Parameters
     ----------
@@ -245,6 +247,8 @@ def chi2_mixture_stoploss(
     >>> bool(ref <= sl[0, 0] <= ref * (1 + 1e-3))
     True
     """
+    from scipy.stats import chi2
+
     lam = np.atleast_2d(np.clip(np.asarray(weights, dtype=float), 0.0, None))
     T = np.atleast_2d(np.asarray(t, dtype=float))
     top = lam.max(axis=1, initial=0.0)
@@ -252,9 +256,14 @@ def chi2_mixture_stoploss(
     pos = top > 0
     if not pos.any():
         return out
-    raised = np.maximum(lam[pos], FLOOR * top[pos, None])
-    beta = raised.min(axis=1)
-    m = np.full(len(raised), raised.shape[1])
-    total, err = _run(raised, m, beta, T[pos], True, rtol, atol, kmax)
-    out[pos] = total + err[:, None]
+    kept, m, beta, eps = _split(lam[pos])
+    sub = lam[pos]
+    r_small = ((sub > 0) & (sub < FLOOR * top[pos, None])).sum(axis=1)
+    rs = np.maximum(r_small, 1)
+    u = np.where(r_small > 0, eps * chi2.isf(1e-12, rs), 0.0)
+    total, err = _run(kept, m, beta, T[pos] - u[:, None], True, rtol, atol, kmax)
+    # E (ε χ²_s - u)₊ = 2ε [a Q(a+1, y) - y Q(a, y)], a = s/2, y = u / 2ε
+    a, y = rs / 2.0, u / (2.0 * np.where(eps > 0, eps, 1.0))
+    small = np.where(r_small > 0, 2 * eps * (a * gammaincc(a + 1, y) - y * gammaincc(a, y)), 0.0)
+    out[pos] = total + err[:, None] + np.maximum(small, 0.0)[:, None]
     return out

@@ -326,22 +326,51 @@ def _block_upper(prog: _Program, d: NDArray, kind: str) -> NDArray:
                             for r in prog.rows])  # fmt: skip
 
 
+def _illinois(f, a: NDArray, b: NDArray, tol: float = 1e-6, iters: int = 80) -> NDArray:
+    """Largest ``x`` with ``f(x) ≤ 0`` in ``[a, b]`` for an increasing ``f`` (vectorised over
+    rows; ``f(a) ≤ 0 < f(b)`` assumed): the Illinois variant of regula falsi, bisecting where
+    ``f`` is clipped (a zero rate), stopped when ``f(a) ≥ -tol`` or the bracket closes."""
+    fa, fb = f(a), f(b)
+    side = np.zeros(a.shape)
+    FLAT = -600.0  # log of a clipped rate (1e-300): no slope to follow
+    for _ in range(iters):
+        live = (fa < -tol) & (b - a > 1e-12 * np.maximum(1.0, np.abs(a)))
+        if not live.any():
+            break
+        x = np.where((fa > FLAT) & (fb > fa), b - fb * (b - a) / np.where(fb > fa, fb - fa, 1.0),
+                     0.5 * (a + b))  # fmt: skip
+        x = np.clip(x, a + 1e-3 * (b - a), b - 1e-3 * (b - a))
+        fx = f(x)
+        left = (fx <= 0) & live
+        right = (fx > 0) & live
+        fb = np.where(left & (side < 0), fb / 2, fb)  # the same side twice: Illinois step
+        fa = np.where(right & (side > 0), fa / 2, fa)
+        a, fa = np.where(left, x, a), np.where(left, fx, fa)
+        b, fb = np.where(right, x, b), np.where(right, fx, fb)
+        side = np.where(left, -1.0, np.where(right, 1.0, side))
+    return a
+
+
 def _scale_to(lam: NDArray, kind: str, target: float) -> NDArray:
-    """Largest ``t`` with ``rate(t λ) ≤ target`` for each row of ``lam`` (bisection in log t)."""
+    """Largest ``t`` with ``rate(t λ) ≤ target`` for each row of ``lam``."""
     from scipy.stats import chi2
 
     top = np.maximum(lam.max(axis=1), 1e-300)
     r = lam.shape[1]
-    # bracket: the χ²_r and χ²_1 quantiles, widened for the bounds of the other kinds
-    lo = np.log(1.0 / (top * chi2.isf(target, r))) - 1.0
-    hi = np.log(1.0 / (top * chi2.isf(target, 1))) + 0.5
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        ok = block_rates(lam, kind, np.exp(mid))[1] <= target
-        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-        if np.max(hi - lo) < 1e-7:
+
+    def f(logt):
+        up = block_rates(lam, kind, np.exp(logt))[1]
+        return np.log(np.maximum(up, 1e-300) / target)
+
+    # bracket: the χ²_r and χ²_1 quantiles, widened where the other kinds' bounds need it
+    a = np.log(1.0 / (top * chi2.isf(target, r))) - 0.5
+    b = np.log(1.0 / (top * chi2.isf(target, 1))) + 0.5
+    for _ in range(30):
+        fa, fb = f(a), f(b)
+        if np.all(fa <= 0) and np.all(fb > 0):
             break
-    return np.exp(lo)
+        a, b = np.where(fa > 0, a - 1.0, a), np.where(fb <= 0, b + 1.0, b)
+    return np.exp(_illinois(f, a, b))
 
 
 def _tau_shape(n: int, kind: str, target: float, single: bool) -> float:
@@ -404,12 +433,16 @@ def _target_table(st, prog: _Program, dist, target, max_rounds, digits, refine, 
     upper = prog.value(prog.tolerances(prog.solve(prog.lmi({key: outer[key[1]]
                                                              for key in active}))))  # fmt: skip
     value = prog.value(d)
-    gap = None
+    gap, note = None, ""
     if prog.cost is None:
         gap = max(upper - value, 0.0) / float(st.weights.sum())
+    if kind != "normal" and rate.worst_rate == 0.0:
+        # bounded errors: the worst corner passes, a feasible set the relaxation ignores
+        gap, note = None, "the worst-case box binds (no reject at any pose)"
     status: Status = "not converged" if not settled else (
         "optimal" if gap is not None and gap <= 1e-6 else "optimal (inaccurate)")  # fmt: skip
-    return _table("target", st, prog, d, dist, target, rate, value, status, gap, rounds, t0)
+    return _table("target", st, prog, d, dist, target, rate, value, status, gap, rounds, t0,
+                  note)
 
 
 REFINE_POSES = 30  # most loaded (pose, block) pairs kept as constraints of the local step
@@ -478,7 +511,11 @@ def _update(prog, active, d, kind, share, inner) -> float:
 
 
 def _pose_upper(st, prog, d, dist) -> NDArray:
-    return _block_upper(prog, d, dist.kind).sum(axis=1)
+    """The certified rate of every pose, as :func:`~.rate.reject_rate` reports it."""
+    up = np.minimum(_block_upper(prog, d, dist.kind).sum(axis=1), 1.0)
+    if dist.kind != "normal":  # bounded errors: no reject where the worst corner passes
+        up = np.where(st.problem.worst_corners(d)[0] <= 1.0, 0.0, up)
+    return up
 
 
 def _check_minimum(st, prog, dist, target) -> None:
@@ -508,22 +545,21 @@ def _scaled(st, d, s) -> NDArray:
 
 def _scale_free(st, prog, d, dist, target) -> NDArray:
     """The free tolerances scaled by one factor (within their bounds) so that the worst pose
-    meets the target: the rate grows with every tolerance, so bisection finds it."""
+    meets the target: the rate grows with every tolerance, so the root is bracketed."""
 
-    def ok(s: float) -> bool:
-        return bool(_pose_upper(st, prog, _scaled(st, d, s), dist).max() <= target)
+    def f(logs):
+        up = _pose_upper(st, prog, _scaled(st, d, float(np.exp(logs[0]))), dist).max()
+        return np.array([np.log(max(up, 1e-300) / target)])
 
-    lo, hi = 0.5, 2.0
-    while not ok(lo) and lo > 1e-6:
-        hi, lo = lo, lo / 2
-    while ok(hi) and hi < 1e6 and not np.all(_scaled(st, d, hi)[_free(st)] >= st.hi[_free(st)]):
-        lo, hi = hi, hi * 2
-    for _ in range(40):
-        mid = math.sqrt(lo * hi)
-        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-        if hi / lo - 1 < 1e-9:
-            break
-    return _scaled(st, d, lo)
+    a, b = np.array([np.log(0.5)]), np.array([np.log(2.0)])
+    while f(a)[0] > 0 and a[0] > np.log(1e-6):
+        a, b = a - np.log(4.0), a
+    free = _free(st)
+    while f(b)[0] <= 0 and b[0] < np.log(1e6):
+        if np.all(_scaled(st, d, float(np.exp(b[0])))[free] >= st.hi[free]):
+            return _scaled(st, d, float(np.exp(b[0])))  # every free tolerance at its maximum
+        a, b = b, b + np.log(4.0)
+    return _scaled(st, d, float(np.exp(_illinois(f, a, b, tol=1e-7)[0])))
 
 
 def _round_down(d: NDArray, digits: int) -> NDArray:
@@ -547,10 +583,11 @@ def _issue(st, prog, d, dist, target, digits) -> NDArray:
     raise InputError("the rounded table could not be certified; give more digits")
 
 
-def _table(method, st, prog, d, dist, target, rate, value, status, gap, rounds, t0):
+def _table(method, st, prog, d, dist, target, rate, value, status, gap, rounds, t0, note=""):
     aim = target if target is not None else rate.worst_rate
     bind = tuple(p for p, r in zip(rate.poses, rate.rates) if r >= 0.99 * aim and r > 0)
-    note = "" if rate.blocks == 1 else f"union bound over {rate.blocks} blocks"
+    if rate.blocks > 1:
+        note = "; ".join(filter(None, [note, f"union bound over {rate.blocks} blocks"]))
     return StatisticalTable(
         method, st.problem.names, st.problem.units, _frozen(d), dist, target, rate,
         prog.objective_text(), float(value), status, gap, rounds, time.perf_counter() - t0,
