@@ -91,21 +91,22 @@ def _mc_rate(M, sigma, samples, rng, truncate=None, uniform=None):
         if uniform is not None:
             dx = rng.uniform(-1, 1, (1_000_000, l)) * uniform
         else:
-            z = rng.standard_normal((1_000_000, l))
+            z = rng.standard_normal((1_000_000, l), dtype=np.float32)  # 1e-7 at the limit
             if truncate is not None:  # resample the few outside ±k
                 out = np.abs(z) > truncate
                 while out.any():
                     z[out] = rng.standard_normal(int(out.sum()))
                     out = np.abs(z) > truncate
             dx = z * sigma
-        e = dx @ M.T
+        e = dx @ M.T.astype(dx.dtype)
         bad += int(np.count_nonzero(np.einsum("ij,ij->i", e, e) > 1.0))
     return bad
 
 
-@settings(max_examples=3, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), r=st.sampled_from([2, 3]), aim=st.floats(1e-3, 1e-2))
-def test_exact_normal_rate_agrees_with_monte_carlo(seed, r, aim):
+@pytest.mark.parametrize("r", [2, 3])
+@settings(max_examples=1, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), aim=st.floats(1e-3, 1e-2))
+def test_exact_normal_rate_agrees_with_monte_carlo(r, seed, aim):
     """Property: the exact rate lies in the 99.9 % Clopper–Pearson interval of 10⁷ linear
     Monte Carlo samples (random problems with r = 2, 3 outputs, rates 1e-3 … 1e-2)."""
     rng = np.random.default_rng(seed)
@@ -116,7 +117,9 @@ def test_exact_normal_rate_agrees_with_monte_carlo(seed, r, aim):
     d = d * np.sqrt(_scale_to(lam, "normal", aim)[0])  # rate ≈ aim (choice of the test point)
     rate = reject_rate(J, d, "normal", bound=1.0)
     n = 10_000_000
-    bad = _mc_rate(J[0], d / 3, n, rng)
+    # sample M δ itself: Gaussian with covariance M diag(σ²) Mᵀ = L Lᵀ (r normals, not l)
+    L = np.linalg.cholesky(np.einsum("il,l,jl->ij", J[0], (d / 3) ** 2, J[0]))
+    bad = _mc_rate(L, np.ones(r), n, rng)
     lo, hi = clopper_pearson(bad, n, level=0.999)
     assert lo <= rate.rates[0] and rate.lower[0] <= hi
 

@@ -99,3 +99,17 @@ def test_to_dict_is_plain_json():
     assert data["rate"]["worst_rate"] <= 1e-3 and len(data["tolerances"]) == 3
 
 
+
+
+def test_cost_objective_and_groups():
+    """Property: a cost objective and an equal-tolerance group are honoured, and the table
+    still meets its target; a cheaper (looser) reciprocal cost never raises the cost."""
+    from mechtol.tolerancing.cost import CostModel
+
+    p = _random_problem(3, 2, k=5, l=4)
+    cost = CostModel("reciprocal", a=0.0, b=1.0)
+    t = statistical_tolerances(p, 1e-3, cost=cost, groups=[["x1", "x2"]])
+    assert t.met and t.tolerances[0] == t.tolerances[1]
+    assert t.objective == "reciprocal cost" and t.optimality_gap is None
+    vol = statistical_tolerances(p, 1e-3, groups=[["x1", "x2"]], refine=False)
+    assert cost.cost(t.tolerances) <= cost.cost(vol.tolerances) * (1 + 1e-3)

@@ -313,6 +313,10 @@ class _Program:
             return self.cost.cost(d)
         return float(self.st.weights @ np.log(d))
 
+    def merit(self, d: NDArray) -> float:
+        """Larger is better: the log-volume, or minus the cost."""
+        return -self.value(d) if self.cost is not None else self.value(d)
+
     def objective_text(self) -> str:
         if self.cost is not None:
             return f"{self.cost.model} cost"
@@ -402,7 +406,8 @@ def _target_table(st, prog: _Program, dist, target, max_rounds, digits, refine, 
     outer = [_tau_shape(len(r), kind, target, single=True) for r in prog.rows]
     _check_minimum(st, prog, dist, target)
     active = _initial(prog, inner)
-    rounds, settled, built, params = 0, False, None, {}
+    rounds, settled, built, params, d = 0, False, None, {}, None
+    best, stall = None, 0
     while rounds < max_rounds:
         rounds += 1
         if built is None:
@@ -410,7 +415,9 @@ def _target_table(st, prog: _Program, dist, target, max_rounds, digits, refine, 
             built = prog.build(prog.lmi(active, params))
         for key, par in params.items():
             par.value = active[key]
-        d = prog.tolerances(prog.run(built))
+        prev, d = d, prog.tolerances(prog.run(built))
+        # the table, not every τ, decides: a non-binding pose's τ may wander harmlessly
+        moved = np.inf if prev is None else float(np.max(np.abs(np.log(d / prev))))
         rates = _block_upper(prog, d, kind)
         added = {(int(p), int(b)): inner[b] for p, b in np.argwhere(rates > share * (1 + 1e-9))
                  if (int(p), int(b)) not in active}  # fmt: skip
@@ -418,16 +425,25 @@ def _target_table(st, prog: _Program, dist, target, max_rounds, digits, refine, 
         if added:
             active.update(added)
             built = None
-        elif change < 1e-3:
+            continue
+        # near-flat optima make the fixed point wander between equally good tables: keep
+        # the best one scaled to the target, and stop when three rounds bring nothing
+        scaled = _scale_free(st, prog, d, dist, target)
+        merit = prog.merit(scaled)
+        if best is None or merit > best[0] + 1e-5 * float(st.weights.sum()):
+            best, stall = (merit, scaled), 0
+        else:
+            stall += 1
+        if change < 1e-3 or moved < 1e-3 or stall >= 3:
             settled = True
             break
-    d = _scale_free(st, prog, d, dist, target)
+    d = best[1] if best is not None else _scale_free(st, prog, d, dist, target)
     if refine:
         # the fixed point's last table may miss the target slightly: compare both at it
         r = _refine(st, prog, d, kind, share)
         if r is not d:
             r = _scale_free(st, prog, r, dist, target)
-            d = r if prog.value(r) > prog.value(d) else d
+            d = r if prog.merit(r) > prog.merit(d) else d
     d = _issue(st, prog, d, dist, target, digits)
     rate = reject_rate(st.problem, d, dist, blocks=[r.tolist() for r in prog.rows])
     upper = prog.value(prog.tolerances(prog.solve(prog.lmi({key: outer[key[1]]
