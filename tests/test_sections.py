@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from mechtol.study import load_study
-from mechtol.study.sections import parse_rate
+from mechtol.study.statistical import parse_reject_rate
 from mechtol.study.spec import SpecError
 
 STUDY = '''name = "region"
@@ -37,21 +37,21 @@ def test_region_and_statistical_sections_are_read_in_si(tmp_path):
     assert Q.shape == (12, 6)
     assert np.all((Q >= study.region[:, 0]) & (Q <= study.region[:, 1]))
     st = study.statistical
-    assert st.reject_rate == pytest.approx(1e-3) and st.k == (4.0, 3.0)
-    assert st.distribution == "normal"
+    assert st.reject_rate == pytest.approx(1e-3) and st.distribution == "normal"
+    assert st.distribution_for(study.variables).k == {"a2": 4.0, "d4": 3.0}
 
 
 @pytest.mark.parametrize(("text", "rate"), [("1000 ppm", 1e-3), ("3.4 ppm", 3.4e-6),
                                             ("0.27 %", 2.7e-3), ("10 ppb", 1e-8)])  # fmt: skip
 def test_rates_are_read_with_their_unit(text, rate):
-    assert parse_rate(text) == pytest.approx(rate)
+    assert parse_reject_rate(text) == pytest.approx(rate)
 
 
 @pytest.mark.parametrize(
     ("old", "new", "line", "message"),
     [
         ('"1000 ppm"', "0.001", 11, "has no unit"),
-        ('"1000 ppm"', '"150 %"', 11, "between 0 and 100 %"),
+        ('"1000 ppm"', '"150 %"', 11, "strictly between 0 and 1"),
         ('"a2" = 4', '"b*" = 4', 12, "matches no varying parameter"),
         ("[-30, 30], [-60, 0]", "[-30, 30]", 7, "5 rows for the 6 joints"),
         ("[-20, 20]", "[-200, 20]", 7, r"leaves the limits \[-100, 100\] of joint 5"),

@@ -226,13 +226,14 @@ def _close(ex) -> None:
 
 def tables(result) -> list[Table]:
     """Rich tables of an analysis, synthesis or validation."""
+    from .cli_statistical import statistical_tables
     from .workflow import Analysis, Synthesis
 
     if isinstance(result, Analysis):
         return _analysis_tables(result)
     if isinstance(result, Synthesis):
-        return _synthesis_tables(result)
-    return _validation_tables(result)
+        return _synthesis_tables(result) + statistical_tables(result)
+    return _validation_tables(result) + statistical_tables(result)
 
 
 def _analysis_tables(a) -> list[Table]:

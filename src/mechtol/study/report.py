@@ -103,6 +103,42 @@ def _figures(result, tolerances: np.ndarray, mc, out: Path) -> list[tuple[str, P
     return figs
 
 
+def _statistical_parts(result) -> list[tuple[str, tuple[str, str]]]:
+    """With ``[synthesis.statistical]``: the statistical table beside the worst-case one
+    (gain per tolerance) and the certified reject rate per pose (20 largest)."""
+    from .cli_statistical import rate_text
+
+    stat, st = getattr(result, "statistical", None), result.study
+    if stat is None:
+        return []
+    out = []
+    r = stat.table.rate if hasattr(stat, "table") else stat.rate
+    if hasattr(stat, "table"):
+        t = stat.table
+        rows = [[n, result.issued.texts[i], f"{st.display(n, t.tolerances[i]):.3g} {st.unit_of(n)}",
+                 f"{stat.gains[i]:.3g}×"] for i, n in enumerate(st.variables)]  # fmt: skip
+        out.append((f"Statistical table ({t.method}, {t.status}; {r.distribution.describe()}) "
+                    f"beside the worst-case table: gain {stat.gain:.3g}× (geometric mean)",
+                    _table(["parameter", "worst case (issued)", "statistical", "gain"], rows)))
+    order = np.argsort(-r.rates)[:20]
+    mc = stat.monte_carlo
+    checked = {} if mc is None else {p: (mc.rates[i], mc.intervals[i])
+                                     for i, p in enumerate(mc.poses)}  # fmt: skip
+    rows = []
+    for i in order:
+        seen = checked.get(r.poses[i])
+        mc_text = "—" if seen is None else (f"{rate_text(seen[0])} [{rate_text(seen[1][0])}, "
+                                            f"{rate_text(seen[1][1])}]")  # fmt: skip
+        rows.append([r.poses[i], rate_text(r.rates[i]), rate_text(r.lower[i]),
+                     f"{r.cpk[i]:.3g}", mc_text, _joints(st, int(i))])  # fmt: skip
+    target = stat.settings.reject_rate
+    out.append((f"Reject rate per pose (20 largest; target "
+                f"{'none' if target is None else rate_text(target)})",
+                _table(["pose", "rate ≤ (certified, linear)", "rate ≥", "Cpk-like",
+                        "full-model Monte Carlo [95 %]", "joint values"], rows)))  # fmt: skip
+    return out
+
+
 def _block_for(st, lin, k: int, J2) -> tuple[list[int], float]:
     """Rows and bound of the most loaded requirement of pose k in which both columns of J2
     act (an ellipse needs them independent); none if there is no such requirement."""
@@ -290,6 +326,7 @@ def _write_report(result, out: Path) -> list[Path]:
                 ),
             )
         )
+    parts += _statistical_parts(result)
     verdict = "no rejects" if val.passed else "REJECTS"
     summary = (
         f"Worst error {linear_text(st, val)}, "

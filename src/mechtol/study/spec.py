@@ -196,9 +196,16 @@ class CostSpec(_Strict):
 class StatisticalSpec(_Strict):
     """Statistical tolerancing: the largest table whose reject rate stays below a target."""
 
-    reject_rate: Quantity
+    reject_rate: Quantity | None = None
     distribution: Literal["normal", "uniform", "truncnormal"] = "normal"
     k: Number | dict[str, Number] = 3.0
+    method: Literal["target", "rss"] = "target"
+
+    @model_validator(mode="after")
+    def _target(self) -> StatisticalSpec:
+        if self.method == "target" and self.reject_rate is None:
+            raise ValueError("give reject_rate (e.g. '1000 ppm'), or method = 'rss'")
+        return self
 
 
 class SynthesisSpec(_Strict):

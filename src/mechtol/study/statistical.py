@@ -279,6 +279,7 @@ def statistical_synthesis(
     check_poses: int = 3,
     seed: int = 0,
     progress: Progress = _noop,
+    problem: ToleranceProblem | None = None,
 ) -> StatisticalSynthesis:
     """The study's statistical table (its bounds, fixed values, groups, cost), certified.
 
@@ -295,10 +296,12 @@ def statistical_synthesis(
         ``check_poses`` worst poses of the table (seed ``seed``).
     progress : callable
         ``progress(step)`` before each stage.
+    problem : ToleranceProblem, optional
+        The study's problem, when the caller built it (computed once); else built here.
     """
     if settings.method == "target" and settings.reject_rate is None:
         raise InputError("synthesis.statistical.reject_rate is needed (e.g. '1000 ppm')")
-    problem = _problem(study, progress)
+    problem = problem or _problem(study, progress)  # the study's problem, when it has one
     dist = settings.distribution_for(study.variables)
     opts: dict[str, object] = {"minimum": study.minimum, "maximum": study.maximum,
                                "groups": study.groups, "fixed": study.fixed or None}  # fmt: skip
@@ -359,6 +362,7 @@ def statistical_validation(
     check_poses: int = 3,
     seed: int = 0,
     progress: Progress = _noop,
+    problem: ToleranceProblem | None = None,
 ) -> StatisticalValidation:
     """The reject rate of ``tolerances`` (SI, the study's variable order) at every pose.
 
@@ -369,7 +373,7 @@ def statistical_validation(
     """
     if isinstance(samples, bool) or int(samples) != samples or samples < 0:
         raise InputError(f"samples must be an integer >= 0, got {samples!r}")
-    problem = _problem(study, progress)
+    problem = problem or _problem(study, progress)
     dist = settings.distribution_for(study.variables)
     progress(f"reject rate per pose ({dist.describe()})")
     rate = reject_rate(problem, tolerances, dist)

@@ -12,6 +12,7 @@ import fnmatch
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,8 +28,11 @@ from ..tolerancing.accuracy import Accuracy
 from ..tolerancing.cost import CostModel
 from ..tolerancing.rounding import Step
 from ..units import ANGLE_UNITS, LENGTH_UNITS, parse_quantity
-from .sections import Statistical, region_of, statistical_of
+from .sections import region_of, statistical_of
 from .spec import SpecError, StudySpec, locate, read_spec
+
+if TYPE_CHECKING:
+    from .statistical import StatisticalSettings
 
 __all__ = ["Study", "load_study"]
 
@@ -101,7 +105,7 @@ class Study:
     steps: tuple[Step | None, ...] = ()
     spec_text: str = field(default="", repr=False)
     region: NDArray[np.float64] | None = None
-    statistical: Statistical | None = None
+    statistical: StatisticalSettings | None = None  # [synthesis.statistical]
 
     @property
     def requirement(self) -> float | Accuracy:

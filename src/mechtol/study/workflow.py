@@ -123,7 +123,9 @@ class Synthesis:
     the issued table.  ``issued_comparison`` holds the issued table of each compared method,
     made the same way (None when the method failed).  ``problem`` and ``sensitivity`` are what
     every step used (built once); ``monte_carlo`` is the linear-model Monte Carlo of the
-    issued table, when asked.
+    issued table, when asked.  ``statistical`` is the statistical table of
+    ``[synthesis.statistical]`` beside the issued worst-case one (gains per tolerance, the
+    certified rate per pose, a full-model Monte Carlo at its worst poses).
     """
 
     study: Study
@@ -134,6 +136,7 @@ class Synthesis:
     comparison: tuple[MethodResult, ...]
     issued_comparison: tuple[IssuedTable | None, ...] = ()
     monte_carlo: MonteCarlo | None = None
+    statistical: object | None = None  # StatisticalSynthesis, with [synthesis.statistical]
 
     @property
     def tolerances(self) -> NDArray[np.float64]:
@@ -174,6 +177,7 @@ class Synthesis:
             else dict(zip(st.variables, inf.contributions.tolist())),
             "comparison": [_method_row(r, i) for r, i in
                            zip(self.comparison, self.issued_comparison)],
+            "statistical": None if self.statistical is None else self.statistical.to_dict(),
         }
 
 
@@ -305,7 +309,23 @@ def synthesize(
     if samples:
         progress(f"Monte Carlo, linear model ({samples} samples)")
         mc = monte_carlo(problem, issued.tolerances, samples=samples, rng=0)
-    return Synthesis(study, problem, s, box, issued, comparison, issued_comparison, mc)
+    stat = _statistical(study, problem, issued, progress) if study.statistical else None
+    return Synthesis(study, problem, s, box, issued, comparison, issued_comparison, mc, stat)
+
+
+STAT_SAMPLES = 20_000  # full-model Monte Carlo samples at each of the statistical worst poses
+
+
+def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, progress):
+    """The statistical table beside the issued worst-case one, on the same problem."""
+    from dataclasses import replace as _replace
+
+    from .statistical import statistical_synthesis
+
+    stat = statistical_synthesis(study, study.statistical, worst_case=False, problem=problem,
+                                 samples=STAT_SAMPLES, progress=progress)  # fmt: skip
+    gains = np.asarray(stat.table.tolerances) / np.asarray(issued.tolerances)
+    return _replace(stat, gains=gains)
 
 
 def _issue_or_none(study: Study, problem: ToleranceProblem, r: MethodResult):
@@ -397,10 +417,15 @@ class StudyValidation:
     box: BoxValidation
     linear_mc: MonteCarlo
     nonlinear_mc: MonteCarlo
+    statistical: object | None = None  # StatisticalValidation, with [synthesis.statistical]
 
     @property
     def passed(self) -> bool:
-        """No reject by any check."""
+        """No reject by any check (worst case); with a statistical target, the certified
+        reject rate within it at every pose instead (a statistical table has worst-case
+        rejects by design)."""
+        if self.statistical is not None and self.statistical.passed is not None:
+            return bool(self.statistical.passed)
         return (
             self.box.passed
             and self.nonlinear_mc.reject_rate == 0
@@ -423,6 +448,7 @@ class StudyValidation:
             "worst_nonlinear_m": self.box.worst_nonlinear * st.bound,
             **_block_fields(st, self.box),
             "monte_carlo": mc,
+            "statistical": None if self.statistical is None else self.statistical.to_dict(),
         }
 
 
@@ -472,4 +498,12 @@ def validate(
     progress(f"Monte Carlo, full model ({samples} samples)")
     non = monte_carlo(problem, tolerances, samples=samples, rng=seed, model="nonlinear",
                       progress=_counting(progress, "Monte Carlo, full model"))  # fmt: skip
-    return StudyValidation(study, problem, s, np.asarray(tolerances, float), box, lin, non)
+    stat = None
+    if study.statistical is not None:
+        from .statistical import statistical_validation
+
+        stat = statistical_validation(study, tolerances, study.statistical, problem=problem,
+                                      samples=min(samples, STAT_SAMPLES) * 10, seed=seed,
+                                      progress=progress)  # fmt: skip
+    return StudyValidation(study, problem, s, np.asarray(tolerances, float), box, lin, non,
+                           stat)  # fmt: skip

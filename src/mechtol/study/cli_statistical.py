@@ -1,0 +1,78 @@
+"""The statistical tables of ``synthesize`` and ``validate`` (``[synthesis.statistical]``):
+the statistical table beside the worst-case one, and the reject rate of a given table."""
+
+from __future__ import annotations
+
+import numpy as np
+from rich.table import Table
+
+from .safety import escape_rich as _e
+
+__all__ = ["rate_text", "statistical_tables"]
+
+
+def rate_text(rate: float) -> str:
+    """A reject rate as a shop reads it: ppm below 1 %, else percent."""
+    if rate >= 1e-2:
+        return f"{rate:.3%}"
+    ppm = rate * 1e6
+    return f"{ppm:,.0f} ppm" if ppm >= 100 else f"{ppm:.3g} ppm"
+
+
+def _mc_text(mc) -> str:
+    if mc is None:
+        return ""
+    i = int(np.argmax(mc.rates))
+    lo, hi = mc.intervals[i]
+    return (f"; full-model Monte Carlo ({mc.samples:,} samples at each of {len(mc.poses)} worst "
+            f"poses): {rate_text(mc.rates[i])} at {mc.poses[i]}, 95 % interval "
+            f"[{rate_text(lo)}, {rate_text(hi)}]")  # fmt: skip
+
+
+def _title(settings, dist) -> str:
+    target = "" if settings.reject_rate is None else f"target {rate_text(settings.reject_rate)}, "
+    return f"{target}{dist.describe()}"
+
+
+def statistical_tables(result) -> list[Table]:
+    """The tables of a synthesis's or validation's ``statistical`` part (none without it)."""
+    stat = getattr(result, "statistical", None)
+    if stat is None:
+        return []
+    if hasattr(stat, "table"):
+        return [_synthesis_table(result, stat)]
+    return [_validation_table(result, stat)]
+
+
+def _synthesis_table(result, stat) -> Table:
+    st, t = result.study, stat.table
+    t_ = Table(title=f"{_e(st.name)}: statistical table ({t.method}, {t.status}; "
+                     f"{_title(stat.settings, t.distribution)}) beside the worst-case one")
+    for col in ("parameter", "worst case (issued)", "statistical", "gain"):
+        t_.add_column(col, justify="left" if col == "parameter" else "right")
+    for i, n in enumerate(st.variables):
+        value = f"{st.display(n, t.tolerances[i]):.3g} {st.unit_of(n)}"
+        t_.add_row(_e(n), _e(result.issued.texts[i]), value, f"{stat.gains[i]:.3g}×")
+    r = t.rate
+    gap = "" if t.optimality_gap is None else f", optimality gap ≤ {t.optimality_gap:.1%}"
+    t_.caption = (f"certified reject rate ≤ {rate_text(r.worst_rate)} at {_e(r.worst_pose)} "
+                  f"(linear model, every pose); gain {stat.gain:.3g}× (geometric mean){gap}"
+                  f"{_mc_text(stat.monte_carlo)}")  # fmt: skip
+    return t_
+
+
+def _validation_table(result, stat) -> Table:
+    st, r = result.study, stat.rate
+    what = _title(stat.settings, r.distribution)
+    t = Table(title=f"{_e(st.name)}: reject rate of the table ({what})")
+    t.add_column("pose")
+    t.add_column("reject rate ≤ (certified)", justify="right")
+    t.add_column("≥", justify="right")
+    t.add_column("Cpk-like", justify="right")
+    for i in np.argsort(-r.rates)[:5]:
+        t.add_row(_e(r.poses[i]), rate_text(r.rates[i]), rate_text(r.lower[i]),
+                  f"{r.cpk[i]:.3g}")  # fmt: skip
+    verdict = {None: "no target given", True: "within the target at every pose",
+               False: "ABOVE the target"}[stat.passed]  # fmt: skip
+    t.caption = f"the 5 worst poses; {verdict}{_mc_text(stat.monte_carlo)}"
+    return t

@@ -1,0 +1,74 @@
+"""[synthesis.statistical] through the study commands (issue 12, points 4-5): the statistical
+table beside the worst-case one, the rate of a given table, the report."""
+
+import json
+
+import pytest
+
+from mechtol.cli import main
+
+STUDY = '''name = "PUMA statistical"
+[mechanism]
+robot = "puma560"
+[tolerances]
+vary = ["a2", "a3", "d3", "d4", "alpha2", "alpha3"]
+minimum = { "*" = "1 um", "alpha*" = "0.5 arcsec" }
+[poses]
+sample = { count = 60, seed = 2 }
+[accuracy]
+bound = "50 um"
+[synthesis.statistical]
+reject_rate = "1000 ppm"
+'''
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("stat")
+    spec = d / "s.toml"
+    spec.write_text(STUDY)
+    return spec, d
+
+
+def _json(capsys, *argv):
+    code = main([str(a) for a in argv])
+    return code, json.loads(capsys.readouterr().out)
+
+
+def test_synthesize_gives_the_statistical_table_beside_the_worst_case_one(run, capsys):
+    spec, d = run
+    code, doc = _json(capsys, "synthesize", spec, "--json", "--quiet")
+    stat = doc["statistical"]
+    assert code == 0 and stat["rate"]["worst_rate"] <= 1e-3  # certified, every pose
+    tol = stat["tolerances"]
+    worst = {n: v["si"] for n, v in doc["tolerances"].items()}
+    for n, v in tol.items():  # gains over the issued worst-case table, as printed
+        assert v["gain"] == pytest.approx(v["si"] / worst[n], rel=1e-9) and v["gain"] > 1
+    assert stat["gain_geometric_mean"] > 1.5
+    mc = stat["monte_carlo"]
+    assert mc["model"] == "nonlinear" and len(mc["rate_per_pose"]) == 3
+
+
+def test_validate_judges_a_table_by_the_statistical_target(run, capsys):
+    spec, d = run
+    _, doc = _json(capsys, "synthesize", spec, "--json", "--quiet")
+    for scale, code_want in ((1.0, 0), (1.5, 4)):
+        lines = []
+        for n, v in doc["statistical"]["tolerances"].items():  # lengths in um, twists arcsec
+            q, unit = (v["si"] * 206264.80624709636, "arcsec") if n.startswith("alpha") else (
+                v["si"] * 1e6, "um")  # fmt: skip
+            lines.append(f'"{n}" = "{q * scale:.6g} {unit}"')
+        table = d / f"t{scale}.toml"
+        table.write_text("[tolerances]\n" + "\n".join(lines) + "\n")
+        code, val = _json(capsys, "validate", spec, "--tolerances", table, "--samples", "500",
+                          "--json", "--quiet")  # fmt: skip
+        assert code == code_want, (scale, val["statistical"]["rate"]["worst_rate"])
+        assert val["statistical"]["passed"] is (code_want == 0)
+        assert not val["passed"] or code_want == 0
+
+
+def test_the_report_has_the_statistical_sections(run, capsys):
+    spec, d = run
+    assert main(["synthesize", str(spec), "--report", str(d / "r"), "--quiet"]) == 0
+    md = (d / "r" / "report.md").read_text()
+    assert "Statistical table" in md and "Reject rate per pose" in md
