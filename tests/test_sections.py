@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from mechtol.study import load_study
-from mechtol.study.statistical import parse_reject_rate
 from mechtol.study.spec import SpecError
+from mechtol.study.statistical import parse_reject_rate
 
 STUDY = '''name = "region"
 [mechanism]
