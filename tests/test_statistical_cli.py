@@ -36,7 +36,7 @@ def _json(capsys, *argv):
 
 
 def test_synthesize_gives_the_statistical_table_beside_the_worst_case_one(run, capsys):
-    spec, d = run
+    spec, _ = run
     code, doc = _json(capsys, "synthesize", spec, "--json", "--quiet")
     stat = doc["statistical"]
     assert code == 0 and stat["rate"]["worst_rate"] <= 1e-3  # certified, every pose
