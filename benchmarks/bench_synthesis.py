@@ -265,8 +265,10 @@ def profile_row(rng) -> dict:
     total = max(v[3] for v in st.stats.values())
     part = {
         name: sum(v[3] for (f, _, fn), v in st.stats.items() if fn == name and "mechtol" in f)
-        for name in ("candidate_corners", "candidate_corners_batch", "solve", "sensitivity")
+        for name in ("candidate_corners", "candidate_corners_batch", "solve", "max_geo_mean",
+                     "sensitivity")
     }
+    part["solve"] += part.pop("max_geo_mean")  # the volume program goes to Clarabel directly
     return {"total": total, **part}
 
 

@@ -12,7 +12,6 @@ from rich.table import Table
 
 from .options import nonnegative_int, positive_float, positive_int
 from .safety import escape_rich as _e
-from .spec import SpecError, locate
 
 __all__ = ["EXIT_UNDECIDED", "add_certify", "region_of_study", "run_certify"]
 
@@ -43,6 +42,7 @@ def region_of_study(study):
     """The study's region as a :class:`~mechtol.certification.Region`, or a refusal in
     study-file terms (no region; requirements certify cannot bound yet)."""
     from ..certification import Region
+    from .spec import SpecError, locate
 
     if study.region is None:
         raise SpecError(f"{study.path}: poses.region: certify needs a region of poses; add "
@@ -138,6 +138,7 @@ def run_synthesize_certified(args: argparse.Namespace, console: Console, json_sa
     """``synthesize --certify``: synthesise on the study's poses, certify the issued table
     over the region, add the counterexamples, repeat; exit as ``certify``."""
     from .certify import synthesize_certified_study
+    from .spec import SpecError
     from .study import load_study
 
     study = load_study(args.spec)

@@ -51,13 +51,13 @@ def _synthesis_table(result, stat) -> Table:
     for col in ("parameter", "worst case (issued)", "statistical", "gain"):
         t_.add_column(col, justify="left" if col == "parameter" else "right")
     for i, n in enumerate(st.variables):
-        value = f"{st.display(n, t.tolerances[i]):.3g} {st.unit_of(n)}"
-        t_.add_row(_e(n), _e(result.issued.texts[i]), value, f"{stat.gains[i]:.3g}×")
+        t_.add_row(_e(n), _e(result.issued.texts[i]), _e(result.statistical_texts[i]),
+                   f"{stat.gains[i]:.3g}×")  # fmt: skip
     r = t.rate
     gap = "" if t.optimality_gap is None else f", optimality gap ≤ {t.optimality_gap:.1%}"
-    t_.caption = (f"certified reject rate ≤ {rate_text(r.worst_rate)} at {_e(r.worst_pose)} "
-                  f"(linear model, every pose); gain {stat.gain:.3g}× (geometric mean){gap}"
-                  f"{_mc_text(stat.monte_carlo)}")  # fmt: skip
+    t_.caption = (f"the printed table, certified: reject rate ≤ {rate_text(r.worst_rate)} at "
+                  f"{_e(r.worst_pose)} (linear model, every pose); gain {stat.gain:.3g}× "
+                  f"(geometric mean){gap}{_mc_text(stat.monte_carlo)}")  # fmt: skip
     return t_
 
 

@@ -115,8 +115,8 @@ def _statistical_parts(result) -> list[tuple[str, tuple[str, str]]]:
     r = stat.table.rate if hasattr(stat, "table") else stat.rate
     if hasattr(stat, "table"):
         t = stat.table
-        rows = [[n, result.issued.texts[i], f"{st.display(n, t.tolerances[i]):.3g} {st.unit_of(n)}",
-                 f"{stat.gains[i]:.3g}×"] for i, n in enumerate(st.variables)]  # fmt: skip
+        rows = [[n, result.issued.texts[i], result.statistical_texts[i], f"{stat.gains[i]:.3g}×"]
+                for i, n in enumerate(st.variables)]  # fmt: skip
         out.append((f"Statistical table ({t.method}, {t.status}; {r.distribution.describe()}) "
                     f"beside the worst-case table: gain {stat.gain:.3g}× (geometric mean)",
                     _table(["parameter", "worst case (issued)", "statistical", "gain"], rows)))

@@ -26,12 +26,41 @@ def _key(name: str) -> str:
     return name if bare else json.dumps(name, ensure_ascii=False)
 
 
+class _Statistical:
+    """A synthesis's statistical table as the writers read an issued one (the study asked for
+    a reject-rate target: that table is the one to issue)."""
+
+    def __init__(self, result) -> None:
+        from .cli_statistical import rate_text
+
+        stat = result.statistical
+        self.study = result.study
+        self.names, self.texts = result.study.variables, result.statistical_texts
+        self.grades = (None,) * len(self.names)
+        r = stat.table.rate
+        self.passed = stat.table.target is None or r.worst_rate <= stat.table.target
+        self.header = (f"statistical tolerance table ({stat.table.method}, "
+                       f"{r.distribution.describe()}); certified reject rate ≤ "
+                       f"{rate_text(r.worst_rate)} at {r.worst_pose}")  # fmt: skip
+        self.issued, self.box = self, _NoBox()
+
+
+class _NoBox:
+    method, influence = "statistical", None
+
+
+def _view(result):
+    return _Statistical(result) if getattr(result, "statistical", None) is not None else result
+
+
 def table_toml(result) -> str:
-    """The ``[tolerances]`` table of a synthesis, one ``name = "value unit"`` per line."""
+    """The ``[tolerances]`` table of a synthesis, one ``name = "value unit"`` per line (the
+    statistical table when the study sets a reject-rate target)."""
+    result = _view(result)
     st, t = result.study, result.issued
-    lines = [f"# issued tolerance table of {json.dumps(st.name, ensure_ascii=False)} "
-             f"({result.box.method}); "
-             f"{'verified: no rejects' if t.passed else 'REJECTS'}",
+    what = getattr(t, "header", None) or (f"({result.box.method}); "
+                                          f"{'verified: no rejects' if t.passed else 'REJECTS'}")
+    lines = [f"# issued tolerance table of {json.dumps(st.name, ensure_ascii=False)} {what}",
              "[tolerances]"]  # fmt: skip
     for name, text, grade in zip(t.names, t.texts, t.grades):
         comment = f"  # {grade}" if grade else ""
@@ -40,6 +69,7 @@ def table_toml(result) -> str:
 
 
 def _rows(result) -> list[list[str]]:
+    result = _view(result)
     st, t = result.study, result.issued
     inf = result.box.influence
     contrib = inf.contributions if inf is not None else np.full(len(t.names), np.nan)

@@ -137,6 +137,7 @@ class Synthesis:
     issued_comparison: tuple[IssuedTable | None, ...] = ()
     monte_carlo: MonteCarlo | None = None
     statistical: object | None = None  # StatisticalSynthesis, with [synthesis.statistical]
+    statistical_texts: tuple[str, ...] = ()  # its printed (and certified) values
 
     @property
     def tolerances(self) -> NDArray[np.float64]:
@@ -177,7 +178,9 @@ class Synthesis:
             else dict(zip(st.variables, inf.contributions.tolist())),
             "comparison": [_method_row(r, i) for r, i in
                            zip(self.comparison, self.issued_comparison)],
-            "statistical": None if self.statistical is None else self.statistical.to_dict(),
+            "statistical": None if self.statistical is None else {
+                **self.statistical.to_dict(),
+                "texts": dict(zip(st.variables, self.statistical_texts))},
         }
 
 
@@ -309,23 +312,44 @@ def synthesize(
     if samples:
         progress(f"Monte Carlo, linear model ({samples} samples)")
         mc = monte_carlo(problem, issued.tolerances, samples=samples, rng=0)
-    stat = _statistical(study, problem, issued, progress) if study.statistical else None
-    return Synthesis(study, problem, s, box, issued, comparison, issued_comparison, mc, stat)
+    stat, texts = _statistical(study, problem, issued, progress) if study.statistical else (
+        None, ())  # fmt: skip
+    return Synthesis(study, problem, s, box, issued, comparison, issued_comparison, mc, stat,
+                     texts)  # fmt: skip
 
 
 STAT_SAMPLES = 20_000  # full-model Monte Carlo samples at each of the statistical worst poses
 
 
 def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, progress):
-    """The statistical table beside the issued worst-case one, on the same problem."""
+    """The statistical table beside the issued worst-case one, on the same problem: its
+    printed texts (3 significant digits, rounded down in the report's unit), read back and
+    certified again, so that the printed table is the one whose rate is given."""
     from dataclasses import replace as _replace
 
+    from ..tolerancing.statistical import reject_rate
     from .statistical import statistical_synthesis
 
     stat = statistical_synthesis(study, study.statistical, worst_case=False, problem=problem,
                                  samples=STAT_SAMPLES, progress=progress)  # fmt: skip
-    gains = np.asarray(stat.table.tolerances) / np.asarray(issued.tolerances)
-    return _replace(stat, gains=gains)
+    texts = tuple(_floor_text(study, n, v) for n, v in zip(study.variables,
+                                                           stat.table.tolerances))  # fmt: skip
+    values = np.array([parse_quantity(t, "angle" if study.is_angle(n) else "length")
+                       for n, t in zip(study.variables, texts)])  # fmt: skip
+    rate = reject_rate(problem, values, stat.table.distribution)
+    table = _replace(stat.table, tolerances=values, rate=rate)
+    gains = values / np.asarray(issued.tolerances)
+    return _replace(stat, table=table, gains=gains), texts
+
+
+def _floor_text(study: Study, name: str, value: float) -> str:
+    """``value`` (SI) in the report unit, rounded down to 3 significant digits."""
+    v = study.display(name, value)
+    e = 10.0 ** (np.floor(np.log10(v)) - 2) if v > 0 else 1.0
+    # 1e-9 of the last digit: 26.3 (2.63e-5 m / 1e-6) stays 26.3; the rate is then
+    # certified again on the values read back from these texts
+    q = np.floor(v / e + 1e-9) * e
+    return f"{float(f'{q:.3g}'):g} {study.unit_of(name)}"
 
 
 def _issue_or_none(study: Study, problem: ToleranceProblem, r: MethodResult):
