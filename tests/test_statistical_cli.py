@@ -72,3 +72,4 @@ def test_the_report_has_the_statistical_sections(run, capsys):
     assert main(["synthesize", str(spec), "--report", str(d / "r"), "--quiet"]) == 0
     md = (d / "r" / "report.md").read_text()
     assert "Statistical table" in md and "Reject rate per pose" in md
+    assert (d / "r" / "statistical_histogram.png").exists()  # its error, C marked

@@ -96,6 +96,13 @@ def _figures(result, tolerances: np.ndarray, mc, out: Path) -> list[tuple[str, P
         )
         figs.append(("Box against the ellipsoid of the worst pose",
                      plots.save(ax, out, "box_ellipsoid.png")))  # fmt: skip
+    smc = getattr(result, "statistical_mc", None)
+    if smc is not None:
+        what = result.statistical.table.distribution.describe()
+        ax = plots.plot_error_histogram(smc.sample_errors, bound, **kw, title=(
+            f"statistical table: {smc.samples} samples, {what}; rejects {reject_text(smc)}"))
+        figs.append(("Monte Carlo of the statistical table (linear model), with the "
+                     "requirement", plots.save(ax, out, "statistical_histogram.png")))
     title = f"Monte Carlo, {mc.model} model, {mc.samples} uniform samples"
     ax = plots.plot_error_histogram(mc.sample_errors, bound, title=title, **kw)
     figs.append(("Monte Carlo histogram with the accuracy line",

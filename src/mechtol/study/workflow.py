@@ -138,6 +138,7 @@ class Synthesis:
     monte_carlo: MonteCarlo | None = None
     statistical: object | None = None  # StatisticalSynthesis, with [synthesis.statistical]
     statistical_texts: tuple[str, ...] = ()  # its printed (and certified) values
+    statistical_mc: MonteCarlo | None = None  # its linear Monte Carlo, for the report
 
     @property
     def tolerances(self) -> NDArray[np.float64]:
@@ -314,8 +315,20 @@ def synthesize(
         mc = monte_carlo(problem, issued.tolerances, samples=samples, rng=0)
     stat, texts = _statistical(study, problem, issued, progress) if study.statistical else (
         None, ())  # fmt: skip
+    stat_mc = _statistical_mc(problem, stat, samples) if stat is not None and samples else None
     return Synthesis(study, problem, s, box, issued, comparison, issued_comparison, mc, stat,
-                     texts)  # fmt: skip
+                     texts, stat_mc)  # fmt: skip
+
+
+def _statistical_mc(problem: ToleranceProblem, stat, samples: int) -> MonteCarlo | None:
+    """A linear-model Monte Carlo of the printed statistical table with its distribution
+    (for the report's histogram); None when ``k`` differs between tolerances."""
+    dist = stat.table.distribution
+    k = np.unique(dist.k_values(list(problem.names)))
+    if len(k) != 1:
+        return None
+    return monte_carlo(problem, stat.table.tolerances, samples=samples, rng=0,
+                       distribution=dist.kind, sigma_level=float(k[0]))  # fmt: skip
 
 
 STAT_SAMPLES = 20_000  # full-model Monte Carlo samples at each of the statistical worst poses
