@@ -73,3 +73,18 @@ def test_the_report_has_the_statistical_sections(run, capsys):
     md = (d / "r" / "report.md").read_text()
     assert "Statistical table" in md and "Reject rate per pose" in md
     assert (d / "r" / "statistical_histogram.png").exists()  # its error, C marked
+
+
+def test_separate_position_and_orientation_bounds_take_a_statistical_target(tmp_path, capsys):
+    """Regression: the statistical synthesis read the worst-case methods' (pose, block) rows
+    as poses; with both bounds the union of the two blocks' rates meets the target."""
+    from pathlib import Path
+
+    pose = Path(__file__).resolve().parents[1] / "examples" / "puma560_pose.toml"
+    text = pose.read_text().replace("count = 100", "count = 20").replace(
+        "[synthesis]", '[synthesis.statistical]\nreject_rate = "1000 ppm"\n\n[synthesis]')
+    spec = tmp_path / "s.toml"
+    spec.write_text(text)
+    code, doc = _json(capsys, "synthesize", spec, "--json", "--quiet")
+    assert code == 0 and doc["statistical"]["rate"]["worst_rate"] <= 1e-3
+    assert doc["statistical"]["gain_geometric_mean"] > 1

@@ -187,7 +187,8 @@ class ToleranceBox:
 class Setup:
     problem: ToleranceProblem
     acc: Accuracy
-    M: NDArray  # normalised Jacobians (k, n, l): requirement ‖M_k δx‖ ≤ 1
+    M: NDArray  # normalised Jacobians, one Euclidean requirement ‖M_q δx‖ ≤ 1 per row q
+    # (per (pose, block) with separate bounds: ToleranceProblem.virtual)
     lo: NDArray
     hi: NDArray
     weights: NDArray

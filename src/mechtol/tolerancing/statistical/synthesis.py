@@ -22,7 +22,7 @@ import math
 import time
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -208,6 +208,9 @@ def statistical_tolerances(
     if isinstance(digits, bool) or not isinstance(digits, int) or not 1 <= digits <= 15:
         raise InputError(f"digits must be an integer in 1..15, got {digits!r}")
     st = setup(source, bound, minimum, maximum, groups, fixed, weights)
+    # the rates take each block's rows of a pose (block_rows), not the worst-case methods'
+    # one Euclidean requirement per (pose, block): the per-pose normalised Jacobians
+    st = replace(st, M=st.problem.normalized)
     check_bounded(st, cost, "exact")
     rows = block_rows(st.problem, blocks)
     g = dist.proxy_factor(st.problem.names)
