@@ -86,5 +86,11 @@ def test_separate_position_and_orientation_bounds_take_a_statistical_target(tmp_
     spec = tmp_path / "s.toml"
     spec.write_text(text)
     code, doc = _json(capsys, "synthesize", spec, "--json", "--quiet")
-    assert code == 0 and doc["statistical"]["rate"]["worst_rate"] <= 1e-3
+    rate = doc["statistical"]["rate"]
+    assert code == 0 and rate["worst_rate"] <= 1e-3
     assert doc["statistical"]["gain_geometric_mean"] > 1
+    per = rate["per_block"]  # each requirement its own rate, their sum the pose's bound
+    assert set(per) == {"position", "orientation"}
+    for pose, total in rate["rate_per_pose"].items():
+        parts = per["position"]["rate_per_pose"][pose] + per["orientation"]["rate_per_pose"][pose]
+        assert total == pytest.approx(min(parts, 1.0), rel=1e-12)

@@ -29,6 +29,16 @@ def _mc_text(mc) -> str:
             f"[{rate_text(lo)}, {rate_text(hi)}]")  # fmt: skip
 
 
+def _blocks_text(r) -> str:
+    """Each requirement's own certified rate (position and orientation apart)."""
+    if r.blocks < 2 or r.block_rates is None:
+        return ""
+    parts = [f"{name} ≤ {rate_text(r.block_rates[:, b].max())} at "
+             f"{r.poses[int(np.argmax(r.block_rates[:, b]))]}"
+             for b, name in enumerate(r.block_labels)]  # fmt: skip
+    return f" ({', '.join(parts)}; their sum bounds the pose's rate)"
+
+
 def _title(settings, dist) -> str:
     target = "" if settings.reject_rate is None else f"target {rate_text(settings.reject_rate)}, "
     return f"{target}{dist.describe()}"
@@ -56,7 +66,8 @@ def _synthesis_table(result, stat) -> Table:
     r = t.rate
     gap = "" if t.optimality_gap is None else f", optimality gap ≤ {t.optimality_gap:.1%}"
     t_.caption = (f"the printed table, certified: reject rate ≤ {rate_text(r.worst_rate)} at "
-                  f"{_e(r.worst_pose)} (linear model, every pose); gain {stat.gain:.3g}× "
+                  f"{_e(r.worst_pose)}{_e(_blocks_text(r))} (linear model, every pose); "
+                  f"gain {stat.gain:.3g}× "
                   f"(geometric mean){gap}{_mc_text(stat.monte_carlo)}")  # fmt: skip
     return t_
 
@@ -74,5 +85,5 @@ def _validation_table(result, stat) -> Table:
                   f"{r.cpk[i]:.3g}")  # fmt: skip
     verdict = {None: "no target given", True: "within the target at every pose",
                False: "ABOVE the target"}[stat.passed]  # fmt: skip
-    t.caption = f"the 5 worst poses; {verdict}{_mc_text(stat.monte_carlo)}"
+    t.caption = f"the 5 worst poses{_e(_blocks_text(r))}; {verdict}{_mc_text(stat.monte_carlo)}"
     return t

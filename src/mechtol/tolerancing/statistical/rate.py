@@ -72,17 +72,21 @@ def block_rates(
     return np.zeros_like(hi), np.where(top > 0, hi, 0.0)
 
 
-def _pose_rates(problem, d, dist: ErrorDistribution, rows) -> tuple[NDArray, NDArray]:
+def _pose_rates(problem, d, dist: ErrorDistribution, rows) -> tuple[NDArray, NDArray, NDArray]:
+    """Lower and upper bounds of each pose's rate, and each block's upper bound (k, B)."""
     M = problem.normalized
     v = dist.proxy_factor(problem.names) * d**2
-    lo, hi = np.zeros(len(M)), np.zeros(len(M))
+    lo, ups = np.zeros(len(M)), []
     for b in rows:
         blo, bhi = block_rates(eigenvalues(M[:, b, :], v), dist.kind)
-        lo, hi = np.maximum(lo, blo), hi + bhi
+        lo = np.maximum(lo, blo)
+        ups.append(bhi)
+    per_block = np.column_stack(ups)
     if dist.kind != "normal":  # bounded errors: no reject where the worst corner passes
         worst, _ = problem.worst_corners(d)
-        hi = np.where(worst <= 1.0, 0.0, hi)
-    return lo, np.minimum(hi, 1.0)
+        per_block = np.where((worst <= 1.0)[:, None], 0.0, per_block)
+    per_block = np.minimum(per_block, 1.0)
+    return lo, np.minimum(per_block.sum(axis=1), 1.0), per_block
 
 
 def equivalent_cpk(rate: ArrayLike) -> NDArray[np.float64]:
@@ -140,6 +144,10 @@ class RejectRate:
         Blocks of the requirement (above 1, ``rates`` is the union bound).
     method : str
         How ``rates`` was computed.
+    block_rates : ndarray, shape (k, blocks)
+        Each block's own certified upper bound (position and orientation apart).
+    block_labels : tuple of str
+        The blocks' names (the accuracy's labels when its blocks were used).
     """
 
     poses: tuple[str, ...]
@@ -151,6 +159,8 @@ class RejectRate:
     tolerances: NDArray[np.float64] = field(repr=False)
     blocks: int = 1
     method: str = ""
+    block_rates: NDArray[np.float64] | None = field(default=None, repr=False)
+    block_labels: tuple[str, ...] = ()
 
     @property
     def worst_rate(self) -> float:
@@ -183,6 +193,11 @@ class RejectRate:
             "rate_per_pose": dict(zip(self.poses, self.rates.tolist())),
             "lower_per_pose": dict(zip(self.poses, self.lower.tolist())),
             "cpk_per_pose": dict(zip(self.poses, self.cpk.tolist())),
+            **({} if self.blocks < 2 or self.block_rates is None else {"per_block": {
+                name: {"worst_rate": float(self.block_rates[:, b].max()),
+                       "worst_pose": self.poses[int(np.argmax(self.block_rates[:, b]))],
+                       "rate_per_pose": dict(zip(self.poses, self.block_rates[:, b].tolist()))}
+                for b, name in enumerate(self.block_labels)}}),
         }
 
 
@@ -230,12 +245,15 @@ def reject_rate(
         ErrorDistribution(distribution))  # fmt: skip
     d = problem.check_tolerances(tolerances)
     rows = block_rows(problem, blocks)
-    lo, hi = _pose_rates(problem, d, dist, rows)
+    lo, hi, per_block = _pose_rates(problem, d, dist, rows)
     method = _METHOD[dist.kind] + (f"; union bound over {len(rows)} blocks" if len(rows) > 1
                                    else "")  # fmt: skip
+    acc = problem.accuracy
+    labels = (acc.labels if blocks is None and acc.blocks is not None
+              else tuple(f"block {b + 1}" for b in range(len(rows))))  # fmt: skip
     return RejectRate(
         problem.poses.labels, _frozen(hi), _frozen(lo), dist, problem.names, problem.units,
-        _frozen(d), len(rows), method,
+        _frozen(d), len(rows), method, _frozen(per_block), labels,
     )  # fmt: skip
 
 
