@@ -185,8 +185,8 @@ def test_rounding_that_breaks_the_full_model_steps_down_the_largest_contributor(
 # ---------------------------------------------------------------- point 3: the table as a file
 @pytest.mark.parametrize(
     "example",
-    ["puma560_dh.toml", "puma560_pose.toml", "puma560_region.toml", "ur5_urdf.toml",
-     "panda_urdf.toml"],
+    ["puma560_dh.toml", "puma560_pose.toml", "puma560_region.toml", "puma560_statistical.toml",
+     "ur5_urdf.toml", "panda_urdf.toml"],
 )
 def test_synthesize_output_then_validate_passes_for_every_example(example, tmp_path, capsys):
     spec = EXAMPLES / example

@@ -356,13 +356,13 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
 
 
 def _floor_text(study: Study, name: str, value: float) -> str:
-    """``value`` (SI) in the report unit, rounded down to 3 significant digits."""
-    v = study.display(name, value)
-    e = 10.0 ** (np.floor(np.log10(v)) - 2) if v > 0 else 1.0
-    # 1e-9 of the last digit: 26.3 (2.63e-5 m / 1e-6) stays 26.3; the rate is then
-    # certified again on the values read back from these texts
-    q = np.floor(v / e + 1e-9) * e
-    return f"{float(f'{q:.3g}'):g} {study.unit_of(name)}"
+    """``value`` (SI) rounded down onto the study's step for ``name`` (3 significant digits
+    by default) in the report unit, as the issued worst-case table is."""
+    from ..tolerancing.rounding import floor_text
+
+    i = study.variables.index(name)
+    step = study.steps[i] if study.steps else None
+    return floor_text(value, study.unit_of(name), step, study.mechanism.variables[i].nominal)
 
 
 def _issue_or_none(study: Study, problem: ToleranceProblem, r: MethodResult):

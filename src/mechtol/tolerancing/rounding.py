@@ -46,6 +46,7 @@ __all__ = [
     "ISO286_SIZES",
     "IssuedTable",
     "Step",
+    "floor_text",
     "iso286_factor",
     "iso286_tolerance",
     "issue_table",
@@ -244,6 +245,22 @@ class _Ladder:
     def si(self, c: Decimal) -> float:
         # exactly what units.parse_quantity computes from the printed text
         return float(format(c.normalize(), "f")) * self.scale
+
+
+def floor_text(value: float, unit: str, step: Step | None = None, nominal: float = 0.0) -> str:
+    """``value`` (SI) as the drawing writes it: rounded down onto ``step`` (3 significant
+    digits by default) in the display ``unit``; None-safe for a value below every step (then
+    the 3-digit floor).
+
+    >>> floor_text(2.6399e-5, "um"), floor_text(2.6399e-5, "um", Step("multiple", "0.5 um"))
+    ('26.3 um', '26 um')
+    """
+    lad = _Ladder(step or Step(), unit, nominal)
+    c = lad.floor(_dec(value / lad.scale))
+    if c is None:
+        lad = _Ladder(Step(), unit, nominal)
+        c = lad.floor(_dec(value / lad.scale))
+    return lad.text(c)
 
 
 @dataclass(frozen=True, repr=False)
