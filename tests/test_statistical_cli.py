@@ -94,3 +94,36 @@ def test_separate_position_and_orientation_bounds_take_a_statistical_target(tmp_
     for pose, total in rate["rate_per_pose"].items():
         parts = per["position"]["rate_per_pose"][pose] + per["orientation"]["rate_per_pose"][pose]
         assert total == pytest.approx(min(parts, 1.0), rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ('bound = "50 um"', 'bound = "50 um"\norientation_length = "100 mm"',
+         r"accuracy\.orientation_length: .* use accuracy\.orientation_bound"),
+        ('reject_rate = "1000 ppm"', 'reject_rate = "1000 ppm"\ndistribution = "truncnormal"\n'
+         'k = { "*" = 2, "alpha*" = 6 }', r"synthesis\.statistical\.k: a truncated normal"),
+        ("[synthesis.statistical]", '[synthesis]\nobjective = "cost"\n[synthesis.cost]\n'
+         'model = "reciprocal"\n[synthesis.statistical]', r"synthesis\.objective = 'cost'"),
+    ],
+)
+def test_combinations_the_statistical_table_cannot_take_are_refused_with_their_line(
+    tmp_path, capsys, old, new, message
+):
+    """A fuzzing pass found these hanging, failing in the solver, or refused without a key."""
+    import re
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(STUDY.replace(old, new))
+    assert main(["synthesize", str(spec), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert re.search(rf"{re.escape(str(spec))}:\d+: {message}", err), err
+
+
+def test_a_tiny_reject_rate_gives_a_table(tmp_path, capsys):
+    """Regression (fuzzing): '10 ppb' sent the local step through a degenerate point
+    (LinAlgError, exit 3); the certified table before that step is issued."""
+    spec = tmp_path / "s.toml"
+    spec.write_text(STUDY.replace('"1000 ppm"', '"10 ppb"'))
+    code, doc = _json(capsys, "synthesize", spec, "--json", "--quiet")
+    assert code == 0 and doc["statistical"]["rate"]["worst_rate"] <= 1e-8

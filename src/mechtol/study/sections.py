@@ -43,7 +43,25 @@ def statistical_of(spec: StudySpec, names, path: Path, text: str):
         settings.distribution_for(list(names))
     except InputError as exc:
         raise SpecError(f"{where}: synthesis.statistical.{exc}") from None
+    varied = isinstance(sec.k, dict) and len(set(sec.k.values())) > 1
+    if sec.distribution == "truncnormal" and varied:
+        raise SpecError(f"{where}: synthesis.statistical.k: a truncated normal takes one k "
+                        "for every parameter (its full-model Monte Carlo draws them "
+                        "alike)")  # fmt: skip
+    _check_combination(spec, path, text)
     return settings
+
+
+def _check_combination(spec: StudySpec, path: Path, text: str) -> None:
+    """What the statistical synthesis cannot take, refused in study-file terms."""
+    if spec.accuracy.orientation_length is not None:
+        raise SpecError(f"{locate(text, path, 'accuracy', 'orientation_length')}: "
+                        "accuracy.orientation_length: the statistical table bounds the position "
+                        "and, apart, the orientation: use accuracy.orientation_bound")  # fmt: skip
+    if spec.synthesis.objective == "cost":
+        raise SpecError(f"{locate(text, path, 'synthesis', 'objective')}: synthesis.objective = "
+                        "'cost' is not available with [synthesis.statistical] (the table "
+                        "maximises the volume)")  # fmt: skip
 
 
 def region_of(spec: StudySpec, chain, angle: float, path: Path, text: str) -> NDArray | None:

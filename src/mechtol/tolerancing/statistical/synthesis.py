@@ -499,9 +499,14 @@ def _refine(st, prog: _Program, d: NDArray, kind: str, share: float) -> NDArray:
     bounds = list(zip(np.log(np.maximum(st.lo[free], 1e-300)), np.log(st.hi[free])))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = minimize(lambda x: -w @ x, x0, jac=lambda x: -w, method="SLSQP", bounds=bounds,
-                       constraints=[{"type": "ineq", "fun": cons}],
-                       options={"maxiter": 100, "ftol": 1e-9})  # fmt: skip
+        try:
+            res = minimize(lambda x: -w @ x, x0, jac=lambda x: -w, method="SLSQP",
+                           bounds=bounds, constraints=[{"type": "ineq", "fun": cons}],
+                           options={"maxiter": 100, "ftol": 1e-9})  # fmt: skip
+        except (np.linalg.LinAlgError, ValueError):
+            # the local step only improves a table already met (tiny targets can send SLSQP
+            # through degenerate points): keep that table
+            return d
     if not np.all(np.isfinite(res.x)):
         return d
     return np.clip(table(res.x), st.lo, st.hi)
