@@ -418,30 +418,25 @@ def _postures(sol, mode: str, mech_for) -> NDArray:
 
 
 def _orientation_length(spec: StudySpec, p: Path, text: str) -> float | None:
-    q = spec.accuracy.orientation_length
-    if q is None:
-        return None
-    where = locate(text, p, "accuracy", "orientation_length")
-    try:
-        value = parse_quantity(q, "length")
-    except InputError as exc:
-        raise SpecError(f"{where}: accuracy.orientation_length: {exc}") from None
-    if not value > 0:
-        raise SpecError(f"{where}: accuracy.orientation_length must be > 0, got {q!r}")
-    return value
+    return _accuracy_quantity(spec, "orientation_length", "length", p, text)
 
 
 def _orientation_bound(spec: StudySpec, p: Path, text: str) -> float | None:
-    q = spec.accuracy.orientation_bound
+    return _accuracy_quantity(spec, "orientation_bound", "angle", p, text)
+
+
+def _accuracy_quantity(spec: StudySpec, key: str, kind: str, p: Path, text: str) -> float | None:
+    """``accuracy.<key>`` in SI (a bare number refused: its unit would be a guess), > 0."""
+    q = getattr(spec.accuracy, key)
     if q is None:
         return None
-    where = locate(text, p, "accuracy", "orientation_bound")
+    where = locate(text, p, "accuracy", key)
     try:
-        value = _si(q, "angle")
+        value = _si(q, kind)
     except InputError as exc:
-        raise SpecError(f"{where}: accuracy.orientation_bound: {exc}") from None
+        raise SpecError(f"{where}: accuracy.{key}: {exc}") from None
     if not value > 0:
-        raise SpecError(f"{where}: accuracy.orientation_bound must be > 0, got {q!r}")
+        raise SpecError(f"{where}: accuracy.{key} must be > 0, got {q!r}")
     return value
 
 

@@ -341,18 +341,22 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
     from dataclasses import replace as _replace
 
     from ..tolerancing.statistical import reject_rate
-    from .statistical import statistical_synthesis
+    from .statistical import pose_monte_carlo, statistical_synthesis
 
     stat = statistical_synthesis(study, study.statistical, worst_case=False, problem=problem,
-                                 samples=STAT_SAMPLES, progress=progress)  # fmt: skip
+                                 progress=progress)  # fmt: skip
     texts = tuple(_floor_text(study, n, v) for n, v in zip(study.variables,
                                                            stat.table.tolerances))  # fmt: skip
     values = np.array([parse_quantity(t, "angle" if study.is_angle(n) else "length")
                        for n, t in zip(study.variables, texts)])  # fmt: skip
-    rate = reject_rate(problem, values, stat.table.distribution)
+    dist = stat.table.distribution
+    rate = reject_rate(problem, values, dist)
+    progress(f"Monte Carlo, full model ({STAT_SAMPLES} samples at the 3 worst poses)")
+    mc = pose_monte_carlo(problem, values, dist, np.argsort(-rate.rates)[:3],
+                          samples=STAT_SAMPLES, rng=0)  # the printed table, as the rate
     table = _replace(stat.table, tolerances=values, rate=rate)
     gains = values / np.asarray(issued.tolerances)
-    return _replace(stat, table=table, gains=gains), texts
+    return _replace(stat, table=table, gains=gains, monte_carlo=mc), texts
 
 
 def _floor_text(study: Study, name: str, value: float) -> str:
@@ -540,7 +544,7 @@ def validate(
         from .statistical import statistical_validation
 
         stat = statistical_validation(study, tolerances, study.statistical, problem=problem,
-                                      samples=min(samples, STAT_SAMPLES) * 10, seed=seed,
+                                      samples=samples, seed=seed,
                                       progress=progress)  # fmt: skip
     return StudyValidation(study, problem, s, np.asarray(tolerances, float), box, lin, non,
                            stat)  # fmt: skip
