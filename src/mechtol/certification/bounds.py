@@ -196,6 +196,9 @@ class BoxBatch:
     split : ndarray of int, shape (m,)
         The joint to bisect: the largest
         ``r_i (Σ_j Δ_j ‖∂_i J_j‖ + Σ_k N_ik r_k + ½ Σ_kl T_ikl r_k r_l)``.
+    state : ndarray, shape (m, w), optional
+        What the halves of each sub-box start from (closed loops: the solution to continue
+        from and the assembly-mode checks they owe); None for a chain.
     """
 
     upper: NDArray[np.float64]
@@ -203,6 +206,7 @@ class BoxBatch:
     pose: NDArray[np.float64]
     corner: NDArray[np.int8]
     split: NDArray[np.int_]
+    state: NDArray[np.float64] | None = None
 
 
 def _jacobians(b: ChainBounds, c: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:

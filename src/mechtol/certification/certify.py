@@ -22,10 +22,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validation import finite_vector, positive_scalar
 from ..errors import InputError
+from ..kinematics.closedloop import LoopMechanism
 from ..kinematics.mechanism import ChainMechanism
 from ..tolerancing.accuracy import Accuracy
 from ..tolerancing.problem import ToleranceProblem
 from .bounds import ChainBounds, evaluate_boxes, invariant_joints
+from .closed import LoopBounds, evaluate_loop_boxes, loop_error
 from .region import Region
 
 __all__ = ["VERDICTS", "Certificate", "certify"]
@@ -117,12 +119,12 @@ class Certificate:
                 f"boxes, {self.time:.2f} s)")  # fmt: skip
 
 
-def _mechanism(source) -> ChainMechanism:
+def _mechanism(source) -> ChainMechanism | LoopMechanism:
     mech = source.mechanism if isinstance(source, ToleranceProblem) else source
-    if not isinstance(mech, ChainMechanism):
-        raise InputError(f"certify takes a serial ChainMechanism (or a problem built from one), "
-                         f"got {type(mech).__name__}")  # fmt: skip
-    if mech.orientation_scale is not None:
+    if not isinstance(mech, (ChainMechanism, LoopMechanism)):
+        raise InputError(f"certify takes a serial ChainMechanism or a LoopMechanism (or a "
+                         f"problem built from one), got {type(mech).__name__}")  # fmt: skip
+    if getattr(mech, "orientation_scale", None) is not None:
         raise InputError(f"certify bounds the position error only; orientation_scale="
                          f"{mech.orientation_scale!r} adds orientation rows: build the "
                          "mechanism without it")  # fmt: skip
@@ -153,14 +155,18 @@ def _reduced(region: Region, fixed: tuple[int, ...]) -> Region:
     return Region(region.lo, hi)
 
 
-def _setup(source, tolerances, region, bound) -> tuple[ChainMechanism, ChainBounds, float, Region]:
+def _setup(source, tolerances, region, bound):
     mech = _mechanism(source)
     acc = _requirement(source, bound)
-    if acc.per_axis:
-        raise InputError("certify bounds the Euclidean (or weighted) norm; a per-axis "
-                         "accuracy is not supported")  # fmt: skip
+    if acc.per_axis or acc.blocks is not None:
+        raise InputError("certify bounds one Euclidean (or weighted) norm; a per-axis "
+                         "accuracy or separate bounds are not supported")  # fmt: skip
     if not isinstance(region, Region):
         raise InputError(f"region must be a Region, got {type(region).__name__}")
+    if isinstance(mech, LoopMechanism):
+        region.check(mech.poses.values.shape[1])
+        d = _tolerances(tolerances, len(mech.variables))
+        return mech, LoopBounds.build(mech, d, region, acc.weights), float(acc.bound), region
     region.check(mech.chain.dof)
     names = list(mech.variables_map.values())
     d = _tolerances(tolerances, len(names))
@@ -170,10 +176,12 @@ def _setup(source, tolerances, region, bound) -> tuple[ChainMechanism, ChainBoun
     return mech, b, float(acc.bound), region
 
 
-def _run(b: ChainBounds, lo: NDArray, hi: NDArray, executor: Executor | None, deadline: float):
+def _run(b, lo: NDArray, hi: NDArray, state: NDArray, executor: Executor | None,
+         deadline: float):  # fmt: skip
     """Evaluate the sub-boxes in fixed chunks, on ``executor`` or here, in order; here, the
     chunks after ``deadline`` are left (the result is the evaluated prefix)."""
-    parts = [(b, lo[i : i + CHUNK], hi[i : i + CHUNK]) for i in range(0, len(lo), CHUNK)]
+    parts = [(b, lo[i : i + CHUNK], hi[i : i + CHUNK], state[i : i + CHUNK])
+             for i in range(0, len(lo), CHUNK)]  # fmt: skip
     if executor is None or len(parts) == 1:
         res = []
         for p in parts:
@@ -183,13 +191,18 @@ def _run(b: ChainBounds, lo: NDArray, hi: NDArray, executor: Executor | None, de
     else:
         futures = [executor.submit(_task, p) for p in parts]
         res = [f.result() for f in futures]
-    return tuple(np.concatenate([getattr(r, k) for r in res]) for k in
-                 ("upper", "lower", "pose", "corner", "split"))  # fmt: skip
+    out = tuple(np.concatenate([getattr(r, k) for r in res]) for k in
+                ("upper", "lower", "pose", "corner", "split"))  # fmt: skip
+    kids = [r.state if r.state is not None else np.zeros((len(r.upper), 0)) for r in res]
+    return (*out, np.concatenate(kids))
 
 
 def _task(part):
     """One chunk (module level: processes and Dask can run it)."""
-    return evaluate_boxes(*part)
+    b, lo, hi, state = part
+    if isinstance(b, LoopBounds):
+        return evaluate_loop_boxes(b, lo, hi, state)
+    return evaluate_boxes(b, lo, hi)
 
 
 def certify(
@@ -260,19 +273,22 @@ def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> di
     """Rounds of bisection, the largest bounds first; returns the leaves' largest bound and
     the best sample."""
     lo, hi, parent = region.lo[None].copy(), region.hi[None].copy(), np.array([np.inf])
-    active = {"lo": lo[:0], "hi": hi[:0], "up": np.zeros(0), "split": np.zeros(0, int)}
+    state = b.root_state() if isinstance(b, LoopBounds) else np.zeros((1, 0))
+    active = {"lo": lo[:0], "hi": hi[:0], "up": np.zeros(0), "split": np.zeros(0, int),
+              "state": state[:0]}  # fmt: skip
     done = [np.zeros(0)]  # bounds of the leaves that need no more work
     best = {"error": -1.0, "pose": region.center, "corner": None, "exceeding": None}
     boxes, stopped = 0, False
     while True:
-        up, low, pose, corner, split = _run(b, lo, hi, executor, t0 + budget)
+        up, low, pose, corner, split, kids = _run(b, lo, hi, state, executor, t0 + budget)
         up = np.minimum(up, parent[: len(up)])  # a parent's bound holds in its halves too
         boxes += len(up)
         if len(up) < len(lo):  # out of time within the round: the parents' bounds hold
             stopped = True
             done.append(parent[len(up) :])
         _update(best, low, pose, corner, C)
-        new = {"lo": lo[: len(up)], "hi": hi[: len(up)], "up": up, "split": split}
+        new = {"lo": lo[: len(up)], "hi": hi[: len(up)], "up": up, "split": split,
+               "state": kids}  # fmt: skip
         active = {k: np.concatenate([active[k], new[k]]) for k in active}
         need = _needs_split(active, C, rtol, best["error"])
         done.append(active["up"][~need])
@@ -285,6 +301,7 @@ def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> di
         take, keep = order[:room], order[room:]
         lo, hi = _bisect(active["lo"][take], active["hi"][take], active["split"][take])
         parent = np.tile(active["up"][take], 2)
+        state = np.tile(active["state"][take], (2, 1))
         active = {k: v[keep] for k, v in active.items()}
     done.append(active["up"])
     exceeding = best["exceeding"] if best["exceeding"] is not None else np.zeros((0, region.dof))
@@ -324,12 +341,19 @@ def _bisect(lo: NDArray, hi: NDArray, dim: NDArray) -> tuple[NDArray, NDArray]:
 
 
 def _full_model_error(mech: ChainMechanism, b: ChainBounds, pose, corner) -> float:
-    """The violation re-evaluated with the mechanism's own performance function."""
+    """The violation re-evaluated with the mechanism's own performance function (a loop's
+    by continuation from the region's centre, in its assembly mode)."""
+    if isinstance(b, LoopBounds):
+        return loop_error(b, pose, corner)
     x0 = np.array([v.nominal for v in mech.variables])
     q = np.asarray(pose, dtype=float)[None]
     f0 = mech.performance(x0, np.zeros(0), q)
     f1 = mech.performance(x0 + corner * b.tolerances, np.zeros(0), q)
     return float(np.linalg.norm((f1 - f0) @ b.weights.T, axis=1)[0])
+
+
+def _names(mech, b) -> tuple[str, ...]:
+    return b.names if isinstance(b, LoopBounds) else tuple(mech.variables_map)
 
 
 def _certificate(mech, b, region, C, state, t0) -> Certificate:
@@ -345,5 +369,5 @@ def _certificate(mech, b, region, C, state, t0) -> Certificate:
     units = tuple(v.unit for v in mech.variables)
     return Certificate(verdict, state["bound"], err, C, np.asarray(best["pose"], float),
                        np.asarray(corner, np.int8), state["boxes"], time.perf_counter() - t0,
-                       tuple(mech.variables_map), units, b.tolerances, region,
+                       _names(mech, b), units, b.tolerances, region,
                        state["exceeding"])  # fmt: skip

@@ -4,14 +4,16 @@ above, computed without its enclosures (the check of its tightness)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..kinematics.closedloop import LoopMechanism
 from ..kinematics.mechanism import ChainMechanism
 from ..model import Poses
 from ..tolerancing.problem import ToleranceProblem
+from .bounds import worst_corners
 from .region import Region
 
 __all__ = ["WorstFound", "search_worst"]
@@ -26,16 +28,81 @@ class WorstFound:
     corner: NDArray[np.int8]
 
 
-def _errors(mech: ChainMechanism, d: NDArray, Q: NDArray, S: NDArray) -> NDArray:
+def _errors(mech, d: NDArray, Q: NDArray, S: NDArray) -> NDArray:
     """Full-model error of corner ``S[k]`` at pose ``Q[k]`` (the mechanism's own model)."""
+    if isinstance(mech, _Loop):
+        return mech.errors(d, Q, S)
     x0 = np.array([v.nominal for v in mech.variables])
     f0 = mech.performance_paired(np.tile(x0, (len(Q), 1)), np.zeros(0), Q)
     f1 = mech.performance_paired(x0 + S * d, np.zeros(0), Q)
     return np.linalg.norm(f1 - f0, axis=1)
 
 
+@dataclass(frozen=True)
+class _Loop:
+    """A loop's full model in one assembly mode: every nominal solution is followed from the
+    region's centre by Newton continuation along the straight line (the mode the mechanism's
+    guess selects there), independently of certify's enclosures."""
+
+    mech: LoopMechanism
+    center: NDArray
+    root: NDArray
+    steps: int = 32
+    anchors: dict = field(default_factory=dict)  # poses already followed, and their solutions
+
+    @classmethod
+    def of(cls, mech: LoopMechanism, region: Region) -> _Loop:
+        c = region.center
+        near = int(np.argmin(np.linalg.norm(mech.poses.values - c, axis=1)))
+        return cls(mech, c, mech.solve(c[None], None, mech.assembly[near][None])[0][0])
+
+    def nominal(self, Q: NDArray) -> NDArray:
+        """Followed from the centre (the first call) or from the nearest pose followed
+        before, in a few steps (the local searches' single poses)."""
+        if self.anchors and Q.shape == self.anchors["Q"].shape and np.array_equal(
+            Q, self.anchors["Q"]
+        ):
+            return self.anchors["X"]
+        if self.anchors and len(Q) <= 64:
+            A, XA = self.anchors["Q"], self.anchors["X"]
+            near = np.argmin(((Q[:, None] - A[None]) ** 2).sum(axis=2), axis=1)
+            return self._follow(A[near], XA[near], Q, 4)
+        X = self._follow(np.tile(self.center, (len(Q), 1)), np.tile(self.root, (len(Q), 1)),
+                         Q, self.steps)  # fmt: skip
+        self.anchors.update(Q=Q, X=X)
+        return X
+
+    def _follow(self, Q0, X, Q, steps) -> NDArray:
+        for t in np.linspace(0.0, 1.0, steps + 1)[1:]:
+            X, _ = self.mech.solve(Q0 + t * (Q - Q0), None, X)
+        return X
+
+    def jacobians(self, Q: NDArray) -> NDArray:
+        """``∂X/∂y = −(∂g/∂X)⁻¹ ∂g/∂y`` at the followed nominal solutions."""
+        y0, X = np.array([v.nominal for v in self.mech.variables]), self.nominal(Q)
+        return -np.linalg.solve(self.mech._g_X(X, Q, y0), self.mech._g_y(X, Q, y0))
+
+    def errors(self, d: NDArray, Q: NDArray, S: NDArray) -> NDArray:
+        y0 = np.array([v.nominal for v in self.mech.variables])
+        X0, out = self.nominal(Q), np.full(len(Q), -np.inf)
+        corners, which = np.unique(S, axis=0, return_inverse=True)
+        for i, s in enumerate(corners):
+            rows = np.flatnonzero(which.ravel() == i)
+            X1, ok = self.mech.solve(Q[rows], y0 + s * d, X0[rows])
+            out[rows] = np.where(ok, np.linalg.norm(X1 - X0[rows], axis=1), -np.inf)
+        return out
+
+
+def _linear_corners(model, d: NDArray, Q: NDArray) -> NDArray:
+    """The exact worst corner of each pose's linear model."""
+    if isinstance(model, _Loop):
+        return worst_corners(model.jacobians(Q), d)[1]
+    problem = ToleranceProblem.of(model.with_poses(Poses(Q)), 1.0)
+    return problem.worst_corners(d)[1]
+
+
 def search_worst(
-    mechanism: ChainMechanism,
+    mechanism: ChainMechanism | LoopMechanism,
     tolerances: ArrayLike,
     region: Region,
     *,
@@ -61,8 +128,9 @@ def search_worst(
 
     d = np.asarray(getattr(tolerances, "tolerances", tolerances), dtype=float)
     Q = np.vstack([region.center, region.lo, region.hi, region.sample(samples, rng)])
-    problem = ToleranceProblem.of(mechanism.with_poses(Poses(Q)), 1.0)
-    _, S = problem.worst_corners(d)
+    if isinstance(mechanism, LoopMechanism):
+        mechanism = _Loop.of(mechanism, region)
+    S = _linear_corners(mechanism, d, Q)
     e = np.maximum(_errors(mechanism, d, Q, S), _errors(mechanism, d, Q, -S))
     S = np.where((_errors(mechanism, d, Q, S) >= e)[:, None], S, -S)
     best = WorstFound(float(e.max()), Q[np.argmax(e)], S[np.argmax(e)])
@@ -80,7 +148,7 @@ def search_worst(
     return best
 
 
-def _flip(mech: ChainMechanism, d: NDArray, q: NDArray, s: NDArray) -> NDArray:
+def _flip(mech, d: NDArray, q: NDArray, s: NDArray) -> NDArray:
     """One-sign flips of the corner while the full-model error grows."""
     cur = float(_errors(mech, d, q[None], s[None])[0])
     while True:

@@ -52,6 +52,19 @@ def _fd_batched(fun: Callable[[NDArray, NDArray], NDArray], z: NDArray, other: N
     return np.stack([(F[i] - F[c + i]) / (2 * h[:, i, None]) for i in range(c)], axis=-1)
 
 
+def _solve_rows(A: NDArray, b: NDArray) -> NDArray:
+    """``A⁻¹ b`` row by row (k, m, m) (k, m); NaN for the rows whose ``A`` is singular (one
+    singular pose must not stop the others)."""
+    try:
+        return np.linalg.solve(A, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        out = np.full(b.shape, np.nan)
+        ok = np.isfinite(A).all(axis=(1, 2)) & (np.abs(np.linalg.det(A)) > 0)
+        ok[ok] = np.linalg.cond(A[ok]) < 1e15
+        out[ok] = np.linalg.solve(A[ok], b[ok][..., None])[..., 0]
+        return out
+
+
 def _cond(A: NDArray) -> NDArray:
     """Condition numbers of a stack, ``inf`` for singular (or zero) matrices."""
     s = np.linalg.svd(A, compute_uv=False)
@@ -177,6 +190,26 @@ class LoopMechanism:
             return np.asarray(self.closure_jacobians(X, q, y)[2], dtype=float)
         return numerical_jacobian(lambda v: self.closure(X, q, v), y)
 
+    def solve(
+        self, q: ArrayLike, y: ArrayLike | None = None, guess: ArrayLike | None = None
+    ) -> tuple[NDArray, NDArray[np.bool_]]:
+        """Newton's method for ``g(X, q, y) = 0`` at the poses ``q`` (k, nq) from ``guess``
+        (k, nX) (the assembly guess of the first pose by default): ``X`` and whether it
+        converged, per pose (no error raised)."""
+        yv, qv = self._y(y), finite_array(np.atleast_2d(q), "q", 2)
+        X = np.broadcast_to(
+            self.assembly[0] if guess is None else np.asarray(guess, dtype=float),
+            (len(qv), self.assembly.shape[1]),
+        ).copy()
+        scale = max(1.0, float(np.abs(yv).max()))
+        for _ in range(self.max_iter):
+            g = self.closure(X, qv, yv)
+            if np.all(np.abs(g) <= self.tol * scale * scale):
+                break
+            X = X - _solve_rows(self._g_X(X, qv, yv), g)
+        g = self.closure(X, qv, yv)
+        return X, np.all(np.abs(g) <= 1e-9 * scale * scale, axis=1) & np.all(np.isfinite(X), 1)
+
     def forward(self, y: ArrayLike | None = None, q: ArrayLike | None = None) -> NDArray:
         """End-effector pose ``X`` solving ``g(X, q, y) = 0`` at every pose, shape (k, nX).
 
@@ -186,27 +219,11 @@ class LoopMechanism:
             If Newton's method does not converge at some pose (out of the workspace, or
             a Type 2 singularity), naming the pose.
         """
-        yv, qv = self._y(y), self._q(q)
-        X = (
-            self.assembly.copy()
-            if q is None
-            else np.broadcast_to(self.assembly[0], (len(qv), self.assembly.shape[1])).copy()
-        )
-        scale = max(1.0, float(np.abs(yv).max()))
-        for _ in range(self.max_iter):
-            g = self.closure(X, qv, yv)
-            if np.all(np.abs(g) <= self.tol * scale * scale):
-                return X
-            gX = self._g_X(X, qv, yv)
-            try:
-                X = X - np.linalg.solve(gX, g[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                break
-        g = self.closure(X, qv, yv)
-        bad = np.flatnonzero(~np.all(np.abs(g) <= 1e-9 * scale * scale, axis=1))
+        X, ok = self.solve(self._q(q), y, self.assembly if q is None else None)
+        bad = np.flatnonzero(~ok)
         if bad.size == 0:
             return X
-        labels = self.poses.labels if q is None else tuple(f"P{i + 1}" for i in range(len(qv)))
+        labels = self.poses.labels if q is None else tuple(f"P{i + 1}" for i in range(len(X)))
         raise MechtolError(
             f"{self.name}: the loop does not close at pose(s) "
             f"{', '.join(labels[i] for i in bad[:5])} (no assembly there, or a Type 2 singularity)"

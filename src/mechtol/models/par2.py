@@ -60,11 +60,10 @@ def _points(q: NDArray, y: NDArray) -> tuple[NDArray, NDArray]:
 def par2_closure(X: NDArray, q: NDArray, y: NDArray) -> NDArray:
     """``g(X, q, y)`` (eqs 2-3 in the geometry of eqs 15-16), vectorised over poses."""
     A1, A2 = _points(q, y)
-    off1 = np.array([y[3], 0.0])
-    off2 = np.array([y[7], 0.0])
-    e1 = X + off1 - A1  # B1 - A1
-    e2 = X - off2 - A2  # B2 - A2
-    return np.stack([np.sum(e1**2, axis=1) - y[2] ** 2, np.sum(e2**2, axis=1) - y[6] ** 2], axis=1)
+    # B_i - A_i by components (no np.array of y's entries: certify runs this on enclosures)
+    dx1, dz1 = X[:, 0] + y[3] - A1[:, 0], X[:, 1] - A1[:, 1]
+    dx2, dz2 = X[:, 0] - y[7] - A2[:, 0], X[:, 1] - A2[:, 1]
+    return np.stack([dx1**2 + dz1**2 - y[2] ** 2, dx2**2 + dz2**2 - y[6] ** 2], axis=1)
 
 
 def par2_circle_fkm(q: ArrayLike, y: ArrayLike) -> NDArray:

@@ -1,0 +1,406 @@
+"""Rigorous enclosures of a closed-loop mechanism's worst error over a box of its actuated
+coordinates, and the check that the region is in one assembly mode (``certify`` on a
+:class:`~mechtol.LoopMechanism`).
+
+With the dimensions ``y`` in the tolerance box ``T = y₀ ± Δ`` and a sub-box ``Q = c ± r`` of
+the actuated coordinates, every quantity below is enclosed by ball arithmetic over the box
+(:mod:`mechtol.certification.balls`, the closure ``g(X, q, y)`` and its partials):
+
+1. ``x̃``: Newton at ``(c, y₀)`` from the parent sub-box's solution (continuation).
+2. Krawczyk (eq. 3): with ``Y = ∂g/∂X(x̃, c, y₀)⁻¹`` and ``[X] = x̃ ± ρ``,
+
+       K = x̃ − Y g(x̃, Q, T) + (I − Y ∂g/∂X([X], Q, T)) ([X] − x̃) ⊆ int [X]
+
+   proves that for every ``(q, y)`` in ``Q × T`` the loop closes at exactly one ``X`` in
+   ``[X]``, that it lies in ``K``, and that no ``∂g/∂X`` there is singular (no Type 2
+   singularity in the sub-box).  ``ρ`` starts from the first-order motion of ``X`` and is
+   inflated twice at most.
+3. The error ``e(q, δ) = X(q, y₀ + δ) − X(q, y₀) = M δ``, ``M`` the mean of
+   ``∂X/∂y = −A⁻¹ ∂g/∂y`` along the segment, with ``A = ∂g/∂X`` and ``G = ∂g/∂y`` enclosed
+   over ``K × Q × T`` as ``A_m ± A_r``, ``G_m ± G_r`` and ``C = A_m⁻¹``; with ``E = |C| A_r``
+   (plus ``|I − C A_m|``) and ``‖E‖∞ < 1`` (eq. 4):
+
+       M ∈ −C G_m ± (|C| G_r + E𝟙 · ‖|C| (|G_m| + G_r)‖∞ / (1 − ‖E‖∞))
+
+   and ``‖W e‖ ≤ max_s ‖W M_m (s∘Δ)‖ + ‖ |W| M_r Δ ‖`` (the first term by the exact corner
+   search): the full model, for every point of the tolerance box.
+4. One assembly mode: a sub-box's branch is the root's when its ``[X]`` contains the
+   certified solution at its parent's centre (a point of its boundary), a tiny Krawczyk
+   box around the parent's ``x̃``; a sub-box whose Krawczyk test fails passes its own
+   centre's solution on to its halves with the ones it received, and the halves must
+   contain each of them that lies in their box.  Two solution branches on boxes with a
+   common point, with ``∂g/∂X`` regular on both, that agree there agree on the whole common
+   face, so every leaf is on the branch through the root's ``x̃``.  A chain of
+   :data:`SLOTS` failed tests, or a centre where Newton or the point test fails, stops the
+   certification with the pose: a Type 2 singularity, or a pose where the loop does not
+   close, in the region.
+
+The gap between the bound and the true maximum is first order in the sub-box's size; closed
+loops have few actuated coordinates, so bisection still converges in seconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from ..kinematics.closedloop import LoopMechanism
+from .balls import Ball
+from .bounds import _INFLATE, ROUNDING, BoxBatch, _vertices, worst_corners
+from .region import Region
+
+__all__ = ["SLOTS", "LoopBounds", "evaluate_loop_boxes", "loop_error"]
+
+SLOTS = 20  # consecutive failed Krawczyk tests (bisections) before the region is refused
+_VERTEX_DIMS = 4  # sample the vertices up to this many varying coordinates (2^d each)
+
+
+@dataclass(frozen=True, eq=False)
+class LoopBounds:
+    """What a batch of a loop's sub-boxes needs, built once per certification (picklable
+    when the closure is a module-level function).
+
+    Attributes
+    ----------
+    mechanism : LoopMechanism
+        The loop (closure, partials, Newton's method).
+    names : tuple of str
+        The toleranced dimensions (all of ``y``).
+    tolerances : ndarray, shape (ny,)
+        Δ (SI).
+    weights : ndarray, shape (nX, nX)
+        ``W`` of ``‖W δX‖ ≤ C``.
+    nominal : ndarray, shape (ny,)
+        ``y₀``.
+    varying : tuple of int
+        Actuated coordinates that vary over the region.
+    root : ndarray, shape (nX,)
+        The solution at the region's centre: the assembly mode certified.
+    center : ndarray, shape (nq,)
+        The region's centre.
+    """
+
+    mechanism: LoopMechanism
+    names: tuple[str, ...]
+    tolerances: NDArray[np.float64]
+    weights: NDArray[np.float64]
+    nominal: NDArray[np.float64]
+    varying: tuple[int, ...]
+    root: NDArray[np.float64]
+    center: NDArray[np.float64]
+
+    @classmethod
+    def build(cls, mech: LoopMechanism, tolerances, region: Region, weights=None) -> LoopBounds:
+        """The bounds of ``mech`` over ``region``; the assembly mode is the one the
+        mechanism's guess at its pose nearest the region's centre selects."""
+        nX = len(mech.outputs)
+        W = np.eye(nX) if weights is None else np.asarray(weights, dtype=float)
+        W = np.diag(W) if W.ndim == 1 else W
+        if W.shape != (nX, nX):
+            raise InputError(f"weights are {W.shape} for {nX} outputs of {mech.name}")
+        y0 = np.array([v.nominal for v in mech.variables])
+        c = region.center
+        near = int(np.argmin(np.linalg.norm(mech.poses.values - c, axis=1)))
+        x, ok = mech.solve(c[None], y0, mech.assembly[near][None])
+        if not ok[0]:
+            raise InputError(f"{mech.name}: the loop does not close at the region's centre "
+                             f"q = {_fmt(c)}")  # fmt: skip
+        b = cls(mech, tuple(v.name for v in mech.variables), np.asarray(tolerances, float),
+                W, y0, region.varying, x[0], c)  # fmt: skip
+        _screen(b, region)
+        return b
+
+    @property
+    def width(self) -> int:
+        """Floats of state per sub-box: the guess, the slot count and :data:`SLOTS` slots of
+        (point, solution box)."""
+        nX, nq = len(self.root), self.mechanism.poses.values.shape[1]
+        return nX + 1 + SLOTS * (nq + 2 * nX)
+
+    def root_state(self) -> NDArray:
+        """The state of the region's box: the root solution as guess, no slot."""
+        s = np.full(self.width, np.nan)
+        s[: len(self.root)] = self.root
+        s[len(self.root)] = 0
+        return s[None]
+
+
+def _screen(b: LoopBounds, region: Region, per_axis: int = 33) -> None:
+    """Refuse at once what the branch and bound would refuse late: a grid of the region
+    (``per_axis`` points on each varying coordinate, 4096 at most) followed from the centre;
+    the loop must close at every point and ``det ∂g/∂X`` keep its sign (a change means a Type 2
+    singularity, or a change of assembly mode, between two points)."""
+    var = list(b.varying)
+    n = max(2, min(per_axis, int(4096 ** (1 / max(len(var), 1)))))
+    axes = [np.linspace(region.lo[i], region.hi[i], n) for i in var]
+    Q = np.tile(region.center, (n ** len(var), 1))
+    if var:
+        Q[:, var] = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(var))
+    X, ok = _follow(b, np.tile(b.center, (len(Q), 1)), np.tile(b.root, (len(Q), 1)), Q, 32)
+    if not ok.all():
+        _refuse(b, Q[np.flatnonzero(~ok)[0]], "the loop does not close (no assembly there)")
+    det = np.linalg.det(b.mechanism._g_X(X, Q, b.nominal))
+    sign = np.sign(np.linalg.det(b.mechanism._g_X(b.root[None], b.center[None], b.nominal)))
+    flip = np.flatnonzero(np.sign(det) != sign)
+    if flip.size:
+        _refuse(b, Q[flip[0]], "det ∂g/∂X has the opposite sign to the region's centre's: "
+                               "a Type 2 singularity (or another assembly mode) lies "
+                               "between")  # fmt: skip
+
+
+def _fmt(q) -> str:
+    return "[" + ", ".join(f"{v:.6g}" for v in np.asarray(q).ravel()) + "]"
+
+
+def _closure(b: LoopBounds, Xm, Xr, qm, qr, yr, deriv: bool) -> Ball:
+    """``g`` over ``(Xm ± Xr, qm ± qr, y₀ ± yr)``; with ``deriv`` its partials too, columns
+    ``[X | q | y]``."""
+    nX, nq, ny = Xm.shape[1], qm.shape[1], len(b.nominal)
+    if deriv:
+        n = nX + nq + ny
+        X, q = Ball.seeded(Xm, Xr, 0, n), Ball.seeded(qm, qr, nX, n)
+        y = Ball.seeded(b.nominal, yr, nX + nq, n)
+    else:
+        X, q, y = Ball(Xm, Xr), Ball(qm, qr), Ball(b.nominal, np.broadcast_to(yr, (ny,)))
+    g = b.mechanism.closure(X, q, y)
+    if not isinstance(g, Ball) or g.shape != Xm.shape:
+        raise InputError(f"{b.mechanism.name}: the closure returned {type(g).__name__} of "
+                         f"shape {getattr(g, 'shape', None)} on enclosures; it must be written "
+                         "with numpy array operations on its arguments")  # fmt: skip
+    return g
+
+
+def _krawczyk(b: LoopBounds, x, Y, c, r, yr, rho) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Eq. 3 with ε-inflation: ``(ok, ρ, K_mid, K_rad)`` per sub-box."""
+    nX = x.shape[1]
+    g = _closure(b, x, np.zeros_like(x), c, r, yr, deriv=False)
+    absY = np.abs(Y)
+    Kmid = x - np.einsum("mij,mj->mi", Y, g.m)
+    ok = np.zeros(len(x), bool)
+    for _ in range(3):
+        ga = _closure(b, x, rho, c, r, yr, deriv=True)
+        Am, Ar = ga.dm[..., :nX], ga.dr[..., :nX]
+        IYA = np.abs(np.eye(nX) - Y @ Am) + absY @ Ar
+        Krad = absY @ g.r[..., None] + IYA @ rho[..., None]
+        Krad = Krad[..., 0] * (1 + 1e-12) + 1e-15 * np.abs(Kmid)
+        reach = np.abs(Kmid - x) + Krad
+        ok = np.all(reach < rho, axis=1) & np.all(np.isfinite(reach), axis=1)
+        if ok.all():
+            break
+        rho = np.where(ok[:, None], rho, 1.5 * np.where(np.isfinite(reach), reach, rho))
+    return ok, rho, Kmid, Krad
+
+
+def _sensitivity(b: LoopBounds, Kmid, Krad, c, r) -> tuple[NDArray, NDArray, NDArray]:
+    """Eq. 4: ``(ok, M_m, M_r)`` over ``K × Q × T``."""
+    nX, nq = Kmid.shape[1], c.shape[1]
+    ga = _closure(b, Kmid, Krad, c, r, b.tolerances, deriv=True)
+    Am, Ar = ga.dm[..., :nX], ga.dr[..., :nX]
+    Gm, Gr = ga.dm[..., nX + nq :], ga.dr[..., nX + nq :]
+    Cinv = _inverse(Am)
+    absC = np.abs(Cinv)
+    E = absC @ Ar + np.abs(np.eye(nX) - Cinv @ Am)
+    e = E.sum(axis=2).max(axis=1)  # ‖E‖∞
+    Mm = -Cinv @ Gm
+    size = np.max(absC @ (np.abs(Gm) + Gr), axis=1)  # ‖|C|(|G_m| + G_r)‖∞ per column
+    with np.errstate(divide="ignore", invalid="ignore"):
+        spill = E.sum(axis=2)[:, :, None] * (size / (1 - e)[:, None])[:, None, :]
+    Mr = absC @ Gr + spill
+    Mr = Mr * (1 + 1e-12) + 4 * nX * 2.0**-52 * (absC @ np.abs(Gm))
+    ok = (e < 1) & np.all(np.isfinite(Mr), axis=(1, 2))
+    return ok, Mm, Mr
+
+
+def _inverse(A: NDArray) -> NDArray:
+    """``A⁻¹`` per row; NaN for singular rows."""
+    out = np.full(A.shape, np.nan)
+    ok = np.all(np.isfinite(A), axis=(1, 2))
+    ok[ok] = np.abs(np.linalg.det(A[ok])) > 0
+    out[ok] = np.linalg.inv(A[ok])
+    return out
+
+
+def _point(b: LoopBounds, X, q) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """At the points ``(X, q, y₀)``: ``Y = (∂g/∂X)⁻¹``, ``J = −Y ∂g/∂y``, ``J_q = −Y ∂g/∂q``
+    and ``Y g`` (the Newton step)."""
+    nX, nq = X.shape[1], q.shape[1]
+    ga = _closure(b, X, np.zeros_like(X), q, np.zeros_like(q), 0.0, deriv=True)
+    Y = _inverse(ga.dm[..., :nX])
+    J = -Y @ ga.dm[..., nX + nq :]
+    Jq = -Y @ ga.dm[..., nX : nX + nq]
+    return Y, J, Jq, np.einsum("mij,mj->mi", Y, ga.m)
+
+
+def _unpack(b: LoopBounds, state: NDArray):
+    nX, nq = len(b.root), b.mechanism.poses.values.shape[1]
+    m, k = len(state), nX + 1
+    P = state[:, k : k + SLOTS * nq].reshape(m, SLOTS, nq)
+    k += SLOTS * nq
+    lo = state[:, k : k + SLOTS * nX].reshape(m, SLOTS, nX)
+    hi = state[:, k + SLOTS * nX :].reshape(m, SLOTS, nX)
+    return state[:, :nX], state[:, nX].astype(int), P, lo, hi
+
+
+def _pack(x, count, P, lo, hi) -> NDArray:
+    m = len(x)
+    return np.concatenate([x, count[:, None].astype(float), P.reshape(m, -1), lo.reshape(m, -1),
+                           hi.reshape(m, -1)], axis=1)  # fmt: skip
+
+
+def _consistent(lo, hi, X_lo, X_hi, count, P, S_lo, S_hi) -> NDArray[np.bool_]:
+    """Every slot whose point lies in the sub-box has its solution box inside ``[X]``."""
+    used = np.arange(SLOTS)[None] < count[:, None]
+    inside = np.all((P >= lo[:, None]) & (P <= hi[:, None]), axis=2) & used
+    held = np.all((S_lo >= X_lo[:, None]) & (S_hi <= X_hi[:, None]), axis=2)
+    return np.all(~inside | held, axis=1)
+
+
+def _errors(b: LoopBounds, Q, S, X0) -> NDArray:
+    """Full-model ``‖W (X(q, y₀ + s∘Δ) − X(q, y₀))‖`` at ``Q[k]`` with corner ``S[k]``,
+    Newton from the nominal ``X0[k]`` (−inf where it does not converge)."""
+    out = np.full(len(Q), -np.inf)
+    corners, which = np.unique(S, axis=0, return_inverse=True)
+    for i, s in enumerate(corners):
+        rows = np.flatnonzero(which.ravel() == i)
+        X1, ok = b.mechanism.solve(Q[rows], b.nominal + s * b.tolerances, X0[rows])
+        e = np.linalg.norm((X1 - X0[rows]) @ b.weights.T, axis=1)
+        out[rows] = np.where(ok, e, -np.inf)
+    return out
+
+
+def _samples(b: LoopBounds, lo, hi, x, Jc, Jq, good, Klo, Khi):
+    """Full-model errors at the centre and (up to 4 varying coordinates) the vertices, each
+    at the worst corner of its own linear model, both signs, kept where the nominal and
+    perturbed solutions lie in the sub-box's ``K`` (on the certified branch)."""
+    m, var = len(lo), list(b.varying)
+    c = (lo + hi) / 2
+    V = _vertices(len(var)) if len(var) <= _VERTEX_DIMS else np.zeros((0, len(var)))
+    Qv = np.repeat(c[:, None], len(V), axis=1)
+    Qv[:, :, var] += V[None] * ((hi - lo) / 2)[:, var][:, None]
+    Qv = np.clip(Qv, lo[:, None], hi[:, None])
+    guess = x[:, None] + np.einsum("mij,mvj->mvi", Jq, Qv - c[:, None])
+    Xv, okv = b.mechanism.solve(Qv.reshape(-1, c.shape[1]), b.nominal,
+                                guess.reshape(-1, x.shape[1]))  # fmt: skip
+    Jv = _point(b, Xv, Qv.reshape(-1, c.shape[1]))[1]
+    Q = np.concatenate([c[:, None], Qv], axis=1).reshape(-1, c.shape[1])
+    X0 = np.concatenate([x[:, None], Xv.reshape(m, len(V), -1)], axis=1).reshape(len(Q), -1)
+    J = np.concatenate([Jc[:, None], Jv.reshape(m, len(V), *Jc.shape[1:])], axis=1)
+    J = J.reshape(len(Q), *Jc.shape[1:])
+    _, S = worst_corners(np.einsum("ij,kjl->kil", b.weights, J), b.tolerances)
+    plus, minus = _errors(b, Q, S, X0), _errors(b, Q, -S, X0)
+    box = np.repeat(np.arange(m), 1 + len(V))
+    solved = np.concatenate([np.ones((m, 1), bool), okv.reshape(m, len(V))], axis=1).ravel()
+    on = np.all((X0 >= Klo[box]) & (X0 <= Khi[box]), axis=1) & good[box] & solved
+    e = np.where(on, np.maximum(plus, minus), -np.inf).reshape(m, -1)
+    idx = np.arange(m) * e.shape[1] + np.argmax(e, axis=1)
+    sign = np.where(plus[idx] >= minus[idx], 1, -1)
+    return np.maximum(e.max(axis=1), 0.0), Q[idx], (S[idx] * sign[:, None]).astype(np.int8)
+
+
+def evaluate_loop_boxes(
+    b: LoopBounds, lo: NDArray, hi: NDArray, state: NDArray, retry: bool = True
+) -> BoxBatch:
+    """Eqs. 3–4, the assembly-mode check and the full-model samples on the sub-boxes
+    ``[lo, hi]`` ``(m, nq)`` with their states (see :attr:`LoopBounds.width`).  A sub-box
+    whose Newton solution left the assembly mode is evaluated again from its parent's
+    solution followed to its centre in small steps."""
+    m, var, nX = len(lo), list(b.varying), len(b.root)
+    c, r = (lo + hi) / 2, (hi - lo) / 2 * (1 + _INFLATE)
+    _, count, P, S_lo, S_hi = _unpack(b, state)
+    x = _centres(b, c, state, 16 if retry else 128)
+    Y, Jc, Jq, step = _point(b, x, c)
+    if not np.all(np.isfinite(Y)):
+        _refuse(b, c[np.flatnonzero(~np.all(np.isfinite(Y), axis=(1, 2)))[0]],
+                "∂g/∂X is singular (a Type 2 singularity)")  # fmt: skip
+    scale = max(1.0, float(np.abs(b.nominal).max()))
+    tiny = 4 * np.abs(step) + 1e-13 * scale
+    pok, _prho, pmid, prad = _krawczyk(b, x, Y, c, np.zeros_like(c), 0.0, tiny)
+    if not pok.all():
+        _refuse(b, c[np.flatnonzero(~pok)[0]], "the solution is not isolated (a Type 2 "
+                                               "singularity)")  # fmt: skip
+    rho0 = 1.5 * (np.abs(Jq) @ r[..., None] + np.abs(Jc) @ b.tolerances[:, None])[..., 0]
+    ok, rho, Kmid, Krad = _krawczyk(b, x, Y, c, r, b.tolerances, rho0 + 2 * tiny)
+    consistent = _consistent(lo, hi, x - rho, x + rho, count, P, S_lo, S_hi)
+    if np.any(ok & ~consistent):
+        jumped = np.flatnonzero(ok & ~consistent)
+        if not retry:
+            _refuse(b, c[jumped[0]], "the assembly mode of the region's centre cannot be "
+                                     "followed (a Type 2 singularity is near)")  # fmt: skip
+        again = state.copy()
+        again[jumped, nX] = np.maximum(again[jumped, nX], 2)  # follow them from slot 0
+        return evaluate_loop_boxes(b, lo, hi, again, retry=False)
+    sok, Mm, Mr = _sensitivity(b, Kmid, Krad, c, r)
+    good = ok & sok
+    WM = np.einsum("ij,mjl->mil", b.weights, np.where(good[:, None, None], Mm, 0.0))
+    lin, _ = worst_corners(WM, b.tolerances)
+    spread = np.where(good[:, None, None], Mr, 0.0) @ b.tolerances  # |M_r| Δ, (m, nX)
+    extra = np.linalg.norm(spread @ np.abs(b.weights).T, axis=1)
+    margin = ROUNDING * np.linalg.norm(b.weights, 2) * (np.linalg.norm(Mm, axis=1) @ b.tolerances)
+    upper = np.where(good, (lin + extra) * (1 + ROUNDING) + np.nan_to_num(margin), np.inf)
+    lower, pose, corner = _samples(b, lo, hi, x, Jc, Jq, good, Kmid - Krad, Kmid + Krad)
+    score = r * np.linalg.norm(Jq, axis=1)
+    split = np.array(var)[np.argmax(score[:, var], axis=1)] if var else np.zeros(m, int)
+    kids = _children(b, ok, x, c, pmid - prad, pmid + prad, count, P, S_lo, S_hi)
+    return BoxBatch(upper, lower, pose, corner, split, kids)
+
+
+def _follow(b: LoopBounds, start, x, end, steps: int) -> tuple[NDArray, NDArray]:
+    """Newton continuation of the solutions ``x`` at ``start`` to ``end`` (rows at once)."""
+    ok = np.ones(len(x), bool)
+    for t in np.linspace(0.0, 1.0, steps + 1)[1:]:
+        x, ok = b.mechanism.solve(start + t * (end - start), b.nominal, x)
+    return x, ok
+
+
+def _centres(b: LoopBounds, c, state, steps: int = 16) -> NDArray:
+    """The solution at each centre: Newton from the parent's solution when the parent passed
+    its Krawczyk test (one slot), else — or where Newton fails — followed in ``steps`` from
+    the first slot (the centre of the last sub-box that passed, on the certified branch); a
+    centre still unsolved is refused (no assembly there)."""
+    guess, count, P, S_lo, S_hi = _unpack(b, state)
+    x, conv = b.mechanism.solve(c, b.nominal, guess)
+    redo = np.flatnonzero((count >= 2) | (~conv & (count > 0)))
+    if redo.size:
+        start, x0 = P[redo, 0], (S_lo[redo, 0] + S_hi[redo, 0]) / 2
+        x[redo], conv[redo] = _follow(b, start, x0, c[redo], steps)
+    if not conv.all():
+        _refuse(b, c[np.flatnonzero(~conv)[0]], "the loop does not close (no assembly there)")
+    return x
+
+
+def _children(b, ok, x, c, s_lo, s_hi, count, P, S_lo, S_hi) -> NDArray:
+    """The state the halves of each sub-box start from: a sub-box whose Krawczyk test held
+    passes only its centre's solution; a failed one adds it to the slots it received."""
+    P, S_lo, S_hi = P.copy(), S_lo.copy(), S_hi.copy()
+    count = np.where(ok, 0, count)
+    full = count >= SLOTS
+    if full.any():
+        _refuse(b, c[np.flatnonzero(full)[0]], f"{SLOTS} bisections could not isolate the "
+                                              "assembly mode: a Type 2 singularity or the "
+                                              "workspace's boundary is near")  # fmt: skip
+    rows = np.arange(len(x))
+    P[rows, count], S_lo[rows, count], S_hi[rows, count] = c, s_lo, s_hi
+    return _pack(x, count + 1, P, S_lo, S_hi)
+
+
+def loop_error(b: LoopBounds, pose, corner, steps: int = 64) -> float:
+    """The full-model error at ``pose`` with ``corner``, re-evaluated independently of the
+    sub-boxes: the nominal solution followed from the region's centre in ``steps`` Newton
+    continuations (staying in the certified assembly mode), then Newton for the corner."""
+    t = np.linspace(0.0, 1.0, steps + 1)[1:, None]
+    x = b.root[None]
+    for q in b.center + t * (np.asarray(pose, dtype=float) - b.center):
+        x, ok = b.mechanism.solve(q[None], b.nominal, x)
+        if not ok[0]:
+            return float("nan")
+    s = np.asarray(corner, dtype=float)
+    return float(_errors(b, np.asarray(pose, dtype=float)[None], s[None], x)[0])
+
+
+def _refuse(b: LoopBounds, q, why: str) -> None:
+    raise InputError(f"{b.mechanism.name}: certify refuses the region: at q = {_fmt(q)} "
+                     f"(rad or m) {why}; give a region inside one assembly mode's "
+                     "singularity-free workspace")  # fmt: skip
