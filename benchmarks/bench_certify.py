@@ -3,8 +3,9 @@
 Run: ``python benchmarks/bench_certify.py [--quick] [--workers N]``.  Per case: the
 certified bound, the worst full-model error found by certify's own samples and by an
 independent dense sampling plus local maximisation (``search_worst``), their ratio, the
-sub-boxes evaluated and the time; then ``synthesize_certified`` on the PUMA 560 (rounds,
-poses, time).  Prints a Markdown table (it does not write RESULTS.md).
+sub-boxes evaluated and the time (serial chains, and the closed-loop five-bar and PAR2);
+then ``synthesize_certified`` on the PUMA 560 (rounds, poses, time).  Prints a Markdown
+table (it does not write RESULTS.md).
 """
 
 from __future__ import annotations
@@ -43,8 +44,25 @@ def puma_case(ranges, label):
     return label, mech, region, box.tolerances
 
 
+def loop_case(name: str):
+    """A closed loop with the exact box synthesised at 40 postures drawn in the region."""
+    from mechtol.models import five_bar, par2
+
+    if name == "five-bar":
+        mech, ranges = five_bar(np.deg2rad([[120.0, 60.0]])), [[100, 140], [40, 80]]
+        label = "five-bar, 5 tolerances, q1 in [100, 140], q2 in [40, 80] deg"
+    else:
+        mech, ranges = par2(np.deg2rad([[310.0, 230.0]])), [[285, 335], [205, 255]]
+        label = "PAR2, 8 tolerances, q1 in [285, 335], q2 in [205, 255] deg (workspace)"
+    region = Region.of(ranges, angle_unit="deg")
+    box = synthesize_tolerances(mech.with_poses(Poses(region.sample(40, 1))), C)
+    return label, mech, region, box.tolerances
+
+
 def cases(quick: bool):
     yield planar_case()
+    yield loop_case("five-bar")
+    yield loop_case("PAR2")
     yield puma_case([[0, 0], [0, 90], [-90, 0], [-45, 45], [-45, 45], [0, 0]],
                     "PUMA 560, 11 tolerances, q2..q5 varying (90 deg each)")  # fmt: skip
     if not quick:

@@ -220,13 +220,15 @@ def certify(
 
     Parameters
     ----------
-    source : ChainMechanism or ToleranceProblem
-        The serial chain (position outputs), or a problem built from one (its accuracy is
-        the default ``bound``; its poses are not used).
+    source : ChainMechanism, LoopMechanism or ToleranceProblem
+        The serial chain (position outputs), the closed loop (its output rows, every
+        dimension toleranced; its poses select the assembly mode, see docs/certify.md), or
+        a problem built from one (its accuracy is the default ``bound``; its poses are not
+        used).
     tolerances : array_like or ToleranceBox
         Half-widths Δ of the variables (SI).
     region : Region
-        The joint box (SI).
+        The joint box (a loop's actuated coordinates), SI.
     bound : float or Accuracy, optional
         The requirement ``‖W δf‖ ≤ C`` (m); optional for a problem.
     rtol : float, optional

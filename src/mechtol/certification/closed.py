@@ -128,18 +128,18 @@ class LoopBounds:
         return s[None]
 
 
-def _screen(b: LoopBounds, region: Region, per_axis: int = 33) -> None:
+def _screen(b: LoopBounds, region: Region, per_axis: int = 17) -> None:
     """Refuse at once what the branch and bound would refuse late: a grid of the region
-    (``per_axis`` points on each varying coordinate, 4096 at most) followed from the centre;
+    (``per_axis`` points on each varying coordinate, 1024 at most) followed from the centre;
     the loop must close at every point and ``det ∂g/∂X`` keep its sign (a change means a Type 2
     singularity, or a change of assembly mode, between two points)."""
     var = list(b.varying)
-    n = max(2, min(per_axis, int(4096 ** (1 / max(len(var), 1)))))
+    n = max(2, min(per_axis, int(1024 ** (1 / max(len(var), 1)))))
     axes = [np.linspace(region.lo[i], region.hi[i], n) for i in var]
     Q = np.tile(region.center, (n ** len(var), 1))
     if var:
         Q[:, var] = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(var))
-    X, ok = _follow(b, np.tile(b.center, (len(Q), 1)), np.tile(b.root, (len(Q), 1)), Q, 32)
+    X, ok = _follow(b, np.tile(b.center, (len(Q), 1)), np.tile(b.root, (len(Q), 1)), Q, 16)
     if not ok.all():
         _refuse(b, Q[np.flatnonzero(~ok)[0]], "the loop does not close (no assembly there)")
     det = np.linalg.det(b.mechanism._g_X(X, Q, b.nominal))
@@ -310,7 +310,7 @@ def evaluate_loop_boxes(
     m, var, nX = len(lo), list(b.varying), len(b.root)
     c, r = (lo + hi) / 2, (hi - lo) / 2 * (1 + _INFLATE)
     _, count, P, S_lo, S_hi = _unpack(b, state)
-    x = _centres(b, c, state, 16 if retry else 128)
+    x = _centres(b, c, state, careful=not retry)
     Y, Jc, Jq, step = _point(b, x, c)
     if not np.all(np.isfinite(Y)):
         _refuse(b, c[np.flatnonzero(~np.all(np.isfinite(Y), axis=(1, 2)))[0]],
@@ -355,17 +355,19 @@ def _follow(b: LoopBounds, start, x, end, steps: int) -> tuple[NDArray, NDArray]
     return x, ok
 
 
-def _centres(b: LoopBounds, c, state, steps: int = 16) -> NDArray:
+def _centres(b: LoopBounds, c, state, careful: bool) -> NDArray:
     """The solution at each centre: Newton from the parent's solution when the parent passed
-    its Krawczyk test (one slot), else — or where Newton fails — followed in ``steps`` from
-    the first slot (the centre of the last sub-box that passed, on the certified branch); a
-    centre still unsolved is refused (no assembly there)."""
+    its Krawczyk test (one slot); else, or where Newton fails, followed from the parent's
+    centre (the last slot) in 4 steps; on a retry followed from the first slot (the centre
+    of the last sub-box that passed, on the certified branch) in 128.  A centre still
+    unsolved is refused (no assembly there)."""
     guess, count, P, S_lo, S_hi = _unpack(b, state)
     x, conv = b.mechanism.solve(c, b.nominal, guess)
     redo = np.flatnonzero((count >= 2) | (~conv & (count > 0)))
     if redo.size:
-        start, x0 = P[redo, 0], (S_lo[redo, 0] + S_hi[redo, 0]) / 2
-        x[redo], conv[redo] = _follow(b, start, x0, c[redo], steps)
+        k = np.zeros_like(redo) if careful else count[redo] - 1
+        start, x0 = P[redo, k], (S_lo[redo, k] + S_hi[redo, k]) / 2
+        x[redo], conv[redo] = _follow(b, start, x0, c[redo], 128 if careful else 4)
     if not conv.all():
         _refuse(b, c[np.flatnonzero(~conv)[0]], "the loop does not close (no assembly there)")
     return x

@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validation import finite_array
 from ..errors import InputError
+from ..kinematics.closedloop import LoopMechanism
 from ..kinematics.mechanism import ChainMechanism
 from ..model import Poses
 from ..tolerancing.accuracy import Accuracy
@@ -70,7 +71,7 @@ class CertifiedTable:
 
 
 def synthesize_certified(
-    mechanism: ChainMechanism,
+    mechanism: ChainMechanism | LoopMechanism,
     bound: float | Accuracy,
     region: Region,
     *,
@@ -98,8 +99,9 @@ def synthesize_certified(
 
     Parameters
     ----------
-    mechanism : ChainMechanism
-        The serial chain (its own poses are not used).
+    mechanism : ChainMechanism or LoopMechanism
+        The serial chain, or the closed loop (its poses select the assembly mode; they are
+        not synthesised on).
     bound : float or Accuracy
         ``C`` (m), or a weighted requirement (its weights are kept, its ``C`` lowered).
     region : Region

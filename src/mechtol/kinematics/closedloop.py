@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -228,6 +228,30 @@ class LoopMechanism:
             f"{self.name}: the loop does not close at pose(s) "
             f"{', '.join(labels[i] for i in bad[:5])} (no assembly there, or a Type 2 singularity)"
         )
+
+    def with_poses(self, poses: Poses, steps: int = 16) -> LoopMechanism:
+        """The same loop at other actuated poses, in the assembly mode of its own poses: each
+        new pose starts from the solution at the nearest current pose, followed to it in
+        ``steps`` Newton continuations (a guess far away could land in another mode).
+
+        Raises
+        ------
+        MechtolError
+            If the loop does not close on the way to some pose.
+        """
+        Q = finite_array(np.atleast_2d(poses.values), "poses", 2)
+        own = self.poses.values
+        X = self.forward()
+        near = np.argmin(((Q[:, None] - own[None]) ** 2).sum(axis=2), axis=1)
+        start, G = own[near], X[near]
+        ok = np.ones(len(Q), bool)
+        for t in np.linspace(0.0, 1.0, steps + 1)[1:]:
+            G, ok = self.solve(start + t * (Q - start), None, G)
+        if not ok.all():
+            i = int(np.flatnonzero(~ok)[0])
+            raise MechtolError(f"{self.name}: the loop does not close on the way to pose "
+                               f"{poses.labels[i]} ({Q[i].tolist()})")  # fmt: skip
+        return replace(self, poses=poses, assembly=G)
 
     def inverse(self, X: ArrayLike, q0: ArrayLike, y: ArrayLike | None = None) -> NDArray:
         """Actuated joints ``q`` reaching ``X`` (k, nX), Newton from the working mode ``q0``."""
