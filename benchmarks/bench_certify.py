@@ -52,8 +52,10 @@ def loop_case(name: str):
         mech, ranges = five_bar(np.deg2rad([[120.0, 60.0]])), [[100, 140], [40, 80]]
         label = "five-bar, 5 tolerances, q1 in [100, 140], q2 in [40, 80] deg"
     else:
-        mech, ranges = par2(np.deg2rad([[310.0, 230.0]])), [[285, 335], [205, 255]]
-        label = "PAR2, 8 tolerances, q1 in [285, 335], q2 in [205, 255] deg (workspace)"
+        # the widest box of the sec. 3 joint ranges (q1 285-360, q2 180-255 deg) on which the
+        # loop closes everywhere
+        mech, ranges = par2(np.deg2rad([[320.0, 235.0]])), [[285, 360], [215, 255]]
+        label = "PAR2, 8 tolerances, q1 in [285, 360], q2 in [215, 255] deg"
     region = Region.of(ranges, angle_unit="deg")
     box = synthesize_tolerances(mech.with_poses(Poses(region.sample(40, 1))), C)
     return label, mech, region, box.tolerances
