@@ -87,3 +87,18 @@ def test_json_never_contains_nan():
     doc = _json_safe({"a": float("nan"), "b": [1.0, float("inf")], "c": {"d": 2.0}})
     assert doc == {"a": None, "b": [1.0, None], "c": {"d": 2.0}}
     json.dumps(doc, allow_nan=False)
+
+
+def test_help_and_usage_errors_start_without_numpy_or_rich():
+    """`mechtol --help` and a usage error read only argparse (issue 16: start-up)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, contextlib, io\nfrom mechtol.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    assert main(['--help']) == 0 and main(['synthesize', '--help']) == 0\n"
+            "with contextlib.redirect_stderr(io.StringIO()):\n"
+            "    assert main(['certify']) == 2\n"
+            "heavy = [m for m in ('numpy', 'rich', 'scipy') if m in sys.modules]\n"
+            "assert not heavy, heavy\n")  # fmt: skip
+    subprocess.run([sys.executable, "-c", code], check=True)

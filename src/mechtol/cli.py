@@ -16,16 +16,16 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-
-from rich.console import Console
-from rich.table import Table
-from rich.text import Text
+from typing import TYPE_CHECKING
 
 from . import __version__
-from .errors import MechtolError, UsageError
-from .study.cli import add_commands
-from .study.cli import run as run_study
+from .errors import MechtolError, UsageError, one_line
+from .study.commands import add_commands
 from .study.options import folder_arg
+
+if TYPE_CHECKING:  # rich, numpy and the library load after the arguments are read
+    from rich.console import Console
+    from rich.table import Table
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
 _STYLE = {"match": "green", "explained": "blue", "differs": "yellow", "info": "cyan"}
@@ -61,6 +61,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _cases_table(console: Console) -> None:
+    from rich.table import Table
+
     from .cases import CASES
 
     table = Table(title="mechtol case studies")
@@ -73,6 +75,8 @@ def _cases_table(console: Console) -> None:
 
 
 def _report_table(report) -> Table:
+    from rich.table import Table
+
     table = Table(title=report.title, show_lines=False)
     for col in ("quantity", "paper", "mechtol", "unit", "status", "note / reason"):
         table.add_column(col, overflow="fold")
@@ -85,6 +89,8 @@ def _report_table(report) -> Table:
 
 def _comparison_table(report, rows) -> Table:
     """Every method's box on the case, validated the same way (tolerances in µm)."""
+    from rich.table import Table
+
     names = next((r.box.names for r in rows if r.box is not None), ())
     table = Table(title=f"{report.name}: tolerance synthesis methods compared (C = 10 µm)")
     for col in (
@@ -195,17 +201,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 ok, 1 bad input, 2 usage, 3 internal error,
     4 rejects found by ``validate`` (or a violation found by ``certify``), 5 ``certify``
     undecided within its budget)."""
-    # wide tables when piped to a file or CI log; the terminal's width otherwise
-    console = Console(width=None if sys.stdout.isatty() else 180)
-    err = Console(stderr=True, width=None if sys.stderr.isatty() else 180)
     try:
         args = _parser().parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    except UsageError as exc:  # a bad option value: one line, exit 2
-        _error(err, "error", str(exc))
+    except UsageError as exc:  # a bad option value: one line, exit 2 (plain: no rich yet)
+        sys.stderr.write(f"mechtol: error: {one_line(str(exc))}\n")
         return EXIT_USAGE
+    from rich.text import Text
+
+    from .study.cli import run as run_study
     from .study.signals import Terminated, one_line_warnings
+
+    console, err = _consoles()
 
     try:
         with one_line_warnings(lambda text: err.print(Text(text), soft_wrap=True)):
@@ -239,9 +247,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERNAL
 
 
+def _consoles() -> tuple[Console, Console]:
+    """stdout and stderr: wide tables when piped to a file or CI log, the terminal's width
+    otherwise."""
+    from rich.console import Console
+
+    return (Console(width=None if sys.stdout.isatty() else 180),
+            Console(stderr=True, width=None if sys.stderr.isatty() else 180))  # fmt: skip
+
+
 def _error(err: Console, kind: str, message: str) -> None:
     """One line on stderr: the message printed literally (no markup, no wrapping)."""
-    from .study.signals import one_line
+    from rich.text import Text
 
     text = Text(f"mechtol: {kind}" + (":" if message else ""), style="red")
     if message:

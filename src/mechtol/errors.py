@@ -6,6 +6,8 @@ without reading a traceback.
 
 from __future__ import annotations
 
+import re
+
 __all__ = [
     "InputError",
     "MechtolError",
@@ -13,7 +15,13 @@ __all__ = [
     "SolverError",
     "UnreachableTargetError",
     "UsageError",
+    "one_line",
 ]
+
+
+def one_line(text: str) -> str:
+    """``text`` on one line: line breaks and the indentation after them become one space."""
+    return re.sub(r"\s*\n\s*", " ", str(text)).strip()
 
 
 class MechtolError(Exception):

@@ -5,37 +5,16 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from rich.console import Console
 from rich.table import Table
 
-from .options import nonnegative_int, positive_float, positive_int
+from .commands import add_certify
 from .safety import escape_rich as _e
 
 __all__ = ["EXIT_UNDECIDED", "add_certify", "region_of_study", "run_certify"]
 
 EXIT_UNDECIDED = 5  # certify: neither certified nor violated within the budget
-
-
-def add_certify(sub) -> None:
-    """Register ``certify`` on the CLI's subparsers, and ``--certify`` on ``synthesize``."""
-    c = sub.add_parser("certify", help="certify a tolerance table over the study's region")
-    c.add_argument("spec", type=Path, help="study file (TOML) with a [poses] region")
-    c.add_argument("--tolerances", type=Path, required=True, help="tolerance table (TOML)")
-    _budget(c)
-    c.add_argument("--json", action="store_true", help="print one JSON document")
-    c.add_argument("--quiet", action="store_true", help="no progress output")
-
-
-def _budget(p) -> None:
-    p.add_argument("--time-budget", type=positive_float, default=120.0,
-                   help="seconds of branch and bound at most (default %(default)s)")
-    p.add_argument("--max-boxes", type=positive_int, default=200_000,
-                   help="sub-boxes of the region at most (default %(default)s)")
-    p.add_argument("--scheduler", help="Dask scheduler address (tcp://…; needs mechtol[dask])")
-    p.add_argument("--workers", type=nonnegative_int, default=0,
-                   help="local worker processes for the sub-boxes (default 0: here)")
 
 
 def region_of_study(study):

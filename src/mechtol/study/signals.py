@@ -9,13 +9,14 @@ parent, whatever kills it).  Warnings are printed as one line, without source pa
 from __future__ import annotations
 
 import os
-import re
 import signal
 import sys
 import warnings
 from collections.abc import Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import contextmanager
+
+from ..errors import one_line
 
 __all__ = ["Terminated", "local_executor", "one_line", "one_line_warnings",
            "second_interrupt_exits", "stop_executor", "terminate_on_sigterm",
@@ -24,11 +25,6 @@ __all__ = ["Terminated", "local_executor", "one_line", "one_line_warnings",
 
 class Terminated(BaseException):
     """SIGTERM arrived (raised in the main thread, like KeyboardInterrupt for Ctrl-C)."""
-
-
-def one_line(text: str) -> str:
-    """``text`` on one line: line breaks and the indentation after them become one space."""
-    return re.sub(r"\s*\n\s*", " ", str(text)).strip()
 
 
 def worker_count(requested: int | None, tasks: int) -> int:

@@ -1,0 +1,67 @@
+"""The study commands' arguments (``analyze``, ``synthesize``, ``validate``, ``sweep``,
+``certify``): argparse only, so that ``mechtol --help`` and a usage error start without
+numpy or rich."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .options import folder_arg, nonnegative_int, output_file_arg, positive_float, positive_int
+
+__all__ = ["add_certify", "add_commands"]
+
+
+def add_commands(sub) -> None:
+    """Register the study commands on the CLI's subparsers."""
+    a = sub.add_parser("analyze", help="sensitivity, RI1/RI2 and important parameters of a study")
+    s = sub.add_parser("synthesize", help="synthesise the tolerance table of a study")
+    v = sub.add_parser("validate", help="validate a given tolerance table for a study")
+    w = sub.add_parser("sweep", help="RI2 and tolerance volume over the designs of [sweep]")
+    for p in (a, s, v, w):
+        p.add_argument("spec", type=Path, help="study file (TOML; see docs/spec.md)")
+        p.add_argument("--json", action="store_true", help="print one JSON document")
+        p.add_argument("--quiet", action="store_true", help="no progress output")
+    s.add_argument(
+        "--method",
+        choices=("exact", "caro", "caro-modified", "brahmia", "zhu", "sufficient"),
+        help="override the study's method",
+    )
+    s.add_argument("--compare", action="store_true", help="also run and compare other methods")
+    s.add_argument("--report", type=folder_arg, help="write an HTML and Markdown report here")
+    s.add_argument("--output", type=Path,
+                   help="write the issued table: .toml (read by validate --tolerances) or .csv")
+    s.add_argument("--certify", action="store_true",
+                   help="synthesise until the table is certified over the study's [poses] region")
+    _budget(s)
+    add_certify(sub)
+    v.add_argument("--tolerances", type=Path, required=True, help="tolerance table (TOML)")
+    v.add_argument("--samples", type=positive_int, default=10_000, help="Monte Carlo samples")
+    v.add_argument("--seed", type=nonnegative_int, default=0, help="Monte Carlo seed")
+    v.add_argument("--report", type=folder_arg, help="write an HTML and Markdown report here")
+    for p in (s, v):
+        p.add_argument("--force", action="store_true",
+                       help="allow a non-empty report folder not made by mechtol")  # fmt: skip
+    w.add_argument("--scheduler", help="Dask scheduler address (tcp://…; needs mechtol[dask])")
+    w.add_argument("--workers", type=positive_int,
+                   help="local worker processes (default and cap: the CPUs)")  # fmt: skip
+    w.add_argument("--plot", type=output_file_arg, help="write the sweep figure (PNG) here")
+
+
+def add_certify(sub) -> None:
+    """Register ``certify`` on the CLI's subparsers, and ``--certify`` on ``synthesize``."""
+    c = sub.add_parser("certify", help="certify a tolerance table over the study's region")
+    c.add_argument("spec", type=Path, help="study file (TOML) with a [poses] region")
+    c.add_argument("--tolerances", type=Path, required=True, help="tolerance table (TOML)")
+    _budget(c)
+    c.add_argument("--json", action="store_true", help="print one JSON document")
+    c.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def _budget(p) -> None:
+    p.add_argument("--time-budget", type=positive_float, default=120.0,
+                   help="seconds of branch and bound at most (default %(default)s)")
+    p.add_argument("--max-boxes", type=positive_int, default=200_000,
+                   help="sub-boxes of the region at most (default %(default)s)")
+    p.add_argument("--scheduler", help="Dask scheduler address (tcp://…; needs mechtol[dask])")
+    p.add_argument("--workers", type=nonnegative_int, default=0,
+                   help="local worker processes for the sub-boxes (default 0: here)")
