@@ -229,3 +229,18 @@ def test_synthesize_certified_on_a_loop_returns_a_table_certify_confirms():
     sampled = _worst_sampled(_five_bar_closed_form, y0, table.tolerances, FIVE_BAR_REGION,
                              np.random.default_rng(5), n=1000)  # fmt: skip
     assert sampled <= again.bound
+
+
+@settings(max_examples=6, deadline=None)
+@given(st.floats(100, 130), st.floats(1, 10), st.floats(40, 70), st.floats(1, 10),
+       st.lists(st.floats(1e-6, 2e-4), min_size=5, max_size=5))  # fmt: skip
+def test_bounds_hold_on_random_five_bar_regions_and_tables(q1, w1, q2, w2, d):
+    """Property: the bound is ≥ the closed-form full model at random poses and corners."""
+    mech = five_bar(np.deg2rad([[120.0, 60.0]]))
+    region = Region.of([[q1, q1 + w1], [q2, q2 + w2]], angle_unit="deg")
+    d = np.asarray(d)
+    c = certify(mech, d, region, 1.0, rtol=0.05)
+    y0 = np.array([v.nominal for v in mech.variables])
+    sampled = _worst_sampled(_five_bar_closed_form, y0, d, region, np.random.default_rng(0),
+                             n=300)  # fmt: skip
+    assert c.verdict == "certified" and sampled <= c.bound <= 1.05 * c.sampled_worst * (1 + 1e-6)
