@@ -52,7 +52,7 @@ from .balls import Ball
 from .bounds import _INFLATE, ROUNDING, BoxBatch, _vertices, worst_corners
 from .region import Region
 
-__all__ = ["SLOTS", "LoopBounds", "evaluate_loop_boxes", "loop_error"]
+__all__ = ["SLOTS", "LoopBounds", "corner_errors", "evaluate_loop_boxes", "loop_error"]
 
 SLOTS = 20  # consecutive failed Krawczyk tests (bisections) before the region is refused
 _VERTEX_DIMS = 4  # sample the vertices up to this many varying coordinates (2^d each)
@@ -258,17 +258,23 @@ def _consistent(lo, hi, X_lo, X_hi, count, P, S_lo, S_hi) -> NDArray[np.bool_]:
     return np.all(~inside | held, axis=1)
 
 
-def _errors(b: LoopBounds, Q, S, X0) -> NDArray:
+def corner_errors(mech: LoopMechanism, d, Q, S, X0, weights=None) -> NDArray:
     """Full-model ``‖W (X(q, y₀ + s∘Δ) − X(q, y₀))‖`` at ``Q[k]`` with corner ``S[k]``,
-    Newton from the nominal ``X0[k]`` (−inf where it does not converge)."""
+    Newton from the nominal solutions ``X0[k]``, one solve per distinct corner (−inf where
+    it does not converge)."""
+    y0 = np.array([v.nominal for v in mech.variables])
+    W = np.eye(X0.shape[1]) if weights is None else weights
     out = np.full(len(Q), -np.inf)
     corners, which = np.unique(S, axis=0, return_inverse=True)
     for i, s in enumerate(corners):
         rows = np.flatnonzero(which.ravel() == i)
-        X1, ok = b.mechanism.solve(Q[rows], b.nominal + s * b.tolerances, X0[rows])
-        e = np.linalg.norm((X1 - X0[rows]) @ b.weights.T, axis=1)
-        out[rows] = np.where(ok, e, -np.inf)
+        X1, ok = mech.solve(Q[rows], y0 + s * d, X0[rows])
+        out[rows] = np.where(ok, np.linalg.norm((X1 - X0[rows]) @ W.T, axis=1), -np.inf)
     return out
+
+
+def _errors(b: LoopBounds, Q, S, X0) -> NDArray:
+    return corner_errors(b.mechanism, b.tolerances, Q, S, X0, b.weights)
 
 
 def _samples(b: LoopBounds, lo, hi, x, Jc, Jq, good, Klo, Khi):
@@ -348,11 +354,7 @@ def evaluate_loop_boxes(
 
 
 def _follow(b: LoopBounds, start, x, end, steps: int) -> tuple[NDArray, NDArray]:
-    """Newton continuation of the solutions ``x`` at ``start`` to ``end`` (rows at once)."""
-    ok = np.ones(len(x), bool)
-    for t in np.linspace(0.0, 1.0, steps + 1)[1:]:
-        x, ok = b.mechanism.solve(start + t * (end - start), b.nominal, x)
-    return x, ok
+    return b.mechanism.follow(start, x, end, b.nominal, steps)
 
 
 def _centres(b: LoopBounds, c, state, careful: bool) -> NDArray:
@@ -392,14 +394,12 @@ def loop_error(b: LoopBounds, pose, corner, steps: int = 64) -> float:
     """The full-model error at ``pose`` with ``corner``, re-evaluated independently of the
     sub-boxes: the nominal solution followed from the region's centre in ``steps`` Newton
     continuations (staying in the certified assembly mode), then Newton for the corner."""
-    t = np.linspace(0.0, 1.0, steps + 1)[1:, None]
-    x = b.root[None]
-    for q in b.center + t * (np.asarray(pose, dtype=float) - b.center):
-        x, ok = b.mechanism.solve(q[None], b.nominal, x)
-        if not ok[0]:
-            return float("nan")
+    q = np.asarray(pose, dtype=float)[None]
+    x, ok = _follow(b, b.center[None], b.root[None], q, steps)
+    if not ok[0]:
+        return float("nan")
     s = np.asarray(corner, dtype=float)
-    return float(_errors(b, np.asarray(pose, dtype=float)[None], s[None], x)[0])
+    return float(_errors(b, q, s[None], x)[0])
 
 
 def _refuse(b: LoopBounds, q, why: str) -> None:

@@ -14,6 +14,7 @@ from ..kinematics.mechanism import ChainMechanism
 from ..model import Poses
 from ..tolerancing.problem import ToleranceProblem
 from .bounds import worst_corners
+from .closed import corner_errors
 from .region import Region
 
 __all__ = ["WorstFound", "search_worst"]
@@ -73,9 +74,7 @@ class _Loop:
         return X
 
     def _follow(self, Q0, X, Q, steps) -> NDArray:
-        for t in np.linspace(0.0, 1.0, steps + 1)[1:]:
-            X, _ = self.mech.solve(Q0 + t * (Q - Q0), None, X)
-        return X
+        return self.mech.follow(Q0, X, Q, steps=steps)[0]
 
     def jacobians(self, Q: NDArray) -> NDArray:
         """``∂X/∂y = −(∂g/∂X)⁻¹ ∂g/∂y`` at the followed nominal solutions."""
@@ -83,14 +82,7 @@ class _Loop:
         return -np.linalg.solve(self.mech._g_X(X, Q, y0), self.mech._g_y(X, Q, y0))
 
     def errors(self, d: NDArray, Q: NDArray, S: NDArray) -> NDArray:
-        y0 = np.array([v.nominal for v in self.mech.variables])
-        X0, out = self.nominal(Q), np.full(len(Q), -np.inf)
-        corners, which = np.unique(S, axis=0, return_inverse=True)
-        for i, s in enumerate(corners):
-            rows = np.flatnonzero(which.ravel() == i)
-            X1, ok = self.mech.solve(Q[rows], y0 + s * d, X0[rows])
-            out[rows] = np.where(ok, np.linalg.norm(X1 - X0[rows], axis=1), -np.inf)
-        return out
+        return corner_errors(self.mech, d, Q, S, self.nominal(Q))
 
 
 def _linear_corners(model, d: NDArray, Q: NDArray) -> NDArray:

@@ -229,6 +229,20 @@ class LoopMechanism:
             f"{', '.join(labels[i] for i in bad[:5])} (no assembly there, or a Type 2 singularity)"
         )
 
+    def follow(
+        self, start: ArrayLike, X: ArrayLike, end: ArrayLike, y: ArrayLike | None = None,
+        steps: int = 16,
+    ) -> tuple[NDArray, NDArray[np.bool_]]:  # fmt: skip
+        """Newton continuation of the solutions ``X`` (k, nX) at the poses ``start`` (k, nq)
+        to ``end`` along straight lines in ``steps`` steps (every row at once): the assembly
+        mode of ``X`` kept where a single Newton solve from far could change it.  Returns the
+        solutions and whether the last step converged."""
+        start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+        X, ok = np.asarray(X, dtype=float), np.ones(len(end), bool)
+        for t in np.linspace(0.0, 1.0, steps + 1)[1:]:
+            X, ok = self.solve(start + t * (end - start), y, X)
+        return X, ok
+
     def with_poses(self, poses: Poses, steps: int = 16) -> LoopMechanism:
         """The same loop at other actuated poses, in the assembly mode of its own poses: each
         new pose starts from the solution at the nearest current pose, followed to it in
@@ -243,10 +257,7 @@ class LoopMechanism:
         own = self.poses.values
         X = self.forward()
         near = np.argmin(((Q[:, None] - own[None]) ** 2).sum(axis=2), axis=1)
-        start, G = own[near], X[near]
-        ok = np.ones(len(Q), bool)
-        for t in np.linspace(0.0, 1.0, steps + 1)[1:]:
-            G, ok = self.solve(start + t * (Q - start), None, G)
+        G, ok = self.follow(own[near], X[near], Q, steps=steps)
         if not ok.all():
             i = int(np.flatnonzero(~ok)[0])
             raise MechtolError(f"{self.name}: the loop does not close on the way to pose "
