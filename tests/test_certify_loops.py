@@ -244,3 +244,43 @@ def test_bounds_hold_on_random_five_bar_regions_and_tables(q1, w1, q2, w2, d):
     sampled = _worst_sampled(_five_bar_closed_form, y0, d, region, np.random.default_rng(0),
                              n=300)  # fmt: skip
     assert c.verdict == "certified" and sampled <= c.bound <= 1.05 * c.sampled_worst * (1 + 1e-6)
+
+
+# ------------------------------------------------------------------ review findings
+
+
+def test_relative_variables_are_certified_on_their_absolute_box():
+    """A relative tolerance is δv/v: the box certified is Δ·|v| (units "1" reported)."""
+    import dataclasses
+
+    mech = five_bar(np.deg2rad([[120.0, 60.0]]))
+    rel = dataclasses.replace(mech, variables=tuple(
+        dataclasses.replace(v, variation="relative") for v in mech.variables))  # fmt: skip
+    y0 = np.array([v.nominal for v in mech.variables])
+    region = Region.of([[110, 120], [50, 60]], angle_unit="deg")
+    a = certify(rel, np.full(5, 1e-4), region, 1.0, rtol=0.01)
+    b = certify(mech, 1e-4 * y0, region, 1.0, rtol=0.01)
+    assert a.bound == pytest.approx(b.bound, rel=1e-12) and a.units == ("1",) * 5
+    np.testing.assert_array_equal(a.tolerances, np.full(5, 1e-4))
+
+
+def test_five_varying_coordinates_and_unsupported_python_operators():
+    """More coordinates than the vertices are sampled for; abs() refused by name."""
+
+    def closure(X, q, y):
+        ang = [q[:, 0], q[:, 0] + q[:, 1], q[:, 2], q[:, 3], q[:, 4]]
+        fx = sum(y[i] * np.cos(a) for i, a in enumerate(ang))
+        fz = sum(y[i] * np.sin(a) for i, a in enumerate(ang))
+        return np.stack([X[:, 0] - fx, X[:, 1] - fz], axis=1)
+
+    def make(f):
+        return LoopMechanism("five links", tuple(Variable(f"l{i}", 0.2, "m") for i in range(5)),
+                             (Output("x", "m"), Output("z", "m")), Poses(np.zeros((1, 5))), f,
+                             np.zeros(2))  # fmt: skip
+
+    region = Region(np.zeros(5), np.full(5, 0.2))
+    c = certify(make(closure), np.full(5, 1e-5), region, 1.0, rtol=0.05)
+    assert c.verdict == "certified" and c.sampled_worst <= c.bound <= 1.05 * c.sampled_worst
+    with pytest.raises(InputError, match=r"abs\(\)"):
+        certify(make(lambda X, q, y: closure(X, q, [abs(v) for v in y])), np.full(5, 1e-5),
+                region, 1.0)  # fmt: skip

@@ -41,6 +41,10 @@ class UnsupportedOperation(InputError):
     """A closure used a numpy operation that balls do not enclose."""
 
 
+class _MissingAttribute(UnsupportedOperation, AttributeError):
+    pass
+
+
 def _widen(m: NDArray, r: NDArray) -> NDArray:
     return r * (1 + _SLACK) + _SLACK * np.abs(m) + _TINY
 
@@ -165,6 +169,50 @@ class Ball:
 
     def sum(self, axis=None) -> Ball:
         return _sum(self, axis)
+
+    # what has no enclosure here is refused by name, not left to a raw TypeError
+    def _refuse(self, what: str):
+        raise UnsupportedOperation(f"a closure used {what} on an enclosed value, which "
+                                   "certify cannot enclose over a box")  # fmt: skip
+
+    def __abs__(self):
+        self._refuse("abs()")
+
+    def __rpow__(self, other):
+        self._refuse("a power with an enclosed exponent")
+
+    def __lt__(self, other):
+        self._refuse("a comparison (<)")
+
+    def __le__(self, other):
+        self._refuse("a comparison (<=)")
+
+    def __gt__(self, other):
+        self._refuse("a comparison (>)")
+
+    def __ge__(self, other):
+        self._refuse("a comparison (>=)")
+
+    def __bool__(self):
+        self._refuse("a truth test (if, and, or)")
+
+    def __float__(self):
+        self._refuse("float()")
+
+    def __int__(self):
+        self._refuse("int()")
+
+    def __matmul__(self, other):
+        self._refuse("@ (matmul)")
+
+    __rmatmul__ = __matmul__
+
+    def __getattr__(self, name: str):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        # an AttributeError too: hasattr() probes (numpy's, say) must see a plain "no"
+        raise _MissingAttribute(f"a closure used .{name} on an enclosed value, which certify "
+                                "cannot enclose over a box")  # fmt: skip
 
     # -------------------------------------------------------------- numpy protocols
     def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):

@@ -27,7 +27,7 @@ from ..kinematics.mechanism import ChainMechanism
 from ..tolerancing.accuracy import Accuracy
 from ..tolerancing.problem import ToleranceProblem
 from .bounds import ChainBounds, evaluate_boxes, invariant_joints
-from .closed import LoopBounds, evaluate_loop_boxes, loop_error
+from .closed import LoopBounds, absolute, evaluate_loop_boxes, loop_error
 from .region import Region
 
 __all__ = ["VERDICTS", "Certificate", "certify"]
@@ -67,7 +67,8 @@ class Certificate:
     names, units : tuple of str
         The toleranced variables and the units of their tolerances.
     tolerances : ndarray, shape (l,)
-        The table certified (SI).
+        The table certified, as given (SI; δv/v for a loop's relative variables, whose
+        ``units`` are ``"1"``).
     region : Region
         The region of poses.
     exceeding : ndarray, shape (k, dof)
@@ -166,14 +167,15 @@ def _setup(source, tolerances, region, bound):
     if isinstance(mech, LoopMechanism):
         region.check(mech.poses.values.shape[1])
         d = _tolerances(tolerances, len(mech.variables))
-        return mech, LoopBounds.build(mech, d, region, acc.weights), float(acc.bound), region
+        b = LoopBounds.build(mech, absolute(mech, d), region, acc.weights)
+        return mech, b, float(acc.bound), region, d
     region.check(mech.chain.dof)
     names = list(mech.variables_map.values())
     d = _tolerances(tolerances, len(names))
     rows = mech._rows
     region = _reduced(region, invariant_joints(mech.chain, names, rows, acc.weights))
     b = ChainBounds.build(mech.chain, names, rows, d, region, acc.weights)
-    return mech, b, float(acc.bound), region
+    return mech, b, float(acc.bound), region, d
 
 
 def _run(b, lo: NDArray, hi: NDArray, state: NDArray, executor: Executor | None,
@@ -261,14 +263,14 @@ def certify(
     True
     """
     t0 = time.perf_counter()
-    mech, b, C, reduced = _setup(source, tolerances, region, bound)
+    mech, b, C, reduced, table = _setup(source, tolerances, region, bound)
     if rtol is not None:
         rtol = positive_scalar(rtol, "rtol")
     if isinstance(max_boxes, bool) or int(max_boxes) != max_boxes or max_boxes < 1:
         raise InputError(f"max_boxes must be a positive integer, got {max_boxes!r}")
     time_budget = positive_scalar(time_budget, "time_budget")
     state = _branch_and_bound(b, reduced, C, rtol, int(max_boxes), time_budget, executor, t0)
-    return _certificate(mech, b, region, C, state, t0)
+    return _certificate(mech, b, region, C, state, t0, table)
 
 
 def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> dict:
@@ -358,7 +360,7 @@ def _names(mech, b) -> tuple[str, ...]:
     return b.names if isinstance(b, LoopBounds) else tuple(mech.variables_map)
 
 
-def _certificate(mech, b, region, C, state, t0) -> Certificate:
+def _certificate(mech, b, region, C, state, t0, table) -> Certificate:
     best = state["best"]
     corner = best["corner"] if best["corner"] is not None else np.ones(len(b.names), np.int8)
     err = _full_model_error(mech, b, best["pose"], corner)
@@ -368,8 +370,8 @@ def _certificate(mech, b, region, C, state, t0) -> Certificate:
         verdict = "violated"
     else:
         verdict = "undecided"
-    units = tuple(v.unit for v in mech.variables)
+    units = tuple("1" if v.variation == "relative" else v.unit for v in mech.variables)
     return Certificate(verdict, state["bound"], err, C, np.asarray(best["pose"], float),
                        np.asarray(corner, np.int8), state["boxes"], time.perf_counter() - t0,
-                       _names(mech, b), units, b.tolerances, region,
+                       _names(mech, b), units, table, region,
                        state["exceeding"])  # fmt: skip

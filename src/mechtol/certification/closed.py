@@ -27,13 +27,18 @@ the actuated coordinates, every quantity below is enclosed by ball arithmetic ov
 4. One assembly mode: a sub-box's branch is the root's when its ``[X]`` contains the
    certified solution at its parent's centre (a point of its boundary), a tiny Krawczyk
    box around the parent's ``x̃``; a sub-box whose Krawczyk test fails passes its own
-   centre's solution on to its halves with the ones it received, and the halves must
-   contain each of them that lies in their box.  Two solution branches on boxes with a
-   common point, with ``∂g/∂X`` regular on both, that agree there agree on the whole common
-   face, so every leaf is on the branch through the root's ``x̃``.  A chain of
-   :data:`SLOTS` failed tests, or a centre where Newton or the point test fails, stops the
-   certification with the pose: a Type 2 singularity, or a pose where the loop does not
-   close, in the region.
+   centre's solution on to its halves with the ones it received, and the halves (or, when
+   they fail too, their descendants) must contain each of them that lies in their box.
+   Two solution branches on boxes with a common face, with ``∂g/∂X`` regular on both, that
+   agree at one point of it agree on the whole face (the set where they agree is closed,
+   and open by the implicit-function theorem), so they join into one continuous branch.
+   By induction over the tree, gluing the two halves of every bisection at the parent's
+   centre, all the leaves under a sub-box form one branch through every solution it
+   received: every leaf is on the branch through the root's ``x̃``, whatever the number of
+   assembly modes.  A chain of :data:`SLOTS` failed tests, or a centre where Newton or the
+   point test fails, stops the certification with the pose: a Type 2 singularity, or a
+   pose where the loop does not close, in the region (or a tolerance box too large to
+   enclose there, reported as such).
 
 The gap between the bound and the true maximum is first order in the sub-box's size; closed
 loops have few actuated coordinates, so bisection still converges in seconds.
@@ -52,7 +57,8 @@ from .balls import Ball
 from .bounds import _INFLATE, ROUNDING, BoxBatch, _vertices, worst_corners
 from .region import Region
 
-__all__ = ["SLOTS", "LoopBounds", "corner_errors", "evaluate_loop_boxes", "loop_error"]
+__all__ = ["SLOTS", "LoopBounds", "absolute", "corner_errors", "evaluate_loop_boxes",
+           "loop_error"]  # fmt: skip
 
 SLOTS = 20  # consecutive failed Krawczyk tests (bisections) before the region is refused
 _VERTEX_DIMS = 4  # sample the vertices up to this many varying coordinates (2^d each)
@@ -126,6 +132,13 @@ class LoopBounds:
         s[: len(self.root)] = self.root
         s[len(self.root)] = 0
         return s[None]
+
+
+def absolute(mech: LoopMechanism, tolerances) -> NDArray:
+    """The half-widths in SI: a relative variable's tolerance (δv/v) times ``|v|``."""
+    y0 = np.array([v.nominal for v in mech.variables])
+    rel = np.array([v.variation == "relative" for v in mech.variables], dtype=bool)
+    return np.asarray(tolerances, dtype=float) * np.where(rel, np.abs(y0), 1.0)
 
 
 def _screen(b: LoopBounds, region: Region, per_axis: int = 17) -> None:
@@ -258,23 +271,28 @@ def _consistent(lo, hi, X_lo, X_hi, count, P, S_lo, S_hi) -> NDArray[np.bool_]:
     return np.all(~inside | held, axis=1)
 
 
-def corner_errors(mech: LoopMechanism, d, Q, S, X0, weights=None) -> NDArray:
+def corner_errors(mech: LoopMechanism, d, Q, S, X0, weights=None, box=None) -> NDArray:
     """Full-model ``‖W (X(q, y₀ + s∘Δ) − X(q, y₀))‖`` at ``Q[k]`` with corner ``S[k]``,
-    Newton from the nominal solutions ``X0[k]``, one solve per distinct corner (−inf where
-    it does not converge)."""
+    Newton from the nominal solutions ``X0[k]``, one solve per distinct corner.  −inf where
+    Newton does not converge, where the solution jumped by more than 1 % of the mechanism's
+    size (another assembly mode), or outside ``box = (lo, hi)`` (k, nX) when given."""
     y0 = np.array([v.nominal for v in mech.variables])
     W = np.eye(X0.shape[1]) if weights is None else weights
+    jump = 1e-2 * max(1.0, float(np.abs(y0).max()))
     out = np.full(len(Q), -np.inf)
     corners, which = np.unique(S, axis=0, return_inverse=True)
     for i, s in enumerate(corners):
         rows = np.flatnonzero(which.ravel() == i)
         X1, ok = mech.solve(Q[rows], y0 + s * d, X0[rows])
+        ok &= np.linalg.norm(X1 - X0[rows], axis=1) <= jump
+        if box is not None:
+            ok &= np.all((X1 >= box[0][rows]) & (X1 <= box[1][rows]), axis=1)
         out[rows] = np.where(ok, np.linalg.norm((X1 - X0[rows]) @ W.T, axis=1), -np.inf)
     return out
 
 
-def _errors(b: LoopBounds, Q, S, X0) -> NDArray:
-    return corner_errors(b.mechanism, b.tolerances, Q, S, X0, b.weights)
+def _errors(b: LoopBounds, Q, S, X0, box=None) -> NDArray:
+    return corner_errors(b.mechanism, b.tolerances, Q, S, X0, b.weights, box)
 
 
 def _samples(b: LoopBounds, lo, hi, x, Jc, Jq, good, Klo, Khi):
@@ -288,18 +306,19 @@ def _samples(b: LoopBounds, lo, hi, x, Jc, Jq, good, Klo, Khi):
     Qv[:, :, var] += V[None] * ((hi - lo) / 2)[:, var][:, None]
     Qv = np.clip(Qv, lo[:, None], hi[:, None])
     guess = x[:, None] + np.einsum("mij,mvj->mvi", Jq, Qv - c[:, None])
-    Xv, okv = b.mechanism.solve(Qv.reshape(-1, c.shape[1]), b.nominal,
-                                guess.reshape(-1, x.shape[1]))  # fmt: skip
-    Jv = _point(b, Xv, Qv.reshape(-1, c.shape[1]))[1]
-    Q = np.concatenate([c[:, None], Qv], axis=1).reshape(-1, c.shape[1])
-    X0 = np.concatenate([x[:, None], Xv.reshape(m, len(V), -1)], axis=1).reshape(len(Q), -1)
+    nX, nq = x.shape[1], c.shape[1]
+    Xv, okv = b.mechanism.solve(Qv.reshape(-1, nq), b.nominal, guess.reshape(-1, nX))
+    Jv = _point(b, Xv, Qv.reshape(-1, nq))[1]
+    Q = np.concatenate([c[:, None], Qv], axis=1).reshape(-1, nq)
+    X0 = np.concatenate([x[:, None], Xv.reshape(m, len(V), nX)], axis=1).reshape(len(Q), nX)
     J = np.concatenate([Jc[:, None], Jv.reshape(m, len(V), *Jc.shape[1:])], axis=1)
     J = J.reshape(len(Q), *Jc.shape[1:])
     _, S = worst_corners(np.einsum("ij,kjl->kil", b.weights, J), b.tolerances)
-    plus, minus = _errors(b, Q, S, X0), _errors(b, Q, -S, X0)
     box = np.repeat(np.arange(m), 1 + len(V))
+    K = (Klo[box], Khi[box])
+    plus, minus = _errors(b, Q, S, X0, K), _errors(b, Q, -S, X0, K)
     solved = np.concatenate([np.ones((m, 1), bool), okv.reshape(m, len(V))], axis=1).ravel()
-    on = np.all((X0 >= Klo[box]) & (X0 <= Khi[box]), axis=1) & good[box] & solved
+    on = np.all((X0 >= K[0]) & (X0 <= K[1]), axis=1) & good[box] & solved
     e = np.where(on, np.maximum(plus, minus), -np.inf).reshape(m, -1)
     idx = np.arange(m) * e.shape[1] + np.argmax(e, axis=1)
     sign = np.where(plus[idx] >= minus[idx], 1, -1)
@@ -382,9 +401,8 @@ def _children(b, ok, x, c, s_lo, s_hi, count, P, S_lo, S_hi) -> NDArray:
     count = np.where(ok, 0, count)
     full = count >= SLOTS
     if full.any():
-        _refuse(b, c[np.flatnonzero(full)[0]], f"{SLOTS} bisections could not isolate the "
-                                              "assembly mode: a Type 2 singularity or the "
-                                              "workspace's boundary is near")  # fmt: skip
+        i = int(np.flatnonzero(full)[0])
+        _stuck(b, c[i : i + 1], x[i : i + 1])
     rows = np.arange(len(x))
     P[rows, count], S_lo[rows, count], S_hi[rows, count] = c, s_lo, s_hi
     return _pack(x, count + 1, P, S_lo, S_hi)
@@ -400,6 +418,20 @@ def loop_error(b: LoopBounds, pose, corner, steps: int = 64) -> float:
         return float("nan")
     s = np.asarray(corner, dtype=float)
     return float(_errors(b, q, s[None], x)[0])
+
+
+def _stuck(b: LoopBounds, c, x) -> None:
+    """:data:`SLOTS` failed tests in a row at ``c``: the tolerance box itself cannot be
+    enclosed there (the same test on the pose alone fails; it is not subdivided), or the
+    poses around ``c`` come too close to a singularity or the workspace's boundary."""
+    Y = _point(b, x, c)[0]
+    rho = 2 * np.abs(_point(b, x, c)[1]) @ b.tolerances
+    if not _krawczyk(b, x, Y, c, np.zeros_like(c), b.tolerances, rho)[0][0]:
+        raise InputError(f"{b.mechanism.name}: certify cannot enclose the loop over the whole "
+                         f"tolerance box at q = {_fmt(c[0])} (rad or m): the tolerances are "
+                         "too large for its linearisation there; certify smaller ones")  # fmt: skip
+    _refuse(b, c[0], f"{SLOTS} bisections could not isolate the assembly mode: a Type 2 "
+                     "singularity or the workspace's boundary is near")  # fmt: skip
 
 
 def _refuse(b: LoopBounds, q, why: str) -> None:

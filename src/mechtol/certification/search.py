@@ -14,7 +14,7 @@ from ..kinematics.mechanism import ChainMechanism
 from ..model import Poses
 from ..tolerancing.problem import ToleranceProblem
 from .bounds import worst_corners
-from .closed import corner_errors
+from .closed import absolute, corner_errors
 from .region import Region
 
 __all__ = ["WorstFound", "search_worst"]
@@ -121,6 +121,7 @@ def search_worst(
     d = np.asarray(getattr(tolerances, "tolerances", tolerances), dtype=float)
     Q = np.vstack([region.center, region.lo, region.hi, region.sample(samples, rng)])
     if isinstance(mechanism, LoopMechanism):
+        d = absolute(mechanism, d)  # relative variables: δv/v times |v|
         mechanism = _Loop.of(mechanism, region)
     S = _linear_corners(mechanism, d, Q)
     e = np.maximum(_errors(mechanism, d, Q, S), _errors(mechanism, d, Q, -S))
