@@ -48,7 +48,7 @@ class _Loop:
     mech: LoopMechanism
     center: NDArray
     root: NDArray
-    steps: int = 32
+    steps: int = 16
     anchors: dict = field(default_factory=dict)  # poses already followed, and their solutions
 
     @classmethod
@@ -67,7 +67,7 @@ class _Loop:
         if self.anchors and len(Q) <= 64:
             A, XA = self.anchors["Q"], self.anchors["X"]
             near = np.argmin(((Q[:, None] - A[None]) ** 2).sum(axis=2), axis=1)
-            return self._follow(A[near], XA[near], Q, 4)
+            return self._follow(A[near], XA[near], Q, 2)
         X = self._follow(np.tile(self.center, (len(Q), 1)), np.tile(self.root, (len(Q), 1)),
                          Q, self.steps)  # fmt: skip
         self.anchors.update(Q=Q, X=X)

@@ -202,11 +202,14 @@ class LoopMechanism:
             (len(qv), self.assembly.shape[1]),
         ).copy()
         scale = max(1.0, float(np.abs(yv).max()))
-        for _ in range(self.max_iter):
-            g = self.closure(X, qv, yv)
-            if np.all(np.abs(g) <= self.tol * scale * scale):
+        act = np.arange(len(qv))  # the poses still iterating: one slow pose must not
+        for _ in range(self.max_iter):  # keep thousands of converged ones in every step
+            g = self.closure(X[act], qv[act], yv)
+            left = ~np.all(np.abs(g) <= self.tol * scale * scale, axis=1)
+            act, g = act[left], g[left]
+            if act.size == 0:
                 break
-            X = X - _solve_rows(self._g_X(X, qv, yv), g)
+            X[act] -= _solve_rows(self._g_X(X[act], qv[act], yv), g)
         g = self.closure(X, qv, yv)
         return X, np.all(np.abs(g) <= 1e-9 * scale * scale, axis=1) & np.all(np.isfinite(X), 1)
 
