@@ -496,7 +496,7 @@ def monte_carlo(
         if model == "linear":
             E = _linear_errors(problem, dx)  # (m, k)
         else:
-            E = _nonlinear_batch(problem, dx)
+            E = _nonlinear_batch(problem, dx, fast=True)
         worst = E.max(axis=1)  # NaN where the performance is undefined at some pose
         rejects += int(np.sum(~(worst <= 1.0)))  # in float64, before the float32 store
         undefined += int(np.isnan(worst).sum())
@@ -573,14 +573,24 @@ def _rows_t(problem: ToleranceProblem) -> tuple[NDArray, int, int]:
     return problem._cache["rows_t"]
 
 
-def _nonlinear_batch(problem: ToleranceProblem, dx: NDArray, blocks: bool = False) -> NDArray:
+def _nonlinear_batch(
+    problem: ToleranceProblem, dx: NDArray, blocks: bool = False, fast: bool = False
+) -> NDArray:
     """Full-model error / C for deviations ``dx`` (m, l) of the variables, per pose: (m, k),
-    or per block with ``blocks``: (m, k, blocks)."""
+    or per block with ``blocks``: (m, k, blocks).
+
+    ``fast`` (the Monte Carlo): a chain's tool position by the tip-to-base sweep of
+    :func:`~mechtol.kinematics.grid.position_blocks`, the same to float64 rounding; without
+    it, the mechanism's own batch (for a chain, ``Chain.forward``'s order of operations: the
+    corner checks then agree with it to the last bit where it matters, as at a certificate's
+    counterexample)."""
     mech, acc = problem.mechanism, problem.accuracy
     x0, p0, q, rel_x, rel_f, f0 = _nominal(problem)
     norm = acc.block_norms if blocks else acc.norms
     E = np.empty((len(dx), len(q)) + ((acc.block_count,) if blocks else ()))
     X = np.where(rel_x, x0 * (1 + dx), x0 + dx)
+    if fast and _chain_errors(mech, X, q, f0, rel_f, acc, norm, E):
+        return E
     batch = getattr(mech, "performance_batch", None)
     step = max(1, 200_000 // max(len(q), 1)) if batch else 1  # rows per call stay bounded
     for i in range(0, len(X), step):
@@ -590,3 +600,44 @@ def _nonlinear_batch(problem: ToleranceProblem, dx: NDArray, blocks: bool = Fals
             F = np.asarray(mech.performance(X[i], p0, q), dtype=float)[None]
         E[i : i + step] = norm(_deviation(F, f0, rel_f))
     return E
+
+
+def _chain_errors(mech, X, q, f0, rel_f, acc: Accuracy, norm, E: NDArray) -> bool:
+    """The errors of a chain's tool position, computed slice by slice as the positions come
+    (:func:`~mechtol.kinematics.grid.position_blocks`): the ``(m, k, 3)`` positions and
+    their deviations are never stored whole, and the Euclidean norm runs in place on each
+    cache-sized slice.  False (E untouched) for other mechanisms, or with orientation rows."""
+    from ..kinematics.grid import _coordinate_axes, position_blocks
+    from ..kinematics.mechanism import ChainMechanism
+
+    if not isinstance(mech, ChainMechanism) or mech.orientation_scale is not None:
+        return False
+    chain = mech.chain
+    if not _coordinate_axes(chain):
+        return False
+    rows = ["xyz".index(a) for a in mech.axes]
+    designs = {key: X[:, j] for j, key in enumerate(mech.variables_map.values())}
+    plain = acc.blocks is None and acc.weights is None and not acc.per_axis and not rel_f.any()
+    bound = float(acc.bound) if plain else 1.0
+
+    def consume(a: int, b: int, c0: int, c1: int, P: NDArray) -> None:
+        out = E[a:b, c0:c1]
+        if not plain:
+            out[...] = norm(_deviation(P[..., rows], f0[c0:c1], rel_f))
+            return
+        if E.ndim == 3:
+            out = out[..., 0]
+        D = P if rows == [0, 1, 2] else P[..., rows]
+        np.subtract(D, f0[c0:c1], out=D)
+        np.square(D, out=D)
+        if len(rows) == 1:
+            np.copyto(out, D[..., 0])
+        else:
+            np.add(D[..., 0], D[..., 1], out=out)
+        for r in range(2, len(rows)):
+            np.add(out, D[..., r], out=out)
+        np.sqrt(out, out=out)  # ‖δp‖ / C, as Accuracy.norms: the sum in the same order
+        np.divide(out, bound, out=out)
+
+    position_blocks(chain, q, designs, consume)
+    return True
