@@ -24,7 +24,8 @@ import itertools
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["all_corners", "candidate_corners", "candidate_corners_batch", "worst_corner"]
+__all__ = ["Sweep", "all_corners", "candidate_corners", "candidate_corners_batch", "worst_corner",
+           "zonotope_bound"]
 
 _REL = 1e-10  # relative tolerance on |a_j·v| deciding that hyperplane j passes through v
 
@@ -502,3 +503,244 @@ def _split(S: NDArray[np.int8], pose: NDArray, k: int, bad: NDArray) -> list:
     counts = np.bincount(pose, minlength=k)
     groups = np.split(S, np.cumsum(counts)[:-1])
     return [None if bad[q] or counts[q] == 0 else groups[q] for q in range(k)]
+
+
+
+
+# ------------------------------------------- the worst corner of many rows, without the cells
+_CHUNK = 256  # rows a block: an evaluation's arrays are (rows, l, l, 3)
+
+
+class Sweep:
+    """The exact worst corner of every row of ``J`` ``(k, n, l)`` at any box, without the cells.
+
+    For a rank-3 row every cell of the arrangement borders some great circle ``a_i⊥`` along an
+    arc, and going round that circle the corner changes by one column at each crossing
+    (``x → x - 2 s_m Δ_m a_m``): the corners of all its arcs are one cumulative sum, and
+    ``x ± Δ_i a_i`` those on both sides.  The crossing order of each circle (a sort) is
+    computed once; an evaluation is ``O(l²)`` a row.  Corners between two crossings at one
+    point are corners too (never above the worst), so the maximum is exact; parallel columns
+    are merged as :func:`_directions` merges them.  Rows of another rank, or whose columns are
+    neither clearly parallel nor clearly apart, are evaluated on their candidate corners.
+    (Two crossings closer than the rounding of their angles, ~1e-16 over the sine between
+    the columns, ≥ 1e-6 here, may be taken in either order: the cell missed between them
+    moves the maximum by at most that angle times ``2 Σ Δ_j ‖a_j‖``.)
+    """
+
+    def __init__(self, J: NDArray) -> None:
+        J = np.asarray(J, dtype=float)
+        k, n, l = J.shape
+        self.shape = (k, l)
+        norms = np.linalg.norm(J, axis=1)  # (k, l)
+        U = J / np.where(norms > 0, norms, 1.0)[:, None, :]
+        f = np.flatnonzero(_rank_three(U)) if l >= 3 else np.zeros(0, int)
+        A = U[f] if n == 3 else _basis_batch(U[f], 3)
+        rep, factor, live, bad = _directions_chunked(A, norms[f] > 0)
+        self.fast = f[~bad]
+        self.rest = np.setdiff1d(np.arange(k), self.fast)
+        rep, factor, live, A = rep[~bad], factor[~bad], live[~bad], A[~bad]
+        isrep = live & (rep == np.arange(l))
+        self.keep = np.flatnonzero(isrep.any(axis=0))  # a column copying another leaves
+        self.norms, self.rep, self.live = norms[self.fast], rep, live
+        # each column's direction among the kept ones (zero columns: any, they take +1)
+        self.slot = np.minimum(np.searchsorted(self.keep, rep), max(len(self.keep) - 1, 0))
+        self.factor = factor
+        self.A = np.ascontiguousarray(A[:, :, self.keep].transpose(0, 2, 1))  # (k, L, 3)
+        self.circle = isrep[:, self.keep]
+        self.tables = [_circle_tables(self.A[c : c + _CHUNK], self.circle[c : c + _CHUNK])
+                       for c in range(0, len(self.fast), _CHUNK)]  # fmt: skip
+        self.at = np.full(k, -1)
+        self.at[self.fast] = np.arange(len(self.fast))
+        self.J_rest = J[self.rest]
+        self.sets = candidate_corners_batch(self.J_rest) if self.rest.size else []
+
+    def worst(self, d: NDArray, rows: NDArray | None = None) -> tuple[NDArray, NDArray[np.int8]]:
+        """Worst ``‖J_q (s ∘ d)‖`` of the given rows (all by default) and its corner (first
+        entry +1)."""
+        k, l = self.shape
+        rows = np.arange(k) if rows is None else np.asarray(rows, dtype=np.intp)
+        err, out = np.empty(len(rows)), np.empty((len(rows), l), np.int8)
+        at = self.at[rows]
+        for n in np.unique(at[at >= 0] // _CHUNK):
+            sel = np.flatnonzero((at >= 0) & (at // _CHUNK == n))
+            err[sel], out[sel] = self._chunk(n, at[sel] - n * _CHUNK, d)
+        for m in np.flatnonzero(at < 0):
+            q = int(np.searchsorted(self.rest, rows[m]))
+            S = self.sets[q]
+            e = np.linalg.norm((S * d) @ self.J_rest[q].T, axis=1)
+            i = int(np.argmax(e))
+            err[m], out[m] = e[i], S[i]
+        return err, out
+
+    def _chunk(self, n: int, loc: NDArray, d: NDArray) -> tuple[NDArray, NDArray[np.int8]]:
+        """The worst corners of rows ``loc`` of block ``n``: every arc of every circle, both
+        sides.  Coordinates are each circle's own ``(a_i, p_i, q_i)``: the corner ``x`` of an
+        arc gives ``‖x ± Δ_i a_i‖² = x_p² + x_q² + (|x_a| ± Δ_i)²``."""
+        R, s0, order, F = self.tables[n]
+        if len(loc) < len(R):
+            R, s0, order, F = R[loc], s0[loc], order[loc], F[:, loc]
+        g = n * _CHUNK + loc  # rows among the swept ones
+        A, rep = self.A[g], self.rep[g]
+        m, L, _ = A.shape
+        l = rep.shape[1]
+        # the half-width along each direction: Σ Δ_j ‖a_j‖ over its parallel columns
+        idx = (np.arange(m)[:, None] * l + rep).ravel()
+        c = np.bincount(idx, (self.norms[g] * d).ravel(), m * l).reshape(m, l)[:, self.keep]
+        X = np.empty((3, m, L, L))
+        flat = order + (np.arange(m) * L)[:, None, None]
+        np.multiply(F, np.take(c, flat), out=X[..., 1:])  # a step at each crossing
+        x0 = s0.astype(float) @ (A * c[:, :, None])  # (m, L, 3): the first arc's corners
+        X[..., 0] = (R @ x0[..., None])[..., 0].transpose(2, 0, 1)
+        np.cumsum(X, axis=3, out=X)
+        val = X[1] ** 2
+        val += X[2] ** 2
+        val += (np.abs(X[0]) + c[:, :, None]) ** 2
+        val[~self.circle[g]] = -np.inf
+        i, t = np.divmod(np.argmax(val.reshape(m, -1), axis=1), L)
+        r = np.arange(m)
+        up = X[0, r, i, t] >= 0
+        return np.sqrt(val[r, i, t]), self._corner(g, s0[r, i], order[r, i], t, up, i)
+
+    def _corner(self, g, s0, crossed, t, up, i) -> NDArray[np.int8]:
+        """The sign vector of arc ``t`` of circle ``i`` (side ``up``), over every column."""
+        m, L = s0.shape
+        flipped = np.zeros((m, L), bool)
+        np.put_along_axis(flipped, crossed, np.arange(L - 1)[None] < t[:, None], axis=1)
+        s = np.where(flipped, -s0, s0).astype(np.int8)
+        s[np.arange(m), i] = np.where(up, 1, -1)
+        full = np.take_along_axis(s, self.slot[g], axis=1) * self.factor[g]
+        full = np.where(self.live[g], full, 1).astype(np.int8)  # zero columns: +1
+        return full * full[:, :1]
+
+
+def _rank_three(U: NDArray) -> NDArray[np.bool_]:
+    """Rows of rank 3 whose third singular value is clearly above zero (1e-6 of the first)."""
+    if U.shape[1] < 3:
+        return np.zeros(len(U), bool)
+    if U.shape[1] == 3:  # the Gram matrix's eigenvalues: σ², ascending
+        lam = np.linalg.eigvalsh(U @ U.transpose(0, 2, 1))
+        return lam[:, 0] > _GENERAL**2 * lam[:, 2]
+    s = np.linalg.svd(U, compute_uv=False)
+    fourth = s[:, 3] if s.shape[1] > 3 else np.zeros(len(s))
+    return (s[:, 2] > _GENERAL * s[:, 0]) & (fourth <= _MERGE * s[:, 0])
+
+
+def _directions_chunked(A: NDArray, live: NDArray):
+    """:func:`_directions` over blocks of rows (see :func:`_directions_gram`)."""
+    if not len(A):
+        l = A.shape[2]
+        return (np.zeros((0, l), int), np.zeros((0, l), np.int8), np.zeros((0, l), bool),
+                np.zeros(0, bool))  # fmt: skip
+    parts = [_directions_gram(A[c : c + _CHUNK], live[c : c + _CHUNK])
+             for c in range(0, len(A), _CHUNK)]  # fmt: skip
+    return tuple(np.concatenate(p) for p in zip(*parts))
+
+
+def _directions_gram(A: NDArray, live: NDArray):
+    """:func:`_directions`, measuring the distance ``‖a_i ∓ a_j‖`` only of the pairs whose
+    cosine is within 1e-11 of ±1 (the others are more than 1e-6 apart)."""
+    m, _, l = A.shape
+    G = A.transpose(0, 2, 1) @ A  # (m, l, l)
+    both = live[:, :, None] & live[:, None, :]
+    q, i, j = np.nonzero(both & (np.abs(G) >= 1 - 1e-11) & (np.arange(l)[:, None] < np.arange(l)))
+    sg = np.where(G[q, i, j] >= 0, 1.0, -1.0)
+    dist = np.linalg.norm(A[q, :, i] - sg[:, None] * A[q, :, j], axis=1)
+    near = dist <= _REL
+    bad = np.zeros(m, bool)
+    bad[q[~near & (dist <= _GENERAL)]] = True
+    rep = np.tile(np.arange(l), (m, 1))
+    np.minimum.at(rep, (q[near], j[near]), i[near])  # the first column of each direction
+    factor = np.where(np.take_along_axis(G, rep[:, None, :], axis=1)[:, 0] >= 0, 1, -1)
+    return rep, factor.astype(np.int8), live, bad
+
+
+def _circle_tables(A: NDArray, circle: NDArray):
+    """For each row and circle ``a_i⊥`` (``A`` ``(m, L, 3)`` unit columns, ``circle`` the
+    directions that count): the circle's frame ``(a_i, p_i, q_i)``, the sign of each
+    ``a_j·w`` where it starts (``w = p_i``), the columns in the order they cross it over half
+    a turn and the step of each crossing per unit half-width, ``-2 s_j a_j`` in the circle's
+    frame, ``(3, m, L, L - 1)``."""
+    m, L, _ = A.shape
+    e = np.eye(3)[np.argmin(np.abs(A), axis=2)]  # the axis least along each column
+    p = np.cross(A, e)
+    p /= np.maximum(np.linalg.norm(p, axis=2, keepdims=True), 1e-300)
+    R = np.stack([A, p, np.cross(A, p)], axis=2)  # (m, L, 3, 3): rows a_i, p_i, q_i
+    At = A.transpose(0, 2, 1)
+    C = [R[:, :, e] @ At for e in range(3)]  # column j in circle i's frame, (m, L, L) each
+    X, Y = C[1], C[2]
+    valid = circle[:, None, :] & circle[:, :, None] & ~np.eye(L, dtype=bool)
+    sx = np.sign(X)
+    s0 = np.where(sx != 0, sx, np.sign(Y))  # w = cos φ p + sin φ q at φ = 0+
+    s0[~valid] = 0.0
+    # a_j·w = X cos φ + Y sin φ vanishes at φ in (0, π] where (cos φ, sin φ) ⊥ (X, Y); its
+    # pseudo-angle 1 - cos/(|cos| + |sin|) grows with φ (X = 0: the crossing is at π)
+    cos = -sx * Y
+    cos[sx == 0] = -1.0
+    key = 1 - cos / (np.abs(cos) + np.abs(X))
+    key[~valid] = np.inf
+    order = np.argsort(key, axis=2)[:, :, : L - 1]
+    flat = order + (np.arange(m * L) * L).reshape(m, L, 1)  # into (m, L, L)
+    F = np.empty((3, m, L, L - 1))
+    for e in range(3):
+        np.take(C[e], flat, out=F[e])
+    F *= -2 * np.take(s0, flat)
+    return R, s0.astype(np.int8), order.astype(np.int32), F
+
+
+def zonotope_bound(J: NDArray):
+    """``bound(d)``: an upper bound of ``max_s ‖J_q (s ∘ d)‖`` for every row of ``J`` ``(k, n,
+    l)`` in ``O(n² l)`` a row.  With ``w_j = d_j ‖a_j‖`` and ``B = J diag(d)``, Cauchy-Schwarz
+    weighted by ``w`` gives ``‖B s‖² ≤ λmax(B W⁻¹ Bᵀ) sᵀ W s = λmax(Σ w_j û_j û_jᵀ) Σ w_j``
+    (on PUMA 560 within 4-14 % of the exact worst)."""
+    J = np.asarray(J, dtype=float)
+    k, n, l = J.shape
+    norms = np.linalg.norm(J, axis=1)
+    U = J / np.where(norms > 0, norms, 1.0)[:, None, :]
+    T = (np.einsum("kil,kjl->kijl", U, U) * norms[:, None, None, :]).reshape(k * n * n, l)
+
+    def bound(d: NDArray, above: float | None = None) -> NDArray:
+        S = (T @ d).reshape(k, n, n)
+        u = np.sqrt(np.maximum(norms @ d, 0.0) * np.maximum(_largest(S), 0.0)) * (1 + 1e-12)
+        if above is not None:  # the rows above it: once more with the weights w_j = ‖S^½ b_j‖
+            rows = np.flatnonzero(u > above)
+            u[rows] = np.minimum(u[rows], _refined(J[rows] * d, S[rows]))
+        return u
+
+    return bound
+
+
+def _largest(S: NDArray) -> NDArray:
+    """Largest eigenvalue of symmetric matrices (closed forms up to 3×3)."""
+    if S.shape[1] == 3:
+        return _largest_eigenvalue3(S)
+    if S.shape[1] == 2:
+        half = (S[:, 0, 0] + S[:, 1, 1]) / 2
+        lam = half + np.hypot((S[:, 0, 0] - S[:, 1, 1]) / 2, S[:, 0, 1])
+        return lam + 1e-12 * np.abs(lam)
+    return np.linalg.eigvalsh(S)[:, -1]
+
+
+def _refined(B: NDArray, S: NDArray) -> NDArray:
+    """The bound of :func:`zonotope_bound` with the weights ``w_j = (b_jᵀ W b_j)^½`` for
+    ``W = S`` (made definite) — one step of the fixed point that tightens it."""
+    W = S + 1e-9 * np.trace(S, axis1=1, axis2=2)[:, None, None] * np.eye(S.shape[1])
+    w = np.sqrt(np.maximum(np.einsum("kil,kij,kjl->kl", B, W, B), 0.0))
+    b = np.linalg.norm(B, axis=1)
+    w = np.where(b > 0, np.maximum(w, 1e-300), 1.0)  # zero columns: any weight
+    lam = _largest(np.einsum("kil,kjl->kij", B / w[:, None], B))
+    return np.sqrt(np.maximum(np.sum(np.where(b > 0, w, 0.0), axis=1), 0.0)
+                   * np.maximum(lam, 0.0)) * (1 + 1e-12)  # fmt: skip
+
+
+def _largest_eigenvalue3(S: NDArray) -> NDArray:
+    """Largest eigenvalue of symmetric 3×3 matrices (trigonometric solution of the cubic,
+    rounding errors of the order of ε‖S‖, covered by a 1e-10 margin; a batched eigvalsh of
+    3×3 matrices costs 20 times more)."""
+    q = np.trace(S, axis1=1, axis2=2) / 3
+    off = S[:, 0, 1] ** 2 + S[:, 0, 2] ** 2 + S[:, 1, 2] ** 2
+    D = S - q[:, None, None] * np.eye(3)
+    p = np.sqrt((D[:, 0, 0] ** 2 + D[:, 1, 1] ** 2 + D[:, 2, 2] ** 2 + 2 * off) / 6)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = np.linalg.det(D / np.where(p > 0, p, 1.0)[:, None, None]) / 2
+    phi = np.arccos(np.clip(r, -1.0, 1.0)) / 3
+    return q + 2 * p * np.cos(phi) + 1e-10 * (np.abs(q) + p)

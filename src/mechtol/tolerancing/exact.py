@@ -31,29 +31,31 @@ from .box import (
 from .cones import max_geo_mean
 from .cost import CostModel
 from .options import Status
-from .problem import corner_norms, shared_corners
 
 __all__ = ["exact_box", "solve"]
 
 
-def corner_errors(M: NDArray, corners, d: NDArray) -> list[NDArray] | NDArray:
-    """``‖M_k (s ∘ d)‖`` for every candidate corner ``s`` of every pose: one product when
-    every pose shares its set (brute force), else one small product per pose (ragged sets:
-    faster than padding them into one array)."""
-    S = shared_corners(corners)
-    if S is not None:
-        return corner_norms(M, S, d)
-    return [np.linalg.norm(S @ (M[q] * d).T, axis=1) for q, S in enumerate(corners)]
+def worst_of(problem, z: NDArray, rows: NDArray, C: float) -> tuple[NDArray, NDArray]:
+    """Exact worst normalised error and corner of the given rows (``M = virtual · C``)."""
+    return problem.worst_rows(z * C, rows)
 
 
-def worst_indices(M: NDArray, corners, d: NDArray) -> tuple[NDArray, NDArray]:
-    """Worst normalised error at each pose and the index of its corner in ``corners[k]``."""
-    err = corner_errors(M, corners, d)
-    if isinstance(err, np.ndarray):
-        idx = np.argmax(err, axis=1)
-        return err[np.arange(len(err)), idx], idx
-    idx = np.array([int(np.argmax(e)) for e in err])
-    return np.array([e[i] for e, i in zip(err, idx)]), idx
+def candidates(problem, z: NDArray, C: float, above: float) -> NDArray:
+    """The rows whose worst error may exceed ``above``: the others' upper bound does not."""
+    return np.flatnonzero(problem.upper_bounds(z * C, above) > above)
+
+
+def top_row(problem, z: NDArray, C: float, first) -> tuple[float, int, NDArray]:
+    """The largest worst error over every row, its row and corner: the rows in ``first``
+    (likely binding) are evaluated, then only those whose upper bound exceeds their best."""
+    first = np.unique(np.asarray(list(first), dtype=np.intp))
+    err, S = worst_of(problem, z, first, C)
+    rows = np.setdiff1d(candidates(problem, z, C, err.max() if err.size else -1.0), first)
+    more, T = worst_of(problem, z, rows, C)
+    err, S = np.concatenate([err, more]), np.concatenate([S, T])
+    rows = np.concatenate([first, rows])
+    i = int(np.argmax(err))
+    return float(err[i]), int(rows[i]), S[i]
 
 
 def exact_box(st: Setup, cost: CostModel | None, max_rounds: int, t0: float) -> ToleranceBox:
@@ -61,54 +63,66 @@ def exact_box(st: Setup, cost: CostModel | None, max_rounds: int, t0: float) -> 
     M = st.M * C  # requirement ‖M_k z‖ ≤ 1 with Δ = C z
     k = len(M)
     lo, hi = st.lo / C, st.hi / C
-    corners = st.problem.corners
-    _check_minimum(st, M, corners, lo)
+    _check_minimum(st, lo)
     c = _column_scale(M, hi)
     if st.acc.per_axis:
         return _per_axis_box(st, cost, M, c, lo, hi, t0)
     # the volume goes to Clarabel directly; a cost through cvxpy (its atoms model the cost)
     program = _cvxpy_program(st, cost, c, lo, hi) if cost is not None else None
     ref = _cost_ref(st, cost)
-    active = _initial_active(M, corners, c)
+    active = _initial_active(st.problem, M, c, C)
     rounds = 0
     while True:
         rounds += 1
-        pairs = [(q, i) for q in sorted(active) for i in sorted(active[q])]
-        stack = np.stack([M[q] * corners[q][i] for q, i in pairs])  # (m, n, l) = J diag(s)
+        pairs = [(q, s) for q in sorted(active) for s in active[q].values()]
+        stack = np.stack([M[q] * s for q, s in pairs])  # (m, n, l) = J diag(s)
         y, lam, value = _solve_cones(st, program, stack / c, c, lo, hi, len(active) < k)
         if y is None:
             # the poses chosen so far leave a direction unbounded: start from all of them
-            for q in range(k):
-                active.setdefault(q, set()).update(
-                    _initial_active(M[q : q + 1], corners[q : q + 1], c, every=True)[0]
-                )
+            for q, s in _initial_active(st.problem, M, c, C, every=True).items():
+                active.setdefault(q, {}).update(s)
             continue
         zv = y / c
-        added = 0
-        for q, err in enumerate(corner_errors(M, corners, zv)):
-            # the most violated corner not yet in the program (the worst may already be in
-            # it and still be violated by an inaccurate solve)
-            err[list(active.get(q, ()))] = -np.inf
-            i = int(np.argmax(err))
-            if err[i] > 1 + FEAS:
-                active.setdefault(q, set()).add(i)
-                added += 1
+        added = _add_violated(st.problem, active, zv, C)
         if added == 0 or rounds >= max_rounds:
             break
     zv = _onto_bounds(st, zv, lo, hi)
-    worst, _ = st.problem.worst_corners(zv * C)
-    if worst.max() > 1.0:
+    worst, q, corner = top_row(st.problem, zv, C, active)
+    if worst > 1.0:
         # the solver meets the cones to ~1e-8; shrink uniformly (errors are homogeneous of
         # degree 1 in Δ) so that the exact oracle certifies the box, never above C
-        zv = zv / (worst.max() * (1 + 1e-12))
+        zv = zv / (worst * (1 + 1e-12))
     # duals are in units of the solved objective; express them in objective units
     # (log-volume: d(Σ w ln z) = Σw · dG / G for the geometric mean G)
     unit = ref if cost is not None else float(st.weights.sum()) / value
     lam = np.clip(lam, 0, None) * unit
-    box = _certified(st, cost, zv, lam, stack, rounds, len(pairs), t0, ref, pairs)
+    box = _certified(st, cost, zv, lam, stack, rounds, len(pairs), t0, ref, pairs, (q, corner))
     if added:
         return replace(box, status="not converged")
     return box
+
+
+def _add_violated(problem, active: dict, z: NDArray, C: float) -> int:
+    """Add, at every row that may be violated (its upper bound above ``1 + FEAS``), its most
+    violated corner not yet in the program; the number added."""
+    rows = candidates(problem, z, C, 1 + FEAS)
+    err, S = worst_of(problem, z, rows, C)
+    added = 0
+    for q, e, s in zip(rows[err > 1 + FEAS], err[err > 1 + FEAS], S[err > 1 + FEAS]):
+        q, key = int(q), s.tobytes()
+        if key in active.get(q, {}):
+            # the worst is in the program and still violated (an inaccurate solve): the
+            # most violated of the others, from the row's own candidates
+            T = problem.row_corners(q)
+            e = np.linalg.norm(T @ (problem.virtual[q] * (C * z)).T, axis=1)
+            e[[i for i, t in enumerate(T) if t.tobytes() in active[q]]] = -np.inf
+            i = int(np.argmax(e))
+            if e[i] <= 1 + FEAS:
+                continue
+            s, key = T[i], T[i].tobytes()
+        active.setdefault(q, {})[key] = s
+        added += 1
+    return added
 
 
 def _column_scale(M: NDArray, hi: NDArray) -> NDArray:
@@ -222,27 +236,39 @@ def _onto_bounds(st: Setup, zv: NDArray, lo: NDArray, hi: NDArray) -> NDArray:
     return out
 
 
-def _initial_active(
-    M: NDArray, corners, c: NDArray, every: bool = False
-) -> dict[int, set[int]]:
+def _initial_active(problem, M: NDArray, c: NDArray, C: float, every: bool = False) -> dict:
     """The first constraints: the worst corner, at a reference box, of the poses that matter.
 
     The reference box gives each variable an error share 1/l at its strongest pose.  The
-    program starts from the most loaded poses and the strongest pose of every variable (so
-    that no variable is left unbounded); constraint generation adds the rest where violated.
-    With ``every``, all poses: the program with one cone per pose (small problems).
+    program starts from the most loaded poses (by exact worst error; only the poses whose
+    upper bound can reach them are evaluated) and the strongest pose of every variable
+    (so that no variable is left unbounded); constraint generation adds the rest where
+    violated.  With ``every``, all poses: the program with one cone per pose (small
+    problems).  Returns ``{row: {corner bytes: corner}}``.
     """
     k, _, l = M.shape
-    worst, idx = worst_indices(M, corners, 1.0 / (l * c))
+    z = 1.0 / (l * c)
     if every or k <= 4 * l + 50:
-        chosen = range(k)
+        chosen = np.arange(k)
     else:
         strongest = np.argmax(np.linalg.norm(M, axis=1), axis=0)  # (l,) pose per variable
-        chosen = set(np.argsort(-worst)[: 4 * l + 50].tolist()) | set(strongest.tolist())
-    return {int(q): {int(idx[q])} for q in chosen}
+        chosen = np.union1d(_most_loaded(problem, z, C, 4 * l + 50), strongest)
+    _, S = worst_of(problem, z, chosen, C)
+    return {int(q): {s.tobytes(): s} for q, s in zip(chosen, S)}
 
 
-def _certified(st, cost, zv, lam, rows, rounds, ncons, t0, ref, pairs):
+def _most_loaded(problem, z: NDArray, C: float, n: int) -> NDArray:
+    """The ``n`` rows of largest exact worst error at ``z``, evaluating only the rows whose
+    upper bound reaches the ``n``-th largest error among the ``4 n`` of largest bound."""
+    likely = np.argsort(-problem.upper_bounds(z * C))[: 4 * n]
+    worst, _ = worst_of(problem, z, likely, C)
+    more = np.setdiff1d(candidates(problem, z, C, np.sort(worst)[-n]), likely)
+    rows = np.concatenate([likely, more])
+    worst = np.concatenate([worst, worst_of(problem, z, more, C)[0]])
+    return rows[np.argsort(-worst, kind="stable")[:n]]
+
+
+def _certified(st, cost, zv, lam, rows, rounds, ncons, t0, ref, pairs, top=None):
     """The box with its certificate: a Lagrangian dual bound and the influences."""
     C = st.acc.scale
     M = st.M * C
@@ -263,7 +289,7 @@ def _certified(st, cost, zv, lam, rows, rounds, ncons, t0, ref, pairs):
     # the certificate decides: a feasible box (checked by the exact oracle) whose value is
     # within 1e-6 of a Lagrangian bound is optimal, whatever the solver's own flag says
     status: Status = "optimal" if gap <= 1e-6 else "optimal (inaccurate)"
-    influence = _influence(st, M, st.problem.corners, zv, poses, grad)
+    influence = _influence(st, M, zv, poses, grad, top)
     return finish(
         "exact",
         st,
@@ -401,30 +427,37 @@ def solve(prob, *, unbounded_ok: bool = False) -> None:
                       str(prob.status), _ADVICE)  # fmt: skip
 
 
-def _check_minimum(st: Setup, M: NDArray, corners, lo: NDArray) -> None:
+def _check_minimum(st: Setup, lo: NDArray) -> None:
     d = lo.copy()
     for i, v in st.fixed.items():
         d[i] = v / st.acc.scale
-    worst, _ = st.problem.worst_blocks(d * st.acc.scale)  # (k, blocks)
     # strict (rounding apart): a minimum box within the solver's tolerance above C left the
     # cone program without interior and the solver reported a bare "infeasible"
-    if worst.max() > 1 + 8 * np.finfo(float).eps:
-        k, b = np.unravel_index(int(np.argmax(worst)), worst.shape)
+    limit = 1 + 8 * np.finfo(float).eps
+    if st.acc.per_axis:
+        worst = st.problem.worst_blocks(d * st.acc.scale)[0].ravel()
+    else:  # only the rows whose upper bound exceeds the limit can
+        rows = candidates(st.problem, d, st.acc.scale, limit)
+        worst = np.zeros(len(st.M))
+        worst[rows] = worst_of(st.problem, d, rows, st.acc.scale)[0]
+    if worst.max() > limit:
+        B = st.acc.block_count
+        k, b = divmod(int(np.argmax(worst)), B)
         label = st.problem.poses.labels[k]
         acc = st.acc
         C, which = (acc.bound[b], acc.labels[b]) if acc.blocks is not None else (acc.scale, "")
-        raise InfeasibleToleranceError(worst[k, b] * C, label, C, which)
+        raise InfeasibleToleranceError(worst[k * B + b] * C, label, C, which)
 
 
-def _influence(st, M, corners, z, poses, grad=None) -> Influence:
+def _influence(st, M, z, poses, grad=None, top=None) -> Influence:
     """Pose gains from the multipliers; bound gains by the same Lagrangian reasoning.
 
     ``grad`` is ``Σ_m λ_m ∂g_m/∂z`` over every active (pose, corner) constraint: a binding
     bound's gain per relative relaxation is ``w_j - z_j grad_j`` (stationarity of the
-    Lagrangian), so the pose and bound gains add up to ``Σ w``."""
-    worst, idx = worst_indices(M, corners, z)  # per row of M: (pose, block) with blocks
-    q = int(np.argmax(worst))
-    parts = M[q] * (corners[q][idx[q]] * z)  # (n, l): contribution vectors a_j s_j z_j
+    Lagrangian), so the pose and bound gains add up to ``Σ w``.  ``top`` is the most binding
+    row and its corner (the rows are scaled alike by the final shrink), else found here."""
+    _, q, corner = top_row(st.problem, z, st.acc.scale, ()) if top is None else (0, *top)
+    parts = M[q] * (corner * z)  # (n, l): contribution vectors a_j s_j z_j
     e = parts.sum(axis=1)
     contrib = 100.0 * (parts.T @ e) / float(e @ e) if e @ e > 0 else np.zeros_like(z)
     # a binding bound's gain follows from the stationarity of the box variable: the gain of

@@ -21,11 +21,16 @@ from ..design.sensitivity import Sensitivity, sensitivity
 from ..errors import InputError
 from ..model import Mechanism, Poses
 from .accuracy import Accuracy
-from .corners import all_corners, candidate_corners_batch
+from .corners import Sweep, all_corners, candidate_corners, candidate_corners_batch, zonotope_bound
 
-__all__ = ["BRUTE_FORCE_UP_TO", "ToleranceProblem"]
+__all__ = ["BRUTE_FORCE_UP_TO", "SWEEP_FROM", "ToleranceProblem"]
 
 BRUTE_FORCE_UP_TO = 4  # variables: up to 2^3 corners per pose, every corner is a candidate
+# rows from which the worst corners are found by sweeping (corners.Sweep) instead of from the
+# enumerated cells: on PUMA 560 (2,000 poses) the enumeration cost ~5x the sweep's set-up and
+# ~25x one of its evaluations, and a study of many poses evaluates few boxes; a small one
+# keeps its cells for its many verbs
+SWEEP_FROM = 500
 
 
 def shared_corners(corners) -> NDArray | None:
@@ -263,6 +268,50 @@ class ToleranceProblem:
             self._cache["corners"] = cs
         return self._cache["corners"]
 
+    @property
+    def sweeps(self) -> bool:
+        """Whether the worst corners come from a :class:`~.corners.Sweep` (many rows, no
+        brute force, Euclidean norms) rather than from :attr:`corners`."""
+        k, _, l = self.virtual.shape
+        return k >= SWEEP_FROM and l > BRUTE_FORCE_UP_TO and not self.accuracy.per_axis
+
+    def worst_rows(
+        self, tolerances: ArrayLike, rows: ArrayLike | None = None
+    ) -> tuple[NDArray, NDArray[np.int8]]:
+        """Exact worst error / C and corner of the given rows of :attr:`virtual` (all by
+        default): ``(m,)``, ``(m, l)``; Euclidean norms only."""
+        d = self.check_tolerances(tolerances)
+        V = self.virtual
+        rows = np.arange(len(V)) if rows is None else np.asarray(rows, dtype=np.intp)
+        if self.sweeps:
+            if "sweep" not in self._cache:
+                self._cache["sweep"] = Sweep(V)
+            return self._cache["sweep"].worst(d, rows)
+        S = shared_corners(self.corners)
+        if S is not None:  # one candidate set for every row (brute force): one product
+            E = corner_norms(V[rows], S, d)
+            idx = np.argmax(E, axis=1)
+            return E[np.arange(len(rows)), idx], S[idx]
+        errs, out = np.empty(len(rows)), np.empty((len(rows), V.shape[2]), np.int8)
+        for n, q in enumerate(rows):  # ragged candidate sets: a product per row
+            S = self.corners[q]
+            e = np.linalg.norm(S @ (V[q] * d).T, axis=1)
+            i = int(np.argmax(e))
+            errs[n], out[n] = e[i], S[i]
+        return errs, out
+
+    def row_corners(self, q: int) -> NDArray[np.int8]:
+        """The candidate corners of one row of :attr:`virtual` (enumerated for that row alone
+        when the problem sweeps)."""
+        return candidate_corners(self.virtual[q]) if self.sweeps else self.corners[q]
+
+    def upper_bounds(self, tolerances: ArrayLike, above: float | None = None) -> NDArray:
+        """An upper bound of each row's worst error / C, in ``O(n² l)`` a row, tightened
+        where it exceeds ``above`` (:func:`~.corners.zonotope_bound`)."""
+        if "bound" not in self._cache:
+            self._cache["bound"] = zonotope_bound(self.virtual)
+        return self._cache["bound"](self.check_tolerances(tolerances), above)
+
     def worst_corners(self, tolerances: ArrayLike) -> tuple[NDArray, NDArray[np.int8]]:
         """Exact linearised worst error / C at each pose and its corner: ``(k,)``, ``(k, l)``
         (with blocks: the worst block's)."""
@@ -285,18 +334,7 @@ class ToleranceProblem:
             Mi = M[np.arange(k), row]
             corner = np.where(Mi >= 0, 1, -1).astype(np.int8)
             return e[np.arange(k), row][:, None], corner[:, None]
-        V = self.virtual
-        S = shared_corners(self.corners)
-        if S is not None:  # one candidate set for every row (brute force): one product
-            E = corner_norms(V, S, d)
-            idx = np.argmax(E, axis=1)
-            errs, out = E[np.arange(len(V)), idx], S[idx]
-        else:
-            errs, out = np.empty(len(V)), np.empty((len(V), l), np.int8)
-            for q, S in enumerate(self.corners):  # ragged candidate sets: a product per row
-                e = np.linalg.norm(S @ (V[q] * d).T, axis=1)
-                i = int(np.argmax(e))
-                errs[q], out[q] = e[i], S[i]
+        errs, out = self.worst_rows(d)
         B = self.accuracy.block_count
         return errs.reshape(k, B), out.reshape(k, B, l)
 

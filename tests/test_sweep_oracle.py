@@ -1,0 +1,116 @@
+"""The sweep oracle and the pruning bound against brute force over every corner."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import mechtol.tolerancing.problem as problem_module
+from mechtol import ToleranceProblem, synthesize_tolerances
+from mechtol.tolerancing.corners import Sweep, all_corners, zonotope_bound
+
+
+def brute_force(J, d):
+    E = np.linalg.norm((all_corners(J.shape[-1]) * d) @ np.swapaxes(J, -1, -2), axis=-1)
+    return E.max(axis=-1)
+
+
+def structured(rng, k, n, l, ops):
+    """Random Jacobians with zero, duplicated, parallel and coplanar columns at every pose."""
+    J = rng.normal(size=(k, n, l))
+    for op in ops:
+        a, b, c = rng.choice(l, 3, replace=False)
+        if op == "zero":
+            J[:, :, a] = 0.0
+        elif op == "duplicate":
+            J[:, :, a] = J[:, :, b]
+        elif op == "parallel":
+            J[:, :, a] = rng.choice([-3.0, -0.5, 2.0]) * J[:, :, b]
+        elif op == "coplanar":
+            J[:, :, a] = 0.6 * J[:, :, b] - 1.3 * J[:, :, c]
+        else:  # a column that is numerical noise, as a tool roll's effect on a position
+            J[:, :, a] = 1e-17 * rng.normal(size=(k, n))
+    return J
+
+
+OPS = st.lists(st.sampled_from(["zero", "duplicate", "parallel", "coplanar", "noise"]),
+               max_size=4)  # fmt: skip
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from([3, 4, 6]), st.integers(3, 10), st.integers(0, 2**31), OPS)
+def test_the_sweep_finds_the_worst_of_all_corners(n, l, seed, ops):
+    """Property: on every row, of every rank, the sweep's error is the worst of the 2^l
+    corners (1e-12) and its corner (first entry +1) reaches it."""
+    rng = np.random.default_rng(seed)
+    J = structured(rng, 12, n, l, ops)
+    if n > 3:
+        J[:6] = rng.normal(size=(6, n, 3)) @ J[:6, :3]  # rank 3 in more outputs
+    J[-1, -1] = J[-1, 0]  # a row of another rank (n = 3: rank 2) takes its candidate corners
+    sweep = Sweep(J)
+    for d in rng.random((3, l)) * rng.choice([1e-3, 1.0, 1e3], (3, l)):
+        err, S = sweep.worst(d)
+        assert np.allclose(err, brute_force(J, d), rtol=1e-12, atol=0)
+        assert np.all(S[:, 0] == 1)
+        reached = np.linalg.norm(np.einsum("knl,kl->kn", J, S * d), axis=1)
+        assert np.allclose(reached, err, rtol=1e-12, atol=0)
+        rows = rng.choice(len(J), 5)  # any rows, repeated and out of order
+        sub, T = sweep.worst(d, rows)
+        assert np.array_equal(sub, err[rows]) and np.array_equal(T, S[rows])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from([2, 3, 6]), st.integers(1, 10), st.integers(0, 2**31), OPS)
+def test_the_pruning_bound_is_never_below_the_worst_corner(n, l, seed, ops):
+    """Property: a row pruned because its bound (plain or tightened) is at most C really
+    cannot exceed C: the bound is never below the worst of the 2^l corners."""
+    rng = np.random.default_rng(seed)
+    J = structured(rng, 10, n, l, ops if l >= 3 else [])
+    bound = zonotope_bound(J)
+    for d in rng.random((3, l)) * rng.choice([1e-3, 1.0, 1e3], (3, l)):
+        worst = brute_force(J, d)
+        assert np.all(bound(d) >= worst)
+        assert np.all(bound(d, above=0.0) >= worst)  # tightened on every row
+        assert np.all(bound(d, above=0.0) <= bound(d))
+
+
+def test_a_large_problem_sweeps_and_gets_the_enumerated_box(monkeypatch):
+    # 600 poses: the sweep (no enumeration); the same problem below the threshold enumerates
+    rng = np.random.default_rng(7)
+    J = structured(rng, 600, 3, 9, ["parallel", "coplanar"])
+    problem = ToleranceProblem.of(J, 1e-3)
+    assert problem.sweeps
+    box = synthesize_tolerances(problem)
+    assert "corners" not in problem._cache  # nothing enumerated
+    monkeypatch.setattr(problem_module, "SWEEP_FROM", 10**9)
+    small = ToleranceProblem.of(J, 1e-3)
+    assert not small.sweeps
+    ref = synthesize_tolerances(small)
+    assert box.status == ref.status == "optimal"
+    assert np.allclose(box.tolerances, ref.tolerances, rtol=1e-6)
+    # the certificate: every pose's worst of all 2^9 corners within C
+    assert brute_force(J, box.tolerances).max() <= 1e-3 * (1 + 1e-12)
+    assert box.worst_pose == ref.worst_pose
+    assert box.binding_poses == ref.binding_poses
+    w1, c1 = problem.worst_corners(box.tolerances)
+    w2, _ = small.worst_corners(box.tolerances)
+    assert np.allclose(w1, w2, rtol=1e-12)
+    assert np.allclose(np.linalg.norm(np.einsum("knl,kl->kn", J, c1 * box.tolerances), axis=1),
+                       w1 * 1e-3, rtol=1e-12)  # fmt: skip
+
+
+@pytest.mark.parametrize("kind", ["blocks", "weighted"])
+def test_a_large_problem_with_blocks_or_weights_sweeps_too(kind):
+    from mechtol import Accuracy
+
+    rng = np.random.default_rng(3)
+    J = rng.normal(size=(300, 6, 8))
+    weighted = Accuracy(1e-3, weights=[1, 2, 3, 1, 1, 1])
+    acc = Accuracy.split(1e-3, 2e-3) if kind == "blocks" else weighted
+    problem = ToleranceProblem.of(J, acc)
+    box = synthesize_tolerances(problem)
+    assert box.status == "optimal"
+    V = problem.virtual
+    assert problem.sweeps == (len(V) >= problem_module.SWEEP_FROM)
+    worst = brute_force(V, box.tolerances)
+    assert worst.max() <= 1 + 1e-12 and worst.max() >= 1 - 1e-6
