@@ -60,47 +60,53 @@ def max_geo_mean(
 
 
 def _standard_form(R, w, lo, hi, E, f):
+    """``(P, q, A, b, cones, n_eq, n_ineq)``; ``A`` is assembled from index arrays in one sparse
+    construction (stacking a block per cone cost more than Clarabel's solve)."""
     import clarabel
     from scipy import sparse
 
     m, n, l = R.shape
     g = l  # index of the mean variable
-    blocks, rhs, cones = [], [], []
-    if len(E):  # E y = f
-        blocks.append(sparse.hstack([sparse.csr_matrix(E), sparse.csr_matrix((len(E), 1))]))
-        rhs.append(np.asarray(f, float))
-        cones.append(clarabel.ZeroConeT(len(E)))
-    fin = np.flatnonzero(np.isfinite(hi))
-    eye = sparse.identity(l + 1, format="csr")[:l]
-    blocks += [-eye, eye[fin]]  # y ≥ lo, y ≤ hi
-    rhs += [-np.asarray(lo, float), np.asarray(hi, float)[fin]]
-    cones.append(clarabel.NonnegativeConeT(l + len(fin)))
-    if m:  # (1, R_m y) in the second-order cone, stacked
-        rows = np.zeros((m, n + 1, l + 1))
-        rows[:, 1:, :l] = -R
-        blocks.append(sparse.csr_matrix(rows.reshape(m * (n + 1), l + 1)))
-        b = np.zeros((m, n + 1))
-        b[:, 0] = 1.0
-        rhs.append(b.ravel())
-        cones += [clarabel.SecondOrderConeT(n + 1)] * m
     pos = np.flatnonzero(w > 0)
-    # the weighted mean as a chain of 3-d power cones: u_1 = y_1, u_i ≤ u_{i-1}^a y_i^(1-a)
-    # with a = W_{i-1}/W_i, so u_last ≤ Π y^(w/W) (g is u_last; the u's follow x's y and g)
     p = len(pos)
     nx = l + 1 + max(p - 2, 0)  # y, g, the intermediate u's
-    blocks = [sparse.hstack([b, sparse.csr_matrix((b.shape[0], nx - l - 1))]) for b in blocks]
+    fin = np.flatnonzero(np.isfinite(hi))
+    rows, cols, vals, rhs, cones = [], [], [], [], []
+    top = 0
+
+    def block(r, c, v, b):
+        nonlocal top
+        rows.append(np.asarray(r) + top), cols.append(np.asarray(c)), vals.append(np.asarray(v))
+        rhs.append(np.asarray(b, float))
+        top += len(b)
+
+    if len(E):  # E y = f
+        r, c = np.nonzero(E)
+        block(r, c, E[r, c], f)
+        cones.append(clarabel.ZeroConeT(len(E)))
+    ar = np.arange(l)
+    block(np.concatenate([ar, l + np.arange(len(fin))]), np.concatenate([ar, fin]),
+          np.concatenate([-np.ones(l), np.ones(len(fin))]),
+          np.concatenate([-np.asarray(lo, float), np.asarray(hi, float)[fin]]))  # fmt: skip
+    cones.append(clarabel.NonnegativeConeT(l + len(fin)))
+    if m:  # (1, R_m y) in the second-order cone, stacked
+        k, i, j = np.nonzero(R)
+        b = np.zeros((m, n + 1))
+        b[:, 0] = 1.0
+        block(k * (n + 1) + 1 + i, j, -R[k, i, j], b.ravel())
+        cones += [clarabel.SecondOrderConeT(n + 1)] * m
+    # the weighted mean as a chain of 3-d power cones: u_1 = y_1, u_i ≤ u_{i-1}^a y_i^(1-a)
+    # with a = W_{i-1}/W_i, so u_last ≤ Π y^(w/W) (g is u_last; the u's follow x's y and g)
     u = [pos[0]] + [l + 1 + i for i in range(p - 2)] + [g] if p > 1 else [g]
     W = np.cumsum(w[pos])
     for i in range(1, p):
-        rows = sparse.csr_matrix((-np.ones(3), ([0, 1, 2], [u[i - 1], pos[i], u[i]])), (3, nx))
-        blocks.append(rows)
-        rhs.append(np.zeros(3))
+        block([0, 1, 2], [u[i - 1], pos[i], u[i]], -np.ones(3), np.zeros(3))
         cones.append(clarabel.PowerConeT(float(W[i - 1] / W[i])))
     if p == 1:  # one variable: g ≤ y
-        blocks.append(sparse.csr_matrix(([1.0, -1.0], ([0, 0], [g, pos[0]])), (1, nx)))
-        rhs.append(np.zeros(1))
+        block([0, 0], [g, pos[0]], [1.0, -1.0], np.zeros(1))
         cones.append(clarabel.NonnegativeConeT(1))
-    A = sparse.vstack(blocks, format="csc")
+    ij = (np.concatenate(rows), np.concatenate(cols))
+    A = sparse.csc_matrix((np.concatenate(vals).astype(float), ij), shape=(top, nx))
     q = np.zeros(nx)
     q[g] = -1.0
     P = sparse.csc_matrix((nx, nx))
