@@ -4,7 +4,7 @@ and returns the axes; matplotlib is imported only in this module.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import matplotlib
@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from numpy.typing import ArrayLike, NDArray
 
-from .design.dimensioning import DesignGrid
+from .design.dimensioning import DesignGrid, forked_map
 
 __all__ = [
     "error_per_sample_figure",
@@ -33,6 +33,7 @@ __all__ = [
     "plot_sweep",
     "plot_tolerance_boxes",
     "save",
+    "save_all",
     "save_as",
 ]
 
@@ -52,6 +53,12 @@ def save(ax: Axes, out_dir: str | Path, filename: str) -> Path:
     ax.figure.savefig(path, dpi=130)
     plt.close(ax.figure)
     return path
+
+
+def save_all(jobs: Sequence[Callable[[], Path]], workers: int = 2) -> list[Path]:
+    """Run independent figure jobs (each draws and saves one figure, returning its path),
+    in forked processes where the platform can: the same files, the paths in order."""
+    return forked_map(lambda i: jobs[i](), list(range(len(jobs))), workers)
 
 
 def plot_index_curve(

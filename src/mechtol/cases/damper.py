@@ -183,22 +183,19 @@ def figures(report: CaseReport, out_dir) -> list:
     from mechtol import plots
 
     d = report.data
-    paths = [
-        plots.save(
+
+    def ri(key: str, fig: str):
+        return lambda: plots.save(
             plots.plot_index_curve(
-                d["alphas"], d["ri1"], "M/M_max", "RI1", title="Damper: RI1 (fig. 5)"
+                d["alphas"], d[key], "M/M_max", key.upper(),
+                title=f"Damper: {key.upper()} (fig. {fig})",
             ),
             out_dir,
-            "damper_ri1.png",
-        ),
-        plots.save(
-            plots.plot_index_curve(
-                d["alphas"], d["ri2"], "M/M_max", "RI2", title="Damper: RI2 (fig. 6)"
-            ),
-            out_dir,
-            "damper_ri2.png",
-        ),
-        plots.save(
+            f"damper_{key}.png",
+        )  # fmt: skip
+
+    def ellipses():
+        return plots.save(
             plots.plot_ellipses(
                 {f"M/M_max={a:.3g}": J for a, J in d["ellipses"].items()},
                 bound=1.0,
@@ -207,6 +204,6 @@ def figures(report: CaseReport, out_dir) -> list:
             ),
             out_dir,
             "damper_ellipses.png",
-        ),
-    ]
-    return paths
+        )
+
+    return plots.save_all([ri("ri1", "5"), ri("ri2", "6"), ellipses])
