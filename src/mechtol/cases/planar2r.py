@@ -14,6 +14,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from mechtol import (
+    InputError,
     compare_methods,
     evaluate_grid,
     robust_dimensions,
@@ -21,14 +22,15 @@ from mechtol import (
     sensitivity,
     sensitivity_jacobian,
     stacked_robustness_indices,
-    synthesize_tolerances,
 )
+from mechtol.design.dimensioning import secondary_design
 from mechtol.models import (
     planar_2r,
-    planar_2r_chain,
+    planar_2r_inverse,
     planar_2r_reach_margin,
     planar_2r_ri2,
 )
+from mechtol.models.planar2r import planar_2r_condition
 from mechtol.reproduction import CaseReport, compare_claim, compare_number, info
 
 NAME = "2r"
@@ -51,15 +53,30 @@ BOUNDS = ((0.5, 10.0), (0.5, 10.0))
 
 
 def ri2(design) -> float:
-    """Global RI2 of the arm (l1, l2) posed at the targets (eq. 10), via the engine (memoised:
-    the three dimensionings of ``reproduce`` start from the same seeded points)."""
+    """Global RI2 of the arm (l1, l2) posed at the targets (eq. 10), the engine's number to
+    the bit (:func:`ri2_engine`; the tests compare them) without a chain per design
+    (memoised: the dimensionings of ``reproduce`` revisit the same seeded points)."""
     return _ri2(float(design[0]), float(design[1]))
+
+
+def ri2_engine(design) -> float:
+    """Global RI2 via the engine: the arm's sensitivity Jacobian, then the stacked index
+    (as Sensitivity.global_ri2 computes it, no per-pose analysis)."""
+    arm = planar_2r(float(design[0]), float(design[1]), TARGETS)
+    return float(stacked_robustness_indices(sensitivity_jacobian(arm))[1])
 
 
 @lru_cache(maxsize=100_000)
 def _ri2(l1: float, l2: float) -> float:
-    # the stacked index alone, as Sensitivity.global_ri2 computes it (no per-pose analysis)
-    return float(stacked_robustness_indices(sensitivity_jacobian(planar_2r(l1, l2, TARGETS)))[1])
+    # J as the chain builds it: ∂E/∂l1 is the x axis of frame 1, (c1, s1); ∂E/∂l2 that of
+    # frame 2, rotated by θ2 from frame 1 (same operations, same rounding)
+    if not (l1 > 0 and l2 > 0):
+        raise InputError(f"link lengths must be positive, got l1 = {l1!r}, l2 = {l2!r}")
+    q = planar_2r_inverse(l1, l2, TARGETS)
+    t1, t2 = 0.0 + q[:, 0], 0.0 + q[:, 1]
+    c1, s1, c2, s2 = np.cos(t1), np.sin(t1), np.cos(t2), np.sin(t2)
+    J = np.stack([np.stack([c1, c2 * c1 + s2 * -s1], -1), np.stack([s1, c2 * s1 + s2 * c1], -1)], 1)
+    return float(stacked_robustness_indices(J)[1])
 
 
 def ri2_closed_form(l1, l2):
@@ -84,23 +101,31 @@ def best_isotropy(design) -> float:
 
     This is the paper's dexterity criterion: it equals 1 iff ``l2 = l1 √2/2``.
     """
-    chain = planar_2r_chain(design[0], design[1])
-
-    def cond(t2: float) -> float:
-        Jk = chain.kinematic_jacobian([[0.0, t2]])[:, :2, :]
-        return float(robustness_indices(Jk)[0][0])
-
+    l1, l2 = float(design[0]), float(design[1])
     res = minimize_scalar(
-        cond, bounds=(1e-6, np.pi - 1e-6), method="bounded", options={"xatol": 1e-12}
+        lambda t2: _isotropy_at(l1, l2, t2),
+        bounds=(1e-6, np.pi - 1e-6),
+        method="bounded",
+        options={"xatol": 1e-12},
     )
     return float(res.fun)
 
 
+def _isotropy_at(l1: float, l2: float, t2: float) -> float:
+    """κ(J_k) at θ1 = 0, θ2 = ``t2``: J_k built as the chain builds it (tool point
+    p = (l1 + l2 cos θ2, l2 sin θ2), column j = z × (p - o_j)), the same numbers to the bit
+    without a chain per call (the minimisation calls it thousands of times)."""
+    px, py = l1 + l2 * np.cos(t2), l2 * np.sin(t2)
+    J = np.array([[[-py, -py], [px, px - l1]]])
+    return float(robustness_indices(J)[0][0])
+
+
 def task_dexterity(design) -> float:
-    """Largest condition number of J_k over the four target poses (a task-based reading)."""
-    arm = planar_2r(design[0], design[1], TARGETS)
-    Jk = arm.chain.kinematic_jacobian(arm.poses.values)[:, :2, :]
-    return float(np.max(robustness_indices(Jk)[0]))
+    """Largest condition number of J_k over the four target poses (a task-based reading);
+    κ depends on the pose through cos θ2 alone (closed form)."""
+    l1, l2 = float(design[0]), float(design[1])
+    c2 = (np.sum(TARGETS**2, axis=1) - l1**2 - l2**2) / (2 * l1 * l2)
+    return float(np.max(planar_2r_condition(l1, l2, np.clip(c2, -1.0, 1.0))))
 
 
 def reproduce() -> CaseReport:
@@ -111,30 +136,17 @@ def reproduce() -> CaseReport:
     err11 = float(
         np.max(np.abs(ri2_batch(samples) - ri2_closed_form(samples[:, 0], samples[:, 1])))
     )
-    err_engine = max(abs(ri2(x) - ri2_batch(x[None])[0]) for x in samples[:20])
+    err_engine = max(abs(ri2_engine(x) - ri2_batch(x[None])[0]) for x in samples[:20])
 
     opt = robust_dimensions(ri2, BOUNDS, names=("l1", "l2"), constraints=[reach], starts=16, rng=0)
     radii = np.hypot(*opt.optimal_set.T)
     r_exact = float(np.sqrt(np.mean(np.sum(TARGETS**2, axis=1))))  # eq. 12
-    dex = robust_dimensions(
-        ri2,
-        BOUNDS,
-        names=("l1", "l2"),
-        constraints=[reach],
-        starts=16,
-        rng=0,
-        secondary=best_isotropy,
-        secondary_criterion="min κ(J_k)",
+    # the two secondary criteria choose on the same optimal set: one first stage
+    dex = secondary_design(
+        opt, ri2, best_isotropy, BOUNDS, constraints=[reach], secondary_criterion="min κ(J_k)"
     )
-    task = robust_dimensions(
-        ri2,
-        BOUNDS,
-        names=("l1", "l2"),
-        constraints=[reach],
-        starts=16,
-        rng=0,
-        secondary=task_dexterity,
-        secondary_criterion="max κ(J_k)",
+    task = secondary_design(
+        opt, ri2, task_dexterity, BOUNDS, constraints=[reach], secondary_criterion="max κ(J_k)"
     )
     lo, hi = _feasible_arc(r_exact)
     rows = (
@@ -193,8 +205,9 @@ def reproduce() -> CaseReport:
 
 def _synthesis(arm) -> tuple[tuple, tuple]:
     """Tolerance synthesis of the dexterous robust arm for C = 10 µm (sec. 5.1.2, fig. 13)."""
-    caro = synthesize_tolerances(arm, ACCURACY, method="caro")
-    exact = synthesize_tolerances(arm, ACCURACY)
+    # the comparison synthesises the same exact and Caro-TB boxes: computed once
+    comparison = compare_methods(arm, ACCURACY, options={"brahmia": {"reduce": ["l1"]}})
+    exact, caro = (next(r.box for r in comparison if r.method == m) for m in ("exact", "caro"))
     s = sensitivity(arm)
     theta2 = np.abs(arm.poses.values[:, 1])
     mr = s.poses.labels[s.most_restrictive_pose]
@@ -235,7 +248,6 @@ def _synthesis(arm) -> tuple[tuple, tuple]:
             note="equals Caro-TB here: with two variables the worst corner is sign(V)",
         ),
     )
-    comparison = compare_methods(arm, ACCURACY, options={"brahmia": {"reduce": ["l1"]}})
     return rows, comparison
 
 
@@ -248,7 +260,22 @@ def _feasible_arc(radius: float) -> tuple[float, float]:
 
 
 def figures(report: CaseReport, out_dir) -> list:
-    """Figs 10 and 12 of the paper, written as PNG files into ``out_dir``."""
+    """Figs 10, 12, 13 and 16 of the paper, written as PNG files into ``out_dir`` (drawn in
+    two processes)."""
+    from mechtol import plots
+
+    return plots.save_all(
+        [
+            lambda: _isocontours_figure(report, out_dir),
+            lambda: _arms_figure(report, out_dir),
+            lambda: _boxes_figure(report, out_dir),
+            lambda: _error_figure(report, out_dir),
+        ]
+    )
+
+
+def _isocontours_figure(report: CaseReport, out_dir):
+    """Fig. 10: RI2 isocontours, C_rob, the line L and D_opt."""
     from mechtol import plots
 
     axes = (np.linspace(0.5, 10, 241), np.linspace(0.5, 10, 241))
@@ -268,52 +295,59 @@ def figures(report: CaseReport, out_dir) -> list:
     ax.plot(*dex.x, "ks", label=f"D_opt ({dex.x[0]:.2f}, {dex.x[1]:.2f})")
     ax.set(xlim=(0.5, 10), ylim=(0.5, 10))
     ax.legend(fontsize=8, loc="upper right")
-    paths = [plots.save(ax, out_dir, "2r_ri2_isocontours.png")]
+    return plots.save(ax, out_dir, "2r_ri2_isocontours.png")
 
+
+def _arms_figure(report: CaseReport, out_dir):
+    """Fig. 12: three robust manipulators on C_rob."""
+    from mechtol import plots
+
+    r, dex = report.data["r_exact"], report.data["dex"]
     arms, labels = [], []
     for l1 in (4.2, float(dex.x[0]), 6.4):
         l2 = float(np.sqrt(r**2 - l1**2))
         arm = planar_2r(l1, l2, TARGETS)
         arms.append(arm.chain.frames(arm.poses.values)[:, :, :2])
         labels.append(f"l1={l1:.2f}, l2={l2:.2f}")
-    paths.append(
-        plots.save(
-            plots.plot_planar_arms(
-                arms, TARGETS, labels=labels, title="2R: robust manipulators (fig. 12)"
-            ),
-            out_dir,
-            "2r_robust_manipulators.png",
-        )
+    return plots.save(
+        plots.plot_planar_arms(
+            arms, TARGETS, labels=labels, title="2R: robust manipulators (fig. 12)"
+        ),
+        out_dir,
+        "2r_robust_manipulators.png",
     )
-    paths += _synthesis_figures(report, out_dir)
-    return paths
 
 
-def _synthesis_figures(report: CaseReport, out_dir) -> list:
-    """Fig. 13 (ellipses of every pose and the boxes) and an error-per-sample plot (fig. 16)."""
+def _boxes(report: CaseReport) -> dict:
+    return {r.method: r.tolerances for r in report.data["comparison"] if r.box is not None}
+
+
+def _boxes_figure(report: CaseReport, out_dir):
+    """Fig. 13: the ellipses of every pose and the boxes."""
     from mechtol import plots
 
-    arm = report.data["arm"]
-    s = sensitivity(arm)
-    boxes = {r.method: r.tolerances for r in report.data["comparison"] if r.box is not None}
+    s = sensitivity(report.data["arm"])
     ax = plots.plot_tolerance_boxes(
         dict(zip(s.poses.labels, s.jacobians)),
-        boxes,
+        _boxes(report),
         bound=ACCURACY,
         labels=("δl1", "δl2"),
         scale=1e6,
         unit="µm",
         title="2R: ellipses for C = 10 µm and tolerance boxes (fig. 13)",
     )
-    paths = [plots.save(ax, out_dir, "2r_tolerance_boxes.png")]
-    paths.append(
-        plots.error_per_sample_figure(
-            arm,
-            boxes["exact"],
-            ACCURACY,
-            out_dir,
-            "2r_error_per_sample.png",
-            title="2R: exact box, uniform samples (cf. fig. 16)",
-        )
+    return plots.save(ax, out_dir, "2r_tolerance_boxes.png")
+
+
+def _error_figure(report: CaseReport, out_dir):
+    """An error-per-sample plot of the exact box (cf. fig. 16)."""
+    from mechtol import plots
+
+    return plots.error_per_sample_figure(
+        report.data["arm"],
+        _boxes(report)["exact"],
+        ACCURACY,
+        out_dir,
+        "2r_error_per_sample.png",
+        title="2R: exact box, uniform samples (cf. fig. 16)",
     )
-    return paths

@@ -12,6 +12,7 @@ check the optimiser.
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing as mp
 import warnings
 from collections.abc import Callable, Sequence
@@ -24,7 +25,13 @@ from scipy.optimize import minimize
 
 from ..errors import InputError, MechtolError
 
-__all__ = ["DesignGrid", "RobustDesign", "evaluate_grid", "robust_dimensions"]
+__all__ = [
+    "DesignGrid",
+    "RobustDesign",
+    "evaluate_grid",
+    "robust_dimensions",
+    "secondary_design",
+]
 
 Method = Literal["SLSQP", "Nelder-Mead"]
 Index = Callable[[NDArray[np.float64]], float]
@@ -359,23 +366,51 @@ def robust_dimensions(
     optimal = [x for v, x in sorted(found, key=lambda t: t[0]) if v <= band]
     opt_set = _distinct(optimal, b[:, 1] - b[:, 0], np.sqrt(set_rtol))
     unique = len(opt_set) == 1
-    x_best, value, sec = opt_set[0], best, None
-    if secondary is not None:
-        x_best, sec = _secondary(secondary, index, band, opt_set, b, cons, constraints, method)
-        value = float(f(x_best)[0])
-    return RobustDesign(
+    design = RobustDesign(
         names=names,
-        x=x_best,
-        index=value,
+        x=opt_set[0],
+        index=best,
         minimum=best,
         criterion=criterion,
         unique=unique,
         optimal_set=opt_set,
-        secondary=sec,
-        secondary_criterion=secondary_criterion if secondary is not None else None,
+        secondary=None,
+        secondary_criterion=None,
         starts=len(x0s),
         converged=len(found),
         status="optimal" if unique else "optimal set",
+    )
+    if secondary is None:
+        return design
+    return secondary_design(
+        design, index, secondary, b, constraints=constraints, set_rtol=set_rtol,
+        secondary_criterion=secondary_criterion, method=method,
+    )  # fmt: skip
+
+
+def secondary_design(
+    design: RobustDesign,
+    index: Index,
+    secondary: Index,
+    bounds: Sequence[tuple[float, float]],
+    *,
+    constraints: Sequence[Constraint] = (),
+    set_rtol: float = 1e-6,
+    secondary_criterion: str = "secondary criterion",
+    method: Method = "SLSQP",
+) -> RobustDesign:
+    """The second stage of :func:`robust_dimensions` on its result without one: the same
+    design as ``robust_dimensions(..., secondary=secondary)`` with the same other
+    arguments, without repeating the searches of the first stage (several secondary
+    criteria on one optimal set)."""
+    b = _bounds(bounds)
+    cons = [{"type": "ineq", "fun": _safe(g)} for g in constraints]
+    best = design.minimum
+    band = best + set_rtol * max(abs(best), 1.0)
+    x, sec = _secondary(secondary, index, band, design.optimal_set, b, cons, constraints, method)
+    value = float(_scalar(index, design.criterion)(x)[0])
+    return dataclasses.replace(
+        design, x=x, index=value, secondary=sec, secondary_criterion=secondary_criterion
     )
 
 

@@ -23,6 +23,7 @@ _REACH_RTOL = 1e-12  # targets this close (relative to l1 + l2) to the annulus c
 __all__ = [
     "planar_2r",
     "planar_2r_chain",
+    "planar_2r_condition",
     "planar_2r_inverse",
     "planar_2r_reach_margin",
     "planar_2r_ri2",
@@ -136,3 +137,15 @@ def planar_2r_ri2(designs: ArrayLike, targets: ArrayLike, elbow: int = 1) -> NDA
         J = chain.parameter_jacobian(q[ok].reshape(m * k, 2), ["d2", "dE"], per_pose)
         out[ok] = stacked_robustness_indices(J[:, :2, :].reshape(m, k, 2, 2))[1]
     return out
+
+
+def planar_2r_condition(l1: ArrayLike, l2: ArrayLike, c2: ArrayLike) -> NDArray:
+    """Condition number of the 2R kinematic Jacobian at ``cos θ2 = c2`` (closed form).
+
+    ``‖J‖_F² = l1² + 2 l2² + 2 l1 l2 c2`` and ``|det J| = l1 l2 |sin θ2|``, so
+    ``κ + 1/κ = ‖J‖_F² / |det J|``.
+    """
+    a, b, c = (np.asarray(v, dtype=float) for v in (l1, l2, c2))
+    f = (a * a + 2 * b * b + 2 * a * b * c) / (a * b * np.sqrt(1 - c * c))
+    return (f + np.sqrt(f * f - 4)) / 2
+
