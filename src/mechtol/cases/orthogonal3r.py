@@ -28,6 +28,7 @@ from mechtol import (
     worst_case,
 )
 from mechtol.models import orthogonal_3r, orthogonal_3r_chain, orthogonal_3r_inverse
+from mechtol.models.orthogonal3r import orthogonal_3r_postures
 from mechtol.reproduction import CaseReport, compare_claim, compare_number, explained, info
 
 NAME = "3r"
@@ -62,14 +63,11 @@ def eq15(theta1: np.ndarray, theta2: np.ndarray) -> np.ndarray:
 
 def postures(design, points=POINTS) -> list[np.ndarray]:
     """Every inverse-kinematic solution at each point (raises if one is unreachable)."""
-    return [
-        orthogonal_3r_inverse(*design, p, index=i, measure_distance=False)
-        for i, p in enumerate(points)
-    ]
+    return orthogonal_3r_postures(*design, points)
 
 
-def ri2_all_postures(design, points=POINTS) -> np.ndarray:
-    """Global RI2 for every combination of postures, shape ``(combinations,)``."""
+def _posture_jacobians(design, points) -> list[np.ndarray]:
+    """The sensitivity Jacobian of every posture, one ``(m_i, 3, 3)`` array per point."""
     sols = postures(design, points)
     arm = ChainMechanism(
         orthogonal_3r_chain(*design),
@@ -79,10 +77,34 @@ def ri2_all_postures(design, points=POINTS) -> np.ndarray:
     # one batched Jacobian for every posture of every point (no per-pose analysis: only the
     # stacked RI2 is wanted), then split per point
     J_all = sensitivity_jacobian(arm)
-    per_point = np.split(J_all, np.cumsum([len(S) for S in sols])[:-1])
-    combos = np.array(list(itertools.product(*[range(len(S)) for S in sols])))
-    J = np.stack([per_point[i][combos[:, i]] for i in range(len(points))], axis=1)
-    return stacked_robustness_indices(J)[1]
+    return np.split(J_all, np.cumsum([len(S) for S in sols])[:-1])
+
+
+def _combos(per_point) -> np.ndarray:
+    return np.array(list(itertools.product(*[range(len(J)) for J in per_point])))
+
+
+def _stacked(per_point, combos) -> np.ndarray:
+    return np.stack([per_point[i][combos[:, i]] for i in range(len(per_point))], axis=1)
+
+
+def ri2_all_postures(design, points=POINTS) -> np.ndarray:
+    """Global RI2 for every combination of postures, shape ``(combinations,)``."""
+    per_point = _posture_jacobians(design, points)
+    return stacked_robustness_indices(_stacked(per_point, _combos(per_point)))[1]
+
+
+def ri2_min(design, points=POINTS) -> float:
+    """``ri2_all_postures(design, points).min()``, the same number to the bit, faster: the
+    Gram matrices ``Σ JᵢᵀJᵢ`` (3 × 3) rank the combinations; only those near the least
+    σmax² get the stacked SVD (hundreds of combinations, a handful of SVDs)."""
+    per_point = _posture_jacobians(design, points)
+    combos = _combos(per_point)
+    gram = [np.einsum("kni,knj->kij", J, J) for J in per_point]
+    total = sum(g[combos[:, i]] for i, g in enumerate(gram))
+    est = np.linalg.eigvalsh(total)[:, -1]
+    near = combos[est <= est.min() * (1 + 1e-9) + 1e-300]
+    return float(stacked_robustness_indices(_stacked(per_point, near))[1].min())
 
 
 def ri2_best(design) -> float:
@@ -93,7 +115,7 @@ def ri2_best(design) -> float:
 
 @lru_cache(maxsize=100_000)
 def _ri2_best(design: tuple[float, ...]) -> float:
-    return float(ri2_all_postures(design).min())
+    return ri2_min(design)
 
 
 def _sign_note(err: UnreachableTargetError) -> str:
@@ -259,9 +281,10 @@ def minimum_tolerances(design=PAPER_DESIGN) -> dict[str, float]:
 def _synthesis(arm, p1_arm) -> tuple[tuple, tuple]:
     """Tolerance synthesis for C = 10 µm at the reachable points (sec. 5.2, figs 15-17)."""
     lo = minimum_tolerances()
-    caro = synthesize_tolerances(arm, ACCURACY, method="caro", minimum=lo)
+    # the comparison synthesises the same exact and Caro-TB boxes: computed once
+    comparison = compare_methods(arm, ACCURACY, minimum=lo, options={"brahmia": {"reduce": ["r2"]}})
+    exact, caro = (next(r.box for r in comparison if r.method == m) for m in ("exact", "caro"))
     caro_p1 = synthesize_tolerances(p1_arm, ACCURACY, method="caro", minimum=lo)
-    exact = synthesize_tolerances(arm, ACCURACY, minimum=lo)
     # the assumption that recovers the printed box: the 3R Jacobian (eq. 15) with cos θ2 = 1
     J1 = eq15(np.zeros(1), np.zeros(1))
     recovered = (
@@ -371,7 +394,6 @@ def _synthesis(arm, p1_arm) -> tuple[tuple, tuple]:
             f"volume ×{exact.volume / caro.volume:.3f} of Caro-TB",
         )
     )
-    comparison = compare_methods(arm, ACCURACY, minimum=lo, options={"brahmia": {"reduce": ["r2"]}})
     return tuple(rows), comparison
 
 
@@ -380,27 +402,32 @@ def figures(report: CaseReport, out_dir) -> list:
     from mechtol import plots
 
     arm = report.data["arm"]
-    s = sensitivity(arm)
-    k = s.most_restrictive_pose
     boxes = {r.method: r.tolerances for r in report.data["comparison"] if r.box is not None}
-    ax = plots.plot_box_projections(
-        s.jacobians[k],
-        boxes,
-        bound=ACCURACY,
-        names=("δd2", "δr2", "δd3"),
-        scale=1e6,
-        unit="µm",
-        title=f"3R: most restrictive ellipsoid ({s.poses.labels[k]}) and boxes (figs 15, 17)",
-    )
-    paths = [plots.save(ax, out_dir, "3r_box_projections.png")]
-    paths.append(
-        plots.error_per_sample_figure(
-            arm,
-            boxes["exact"],
-            ACCURACY,
-            out_dir,
-            "3r_error_per_sample.png",
-            title="3R: exact box, uniform samples (fig. 16)",
+
+    def projections():
+        s = sensitivity(arm)
+        k = s.most_restrictive_pose
+        ax = plots.plot_box_projections(
+            s.jacobians[k],
+            boxes,
+            bound=ACCURACY,
+            names=("δd2", "δr2", "δd3"),
+            scale=1e6,
+            unit="µm",
+            title=f"3R: most restrictive ellipsoid ({s.poses.labels[k]}) and boxes (figs 15, 17)",
         )
+        return plots.save(ax, out_dir, "3r_box_projections.png")
+
+    return plots.save_all(
+        [
+            projections,
+            lambda: plots.error_per_sample_figure(
+                arm,
+                boxes["exact"],
+                ACCURACY,
+                out_dir,
+                "3r_error_per_sample.png",
+                title="3R: exact box, uniform samples (fig. 16)",
+            ),
+        ]
     )
-    return paths

@@ -29,7 +29,12 @@ from ..kinematics.chains import Chain, MDHRow
 from ..kinematics.mechanism import ChainMechanism
 from ..model import Poses
 
-__all__ = ["orthogonal_3r", "orthogonal_3r_chain", "orthogonal_3r_inverse"]
+__all__ = [
+    "orthogonal_3r",
+    "orthogonal_3r_chain",
+    "orthogonal_3r_inverse",
+    "orthogonal_3r_postures",
+]
 
 
 def orthogonal_3r_chain(d2: float, r2: float, d3: float, d4: float) -> Chain:
@@ -95,34 +100,111 @@ def _solutions(dims: NDArray, point: NDArray) -> list[tuple[float, float, float]
     return found
 
 
-def _polish(q: NDArray, chain: Chain, point: NDArray, steps: int = 4) -> NDArray:
+def _quartics(dims: NDArray, rho2: NDArray, z: NDArray) -> NDArray | None:
+    """The quartic of :func:`_theta3_candidates` at every point, shape ``(points, 5)``; None
+    where one of them needs that function's special cases (d2 ≈ 0, a vanishing leading or
+    constant coefficient).  The same operations, so the same coefficients to the bit."""
+    d2, r2, d3, d4 = dims
+    if abs(d2) <= 1e-12 * max(1.0, float(np.sqrt(np.max(rho2 + z * z)))):
+        return None
+    K = rho2 + z * z + d2 * d2 - r2 * r2 - d3 * d3 - d4 * d4
+    Y = np.array([r2, 2 * d4, r2])
+    YY = 4 * d2 * d2 * (rho2[:, None] * np.array([1.0, 0, 2, 0, 1]) - np.convolve(Y, Y))
+    polys = []
+    for k in K:
+        R = np.array([k + 2 * d3 * d4, -4 * d4 * r2, k - 2 * d3 * d4])
+        if R[0] == 0:
+            return None
+        polys.append(np.convolve(R, R))
+    poly = np.array(polys) - YY
+    big = np.abs(poly) > 1e-14 * np.abs(poly).max(axis=1, keepdims=True)
+    return poly if big[:, 0].all() and np.all(poly[:, -1] != 0) else None
+
+
+def _theta3_batch(dims: NDArray, points: NDArray) -> list[NDArray] | None:
+    """:func:`_theta3_candidates` at every point, the companion matrices' eigenvalues in one
+    call (the same LAPACK routine on the same matrices: the same roots)."""
+    x, y, z = points.T
+    poly = _quartics(dims, x * x + y * y, z)
+    if poly is None:
+        return None
+    A = np.zeros((len(poly), 4, 4))
+    A[:, 1:, :3] = np.eye(3)
+    A[:, 0, :] = -poly[:, 1:] / poly[:, :1]
+    roots = np.linalg.eigvals(A)
+    out = []
+    for r in roots:
+        scale = max(1.0, float(np.max(np.abs(r))))
+        real = r[np.abs(r.imag) <= 1e-6 * scale].real
+        out.append(np.append(2 * np.arctan(real), np.pi))
+    return out
+
+
+def _solutions_batch(dims: NDArray, points: NDArray) -> list[NDArray]:
+    """:func:`_solutions` at every point (vectorised over the candidates of each point)."""
+    t3s = _theta3_batch(dims, points)
+    if t3s is None:
+        return [np.array(_solutions(dims, p)).reshape(-1, 3) for p in points]
+    d2, r2, d3, d4 = dims
+    out = []
+    for (x, y, z), t3 in zip(points, t3s):
+        rho2 = x * x + y * y
+        K = rho2 + z * z + d2 * d2 - r2 * r2 - d3 * d3 - d4 * d4
+        c3, s3 = np.cos(t3), np.sin(t3)
+        A = d3 + d4 * c3
+        ok = np.abs(A) >= 1e-14
+        t3, c3, s3, A = t3[ok], c3[ok], s3[ok], A[ok]
+        X = (K - 2 * d4 * (r2 * s3 + d3 * c3)) / (2 * d2)
+        t2 = np.arctan2(-z / A, (X - d2) / A)
+        t1 = np.arctan2(y, x) - np.arctan2(r2 + d4 * s3, X)
+        out.append(np.angle(np.exp(1j * np.stack([t1, t2, t3], axis=1))))
+    return out
+
+
+def _polish(
+    q: NDArray, chain: Chain, target: NDArray, scale: NDArray, steps: int = 4
+) -> tuple[NDArray, NDArray]:
     """Gauss-Newton steps on the forward model: roots from the quartic lose digits near
-    double roots (θ2 = ±π/2, where the two cos θ2 branches meet)."""
-    scale = max(1.0, float(np.linalg.norm(point)))
+    double roots (θ2 = ±π/2, where the two cos θ2 branches meet).  Row ``i`` of ``q`` aims
+    at ``target[i]`` (one batch for every point: each row's steps are its own).  Returns
+    ``q`` and its residual norms."""
     for _ in range(steps):
-        r = chain.forward(q) - point
+        r = chain.forward(q) - target
         e = np.linalg.norm(r, axis=1)
         todo = (e > 1e-12 * scale) & (e < 1e-3 * scale)  # far ones are spurious roots
         if not todo.any():
-            break
+            return q, e
         Jp = np.linalg.pinv(chain.kinematic_jacobian(q[todo]))
         q = q.copy()
         q[todo] -= np.einsum("kij,kj->ki", Jp, r[todo])
-    return q
+    return q, np.linalg.norm(chain.forward(q) - target, axis=1)
 
 
-def _dedupe(sols: list[tuple[float, float, float]], chain: Chain, point: NDArray) -> NDArray:
-    if not sols:
-        return np.zeros((0, 3))
-    cand = _polish(np.array(sols), chain, point)
-    err = np.linalg.norm(chain.forward(cand) - point, axis=1)
-    cand = cand[err <= 1e-8 * max(1.0, float(np.linalg.norm(point)))]
-    out: list[NDArray] = []
-    for s in cand:
-        if all(np.max(np.abs(np.angle(np.exp(1j * (s - o))))) > 1e-7 for o in out):
-            out.append(s)
+def _distinct(cand: NDArray) -> NDArray:
+    """The candidates more than 1e-7 apart (greedy, first kept), sorted by θ3 then θ2."""
+    diff = np.max(np.abs(np.angle(np.exp(1j * (cand[:, None] - cand[None])))), axis=-1)
+    kept: list[int] = []
+    for i in range(len(cand)):
+        if all(diff[i, j] > 1e-7 for j in kept):
+            kept.append(i)
+    out = [cand[i] for i in kept]
     out.sort(key=lambda s: (round(float(s[2]), 9), round(float(s[1]), 9)))
     return np.array(out).reshape(-1, 3)
+
+
+def _inverse_points(dims: NDArray, points: NDArray) -> list[NDArray]:
+    """The verified, distinct solutions at each point: the candidates of every point are
+    polished and checked in one batch of forward-model calls (the calls dominate)."""
+    chain = orthogonal_3r_chain(*dims)
+    sols = _solutions_batch(dims, points)
+    counts = [len(s) for s in sols]
+    if not any(counts):
+        return [np.zeros((0, 3)) for _ in points]
+    which = np.repeat(np.arange(len(points)), counts)
+    scale = np.array([max(1.0, float(np.linalg.norm(p))) for p in points])[which]
+    cand, err = _polish(np.concatenate(sols), chain, points[which], scale)
+    keep = err <= 1e-8 * scale
+    return [_distinct(cand[keep & (which == i)]) for i in range(len(points))]
 
 
 def orthogonal_3r_inverse(
@@ -156,11 +238,33 @@ def orthogonal_3r_inverse(
     dims = np.array([d2, r2, d3, d4], dtype=float)
     finite_vector(dims, "dimensions (d2, r2, d3, d4)")
     pt = finite_vector(point, "target point", 3)
-    chain = orthogonal_3r_chain(*dims)
-    sols = _dedupe(_solutions(dims, pt), chain, pt)
+    sols = _inverse_points(dims, pt[None])[0]
     if sols.shape[0] == 0:
-        dist = chain.reach_distance(pt) if measure_distance else np.nan
+        dist = orthogonal_3r_chain(*dims).reach_distance(pt) if measure_distance else np.nan
         raise UnreachableTargetError(index, tuple(pt), dist, "orthogonal 3R")
+    return sols
+
+
+def orthogonal_3r_postures(
+    d2: float, r2: float, d3: float, d4: float, points: ArrayLike
+) -> list[NDArray]:
+    """:func:`orthogonal_3r_inverse` at every point at once (the same solutions, faster):
+    a list of ``(m_i, 3)`` arrays.
+
+    Raises
+    ------
+    UnreachableTargetError
+        For the first point without a solution (distance NaN: not searched).
+    """
+    dims = np.array([d2, r2, d3, d4], dtype=float)
+    finite_vector(dims, "dimensions (d2, r2, d3, d4)")
+    pts = finite_array(np.atleast_2d(np.asarray(points, dtype=float)), "target points", 2)
+    if pts.shape[1] != 3:
+        raise InputError(f"3R targets need 3 coordinates each, got shape {pts.shape}")
+    sols = _inverse_points(dims, pts)
+    for i, S in enumerate(sols):
+        if S.shape[0] == 0:
+            raise UnreachableTargetError(i, tuple(pts[i]), np.nan, "orthogonal 3R")
     return sols
 
 
