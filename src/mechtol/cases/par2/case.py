@@ -18,6 +18,7 @@ from mechtol import (
     validate_box,
     worst_case,
 )
+from mechtol.design.dimensioning import forked_map
 from mechtol.models import (
     par2,
     par2_circle_fkm,
@@ -121,8 +122,8 @@ def reproduce() -> CaseReport:
         ("exact box for the 13 postures", exact.tolerances, "13"),
         (f"exact box for the {len(dense.poses)} grid postures", exact_dense.tolerances, "grid"),
     )
-    for name, box, src in boxes:
-        rows.append(_validation_row(name, box, p13, p_dense, src))
+    # independent full-model validations: two processes, the same rows in the same order
+    rows.extend(forked_map(lambda t: _validation_row(t[0], t[1], p13, p_dense, t[2]), boxes, 2))
     for label, b in (("13 postures", exact), (f"{len(dense.poses)} grid postures", exact_dense)):
         rows.append(
             info(
@@ -357,18 +358,19 @@ def figures(report: CaseReport, out_dir) -> list:
     """Workspace and κ_J (fig. 7), the Pareto front, error per sample (figs 9-11)."""
     from mechtol import plots
 
-    paths = par2_design.figures(report.data["design"], report.data["X"], out_dir)
     exact = report.data["comparison"][0].box
-    for box, fname, title in (
-        (TABLE2_M, "par2_error_table2.png", "Table 2 box"),
-        (TABLE3_LB_M, "par2_error_table3_lb.png", "Table 3, Lb reduced (cf. fig. 9)"),
-        (TABLE3_D_M, "par2_error_table3_d.png", "Table 3, D reduced (cf. fig. 10)"),
-        (exact.tolerances, "par2_error_exact.png", "exact box (cf. fig. 11)"),
-    ):
-        paths.append(
-            plots.error_per_sample_figure(
-                report.data["mech"], box, ACCURACY, out_dir, fname,
-                title=f"PAR2, closed-loop model: {title}",
-            )
+
+    def errors(box, fname: str, title: str):
+        return lambda: plots.error_per_sample_figure(
+            report.data["mech"], box, ACCURACY, out_dir, fname,
+            title=f"PAR2, closed-loop model: {title}",
         )  # fmt: skip
-    return paths
+
+    jobs = par2_design.figure_jobs(report.data["design"], report.data["X"], out_dir)
+    jobs += [
+        errors(TABLE2_M, "par2_error_table2.png", "Table 2 box"),
+        errors(TABLE3_LB_M, "par2_error_table3_lb.png", "Table 3, Lb reduced (cf. fig. 9)"),
+        errors(TABLE3_D_M, "par2_error_table3_d.png", "Table 3, D reduced (cf. fig. 10)"),
+        errors(exact.tolerances, "par2_error_exact.png", "exact box (cf. fig. 11)"),
+    ]
+    return plots.save_all(jobs)

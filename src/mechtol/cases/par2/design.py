@@ -11,6 +11,7 @@ from functools import lru_cache
 import numpy as np
 
 from mechtol import epsilon_constraint, pareto_front
+from mechtol.design.dimensioning import forked_map
 from mechtol.models import par2_sw_eq6, par2_workspace
 from mechtol.reproduction import Comparison, compare_claim, compare_number, info
 
@@ -78,32 +79,25 @@ def rows() -> tuple[list[Comparison], dict[str, object]]:
             note=f"κ_J ≤ 5 holds on {ws5.area / ws.area:.1%} of it",
         )
     )
-    designs = {}
-    for label, b in BOUNDS.items():
-        for crit, f in (("numerical S_w", _area), ("eq. 6 S_w ('extremes')", _eq6)):
-            d = epsilon_constraint(
-                f, _max_kappa, b, KAPPA_MAX, names=NAMES, objective_name="S_w",
-                constraint_name="max κ_J",
-            )  # fmt: skip
-            designs[(label, crit)] = d
-            at = ", ".join(d.at_bounds) or "none"
-            out.append(
-                compare_claim(
-                    f"ε-constraint optimum, {crit}, max κ_J ≤ 5, bounds of the {label}",
-                    "D-d = 0.440, La = 0.400, Lb = 0.600 m; S_w = 0.7477 m²",
-                    _design_text(d.x, d.objective),
-                    bool(np.allclose(d.x, TABLE1_DESIGN, atol=5e-4)),
-                    source="sec. 3; Table 1",
-                    value=float(d.objective),
-                    unit="m²",
-                    note=f"variables at a bound: {at}; the area grows with the links "
-                    "until κ_J or a bound stops it",
-                )
+    jobs = [(label, crit) for label in BOUNDS for crit in _CRITERIA]
+    # four ε-constraint problems and the front, independent: two processes, same results
+    front, *solved = forked_map(_solve, [None, *jobs], 2)  # the longest first
+    designs = dict(zip(jobs, solved))
+    for (label, crit), d in designs.items():
+        at = ", ".join(d.at_bounds) or "none"
+        out.append(
+            compare_claim(
+                f"ε-constraint optimum, {crit}, max κ_J ≤ 5, bounds of the {label}",
+                "D-d = 0.440, La = 0.400, Lb = 0.600 m; S_w = 0.7477 m²",
+                _design_text(d.x, d.objective),
+                bool(np.allclose(d.x, TABLE1_DESIGN, atol=5e-4)),
+                source="sec. 3; Table 1",
+                value=float(d.objective),
+                unit="m²",
+                note=f"variables at a bound: {at}; the area grows with the links "
+                "until κ_J or a bound stops it",
             )
-    front = pareto_front(
-        _area, _max_kappa, BOUNDS["problem"], EPSILONS, names=NAMES,
-        objective_name="S_w", constraint_name="max κ_J", workers=2,
-    )  # fmt: skip
+        )
     out.append(
         info(
             "Pareto front: numerical S_w against the bound on max κ_J",
@@ -120,27 +114,58 @@ def _eq6(x) -> float:
     return par2_sw_eq6(*x, "extremes")
 
 
+_CRITERIA = {"numerical S_w": _area, "eq. 6 S_w ('extremes')": _eq6}
+
+
+def _solve(job):
+    """One ε-constraint problem ``(bounds label, criterion)``, or the front (``None``)."""
+    if job is None:
+        return pareto_front(
+            _area, _max_kappa, BOUNDS["problem"], EPSILONS, names=NAMES,
+            objective_name="S_w", constraint_name="max κ_J", workers=2,
+        )  # fmt: skip
+    label, crit = job
+    return epsilon_constraint(
+        _CRITERIA[crit], _max_kappa, BOUNDS[label], KAPPA_MAX, names=NAMES,
+        objective_name="S_w", constraint_name="max κ_J",
+    )  # fmt: skip
+
+
 def figures(data: dict[str, object], X13, out_dir) -> list:
     """Workspace of Table 1's design (fig. 7), κ_J in joint space, the Pareto front."""
     from mechtol import plots
 
+    return plots.save_all(figure_jobs(data, X13, out_dir))
+
+
+def figure_jobs(data: dict[str, object], X13, out_dir) -> list:
+    """The jobs of :func:`figures`, each drawing and saving one figure."""
+    from mechtol import plots
+
     ws = data["workspace"]
-    ax = plots.plot_colored_points(
-        ws.points[:, 0], ws.points[:, 1], ws.kappa, value_label="κ_J", xlabel="x (m)",
-        ylabel="z (m)", highlight=X13, highlight_label="13 postures", equal=True,
-        title=f"PAR2 workspace of Table 1's design: {ws.area:.4f} m² (cf. fig. 7)",
-    )  # fmt: skip
-    paths = [plots.save(ax, out_dir, "par2_workspace_kappa.png")]
-    ax = plots.plot_colored_points(
-        np.degrees(ws.q[:, 0]), np.degrees(ws.q[:, 1]), ws.kappa, value_label="κ_J",
-        xlabel="q1 (°)", ylabel="q2 (°)", title="κ_J over the admissible joint region",
-    )  # fmt: skip
-    paths.append(plots.save(ax, out_dir, "par2_kappa_map.png"))
-    front = data["front"]
-    ax = plots.plot_pareto_front(
-        front.epsilons, front.objectives, xlabel="bound ε on max κ_J", ylabel="S_w (m²)",
-        title="PAR2 Pareto front (sec. 3)", reference=float(TABLE1[3]),
-        reference_label="Table 1: 0.7477 m²", label="mechtol (numerical S_w)",
-    )  # fmt: skip
-    paths.append(plots.save(ax, out_dir, "par2_pareto.png"))
-    return paths
+
+    def workspace():
+        ax = plots.plot_colored_points(
+            ws.points[:, 0], ws.points[:, 1], ws.kappa, value_label="κ_J", xlabel="x (m)",
+            ylabel="z (m)", highlight=X13, highlight_label="13 postures", equal=True,
+            title=f"PAR2 workspace of Table 1's design: {ws.area:.4f} m² (cf. fig. 7)",
+        )  # fmt: skip
+        return plots.save(ax, out_dir, "par2_workspace_kappa.png")
+
+    def kappa_map():
+        ax = plots.plot_colored_points(
+            np.degrees(ws.q[:, 0]), np.degrees(ws.q[:, 1]), ws.kappa, value_label="κ_J",
+            xlabel="q1 (°)", ylabel="q2 (°)", title="κ_J over the admissible joint region",
+        )  # fmt: skip
+        return plots.save(ax, out_dir, "par2_kappa_map.png")
+
+    def pareto():
+        front = data["front"]
+        ax = plots.plot_pareto_front(
+            front.epsilons, front.objectives, xlabel="bound ε on max κ_J", ylabel="S_w (m²)",
+            title="PAR2 Pareto front (sec. 3)", reference=float(TABLE1[3]),
+            reference_label="Table 1: 0.7477 m²", label="mechtol (numerical S_w)",
+        )  # fmt: skip
+        return plots.save(ax, out_dir, "par2_pareto.png")
+
+    return [workspace, kappa_map, pareto]

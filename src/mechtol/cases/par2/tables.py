@@ -15,6 +15,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from mechtol import InputError, synthesize_tolerances
+from mechtol.design.dimensioning import forked_map
 from mechtol.models import (
     PAR2_JOINT_RANGES,
     par2_circle_fkm,
@@ -317,7 +318,8 @@ def _search_rows() -> list[Comparison]:
     plain = _paper_box(Jy, "caro")
     floored = _paper_box(Jy)
     fam = eigenvalue_family()
-    boxes = np.array([_paper_box(par2_jy(q[None], Y)) for q in fam])
+    # 31 independent SLSQP syntheses: two processes, the same boxes in the same order
+    boxes = np.array(forked_map(lambda q: _paper_box(par2_jy(q[None], Y)), list(fam), 2))
     devs = np.abs(boxes - t2).max(axis=1)
     i = int(np.argmin(devs))
     rows = []
