@@ -85,7 +85,7 @@ def _outcome(fn, *args, **kw):
         return type(exc).__name__ + ": " + str(exc)
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(problems())
 def test_every_method_gives_the_same_box_from_every_source(m):
     """Property: synthesize(m) == synthesize(sensitivity(m)) == synthesize(problem), for

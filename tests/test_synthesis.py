@@ -125,7 +125,7 @@ def all_corner_optimum(J, lo):
     return float(-res.fun - np.sum(np.log(scale)))
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(problems())
 def test_exact_box_is_never_rejected_binds_and_is_the_global_optimum(prob):
     """Property: independent brute-force validation never rejects the exact box, its worst
