@@ -5,6 +5,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
+from closed_forms import circle_intersection  # the upper mode (+1), independent of Newton
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -20,19 +21,6 @@ from mechtol.tolerancing.accuracy import Accuracy
 
 FIVE_BAR_REGION = Region.of([[100, 140], [40, 80]], angle_unit="deg")
 PAR2_REGION = Region.of([[285, 335], [205, 255]], angle_unit="deg")
-
-
-def _five_bar_closed_form(q, y):
-    """The upper intersection of the two distal circles (mode +1), independent of Newton."""
-    D, La1, Lb1, La2, Lb2 = y
-    A1 = np.stack([-D / 2 + La1 * np.cos(q[:, 0]), La1 * np.sin(q[:, 0])], axis=1)
-    A2 = np.stack([D / 2 + La2 * np.cos(q[:, 1]), La2 * np.sin(q[:, 1])], axis=1)
-    dist = np.linalg.norm(A2 - A1, axis=1)
-    a = (Lb1**2 - Lb2**2 + dist**2) / (2 * dist)
-    h = np.sqrt(Lb1**2 - a**2)
-    u = (A2 - A1) / dist[:, None]
-    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
-    return A1 + a[:, None] * u + h[:, None] * n
 
 
 def _worst_sampled(model, y0, d, region, rng, n=4000, W=None):
@@ -126,7 +114,7 @@ def test_five_bar_bound_holds_against_the_closed_form_model(fb_tight):
     assert c.verdict == "certified"
     y0 = np.array([v.nominal for v in mech.variables])
     rng = np.random.default_rng(1)
-    sampled = _worst_sampled(_five_bar_closed_form, y0, d, FIVE_BAR_REGION, rng)
+    sampled = _worst_sampled(circle_intersection, y0, d, FIVE_BAR_REGION, rng)
     assert sampled <= c.sampled_worst * (1 + 1e-9) <= c.bound
     assert c.bound <= 1.01 * c.sampled_worst
 
@@ -137,7 +125,7 @@ def test_five_bar_bound_is_within_two_percent_of_dense_search(fb_tight):
     assert w.error <= c.bound <= 1.02 * w.error
     # the worst found is real: the closed form agrees with it
     y0 = np.array([v.nominal for v in mech.variables])
-    e = _five_bar_closed_form(w.pose[None], y0 + w.corner * d) - _five_bar_closed_form(
+    e = circle_intersection(w.pose[None], y0 + w.corner * d) - circle_intersection(
         w.pose[None], y0
     )
     assert np.linalg.norm(e) == pytest.approx(w.error, rel=1e-7)
@@ -162,7 +150,7 @@ def test_weighted_norm_and_fixed_coordinate():
     region = Region.of([[120, 120], [45, 75]], angle_unit="deg")
     c = certify(mech, d, region, Accuracy(1e-3, weights=W), rtol=0.01)
     y0 = np.array([v.nominal for v in mech.variables])
-    sampled = _worst_sampled(_five_bar_closed_form, y0, d, region, np.random.default_rng(3), W=W)
+    sampled = _worst_sampled(circle_intersection, y0, d, region, np.random.default_rng(3), W=W)
     assert c.verdict == "certified" and sampled <= c.bound <= 1.01 * c.sampled_worst
     assert np.all(c.pose[0] == region.lo[0])
 
@@ -174,7 +162,7 @@ def test_violated_gives_a_real_counterexample():
     assert c.verdict == "violated"
     y0 = np.array([v.nominal for v in mech.variables])
     q = np.asarray(c.counterexample["pose"])[None]
-    e = _five_bar_closed_form(q, y0 + c.corner * d) - _five_bar_closed_form(q, y0)
+    e = circle_intersection(q, y0 + c.corner * d) - circle_intersection(q, y0)
     assert np.linalg.norm(e) == pytest.approx(c.counterexample["error_m"], rel=1e-7)
     assert c.counterexample["error_m"] > 80e-6
 
@@ -214,7 +202,7 @@ def test_with_poses_stays_in_the_assembly_mode():
     Q = FIVE_BAR_REGION.sample(50, 4)
     X = mech.with_poses(Poses(Q)).forward()
     y0 = np.array([v.nominal for v in mech.variables])
-    np.testing.assert_allclose(X, _five_bar_closed_form(Q, y0), atol=1e-12)
+    np.testing.assert_allclose(X, circle_intersection(Q, y0), atol=1e-12)
 
 
 def test_synthesize_certified_on_a_loop_returns_a_table_certify_confirms():
@@ -226,7 +214,7 @@ def test_synthesize_certified_on_a_loop_returns_a_table_certify_confirms():
     again = certify(mech, table.tolerances, FIVE_BAR_REGION, 100e-6)
     assert again.verdict == "certified" and again.bound <= 100e-6
     y0 = np.array([v.nominal for v in mech.variables])
-    sampled = _worst_sampled(_five_bar_closed_form, y0, table.tolerances, FIVE_BAR_REGION,
+    sampled = _worst_sampled(circle_intersection, y0, table.tolerances, FIVE_BAR_REGION,
                              np.random.default_rng(5), n=1000)  # fmt: skip
     assert sampled <= again.bound
 
@@ -241,7 +229,7 @@ def test_bounds_hold_on_random_five_bar_regions_and_tables(q1, w1, q2, w2, d):
     d = np.asarray(d)
     c = certify(mech, d, region, 1.0, rtol=0.05)
     y0 = np.array([v.nominal for v in mech.variables])
-    sampled = _worst_sampled(_five_bar_closed_form, y0, d, region, np.random.default_rng(0),
+    sampled = _worst_sampled(circle_intersection, y0, d, region, np.random.default_rng(0),
                              n=300)  # fmt: skip
     assert c.verdict == "certified" and sampled <= c.bound <= 1.05 * c.sampled_worst * (1 + 1e-6)
 

@@ -424,8 +424,8 @@ def _stuck(b: LoopBounds, c, x) -> None:
     """:data:`SLOTS` failed tests in a row at ``c``: the tolerance box itself cannot be
     enclosed there (the same test on the pose alone fails; it is not subdivided), or the
     poses around ``c`` come too close to a singularity or the workspace's boundary."""
-    Y = _point(b, x, c)[0]
-    rho = 2 * np.abs(_point(b, x, c)[1]) @ b.tolerances
+    Y, J, _, _ = _point(b, x, c)
+    rho = 2 * np.abs(J) @ b.tolerances
     if not _krawczyk(b, x, Y, c, np.zeros_like(c), b.tolerances, rho)[0][0]:
         raise InputError(f"{b.mechanism.name}: certify cannot enclose the loop over the whole "
                          f"tolerance box at q = {_fmt(c[0])} (rad or m): the tolerances are "
