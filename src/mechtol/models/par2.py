@@ -356,5 +356,5 @@ def cond_2x2(A: NDArray) -> NDArray:
     F = a * a + b * b + c * c + d * d
     D = np.abs(a * d - b * c)
     root = np.sqrt(((a - d) ** 2 + (b + c) ** 2) * ((a + d) ** 2 + (b - c) ** 2))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         return np.where(D > 0, (F + root) / (2 * D), np.inf)
