@@ -146,5 +146,5 @@ def test_closed_form_2x2_condition_number_of_subnormal_entries():
     for t in (1.0, 2.2250738585072014e-308, 2.22507386e-311, 5e-324, 1e300):
         assert cond_2x2(np.array([[0.0, t], [t, t]])) == pytest.approx(phi2, rel=1e-12)
     # κ ≈ 4 / t at the edge of the range: the last division overflows, no warning (hypothesis)
-    t = 2.22507386e-308
+    t = np.finfo(float).tiny
     assert cond_2x2(np.array([[4.0, t], [t, t]])) >= 1e307
