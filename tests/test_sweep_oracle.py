@@ -6,8 +6,9 @@ from arrangements import structured
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import mechtol.tolerancing.corners as corners_module
 import mechtol.tolerancing.problem as problem_module
-from mechtol import ToleranceProblem, synthesize_tolerances
+from mechtol import Accuracy, ToleranceProblem, synthesize_tolerances
 from mechtol.tolerancing.corners import Sweep, all_corners, zonotope_bound
 
 
@@ -31,15 +32,27 @@ def test_the_sweep_finds_the_worst_of_all_corners(n, l, seed, ops):
         J[:6] = rng.normal(size=(6, n, 3)) @ J[:6, :3]  # rank 3 in more outputs
     J[-1, -1] = J[-1, 0]  # a row of another rank (n = 3: rank 2) takes its candidate corners
     sweep = Sweep(J)
+    with pytest.MonkeyPatch.context() as mp:  # the swept rows, room for the tables of 3
+        room = 3 * corners_module._TableStore.row_bytes(len(sweep.keep))
+        mp.setattr(corners_module, "_TABLE_BYTES", room)
+        fast = sweep.fast
+        small = Sweep(J[fast])
     for d in rng.random((3, l)) * rng.choice([1e-3, 1.0, 1e3], (3, l)):
+        rows = rng.choice(len(J), 5)  # any rows, repeated and out of order
+        sub, T = sweep.worst(d, rows)  # the tables of these rows are built, then kept
         err, S = sweep.worst(d)
         assert np.allclose(err, brute_force(J, d), rtol=1e-12, atol=0)
         assert np.all(S[:, 0] == 1)
         reached = np.linalg.norm(np.einsum("knl,kl->kn", J, S * d), axis=1)
         assert np.allclose(reached, err, rtol=1e-12, atol=0)
-        rows = rng.choice(len(J), 5)  # any rows, repeated and out of order
-        sub, T = sweep.worst(d, rows)
         assert np.array_equal(sub, err[rows]) and np.array_equal(T, S[rows])
+        some = rng.choice(len(fast), 5 if len(fast) else 0)
+        for part in (some, None):  # the stored rows, then all: the others rebuilt
+            e2, S2 = small.worst(d, part)
+            assert np.array_equal(e2, err[fast][part] if part is not None else err[fast])
+            assert np.array_equal(S2, S[fast][part] if part is not None else S[fast])
+    assert np.array_equal(small.fast, np.arange(len(fast)))
+    assert small._store.used <= small._store.cap == min(3, len(fast))
 
 
 @settings(max_examples=40, deadline=None)
@@ -97,3 +110,32 @@ def test_a_large_problem_with_blocks_or_weights_sweeps_too(kind):
     assert problem.sweeps == (len(V) >= problem_module.SWEEP_FROM)
     worst = brute_force(V, box.tolerances)
     assert worst.max() <= 1 + 1e-12 and worst.max() >= 1 - 1e-6
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.sampled_from([3, 6]), st.integers(3, 9), st.integers(0, 2**31),
+       st.sampled_from([0.0, 1e-6, 0.05, 0.5]), OPS)  # fmt: skip
+def test_the_leading_rows_and_poses_are_those_of_every_row(n, l, seed, rtol, ops):
+    """Property: the rows (and poses) evaluated through the pruning bound are exactly those
+    within ``rtol`` of the largest error over every row, with the same errors and corners."""
+    rng = np.random.default_rng(seed)
+    J = structured(rng, 40, n, l, ops)
+    J[rng.random(40) < 0.2] *= 1.0 + 1e-9  # near ties
+    acc = Accuracy.split(1.0, 2.0) if n == 6 else Accuracy.of(1.0)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(problem_module, "SWEEP_FROM", 0)  # swept, as a large problem
+        mp.setattr(problem_module, "_FIRST", 3)  # few rows first: the bound decides the rest
+        problem = ToleranceProblem.of(J, acc)
+        d = rng.random(l) * rng.choice([1e-3, 1.0], l)
+        err, S = problem.worst_rows(d)
+        rows, e, T = problem.leading_rows(d, rtol)
+        lead = np.flatnonzero(err >= err.max() * (1 - rtol))
+        assert np.array_equal(rows, lead)
+        assert np.array_equal(e, err[lead]) and np.array_equal(T, S[lead])
+        first = rng.choice(len(err), 4)  # any rows first, repeated
+        assert np.array_equal(problem.leading_rows(d, rtol, first)[0], lead)
+        worst, cs = problem.worst_corners(d)
+        poses, e, T = problem.leading_poses(d, rtol)
+        lead = np.flatnonzero(worst >= worst.max() * (1 - rtol))
+        assert np.array_equal(poses, lead)
+        assert np.array_equal(e, worst[lead]) and np.array_equal(T, cs[lead])

@@ -309,9 +309,9 @@ def finish(
     method, st: Setup, d, objective, value, status: Status, t0, **kw
 ) -> ToleranceBox:
     d = onto_bounds(st, d)
-    worst, cs = st.problem.worst_corners(d)
+    pose, worst, cs = st.problem.leading_poses(d, 1e-6)
     k = int(np.argmax(worst))
-    bind = np.flatnonzero(worst >= worst.max() * (1 - 1e-6)) if worst.max() > 0 else []
+    bind = slice(None) if worst[k] > 0 else slice(0)  # a zero box binds nowhere
     return ToleranceBox(
         method=method,
         names=st.problem.names,
@@ -321,10 +321,10 @@ def finish(
         objective=objective,
         objective_value=float(value),
         worst_error=float(worst[k]),
-        worst_pose=st.problem.poses.labels[k],
+        worst_pose=st.problem.poses.labels[pose[k]],
         worst_corner=np.asarray(cs[k], dtype=np.int8),
-        binding_poses=tuple(st.problem.poses.labels[i] for i in bind),
-        binding_corners=np.array([cs[i] for i in bind], dtype=np.int8).reshape(-1, len(d)),
+        binding_poses=tuple(st.problem.poses.labels[i] for i in pose[bind]),
+        binding_corners=np.asarray(cs[bind], dtype=np.int8).reshape(-1, len(d)),
         status=status,
         solve_time=time.perf_counter() - t0,
         **kw,

@@ -520,7 +520,8 @@ class Sweep:
     arc, and going round that circle the corner changes by one column at each crossing
     (``x → x - 2 s_m Δ_m a_m``): the corners of all its arcs are one cumulative sum, and
     ``x ± Δ_i a_i`` those on both sides.  The crossing order of each circle (a sort) is
-    computed once; an evaluation is ``O(l²)`` a row.  Corners between two crossings at one
+    computed when a row is first evaluated and kept (:class:`_TableStore`); an evaluation is
+    ``O(l²)`` a row.  Corners between two crossings at one
     point are corners too (never above the worst), so the maximum is exact; parallel columns
     are merged as :func:`_directions` merges them.  Rows of another rank, or whose columns are
     neither clearly parallel nor clearly apart, are evaluated on their candidate corners.
@@ -549,8 +550,7 @@ class Sweep:
         self.factor = factor
         self.A = np.ascontiguousarray(A[:, :, self.keep].transpose(0, 2, 1))  # (k, L, 3)
         self.circle = isrep[:, self.keep]
-        self.tables = [_circle_tables(self.A[c : c + _CHUNK], self.circle[c : c + _CHUNK])
-                       for c in range(0, len(self.fast), _CHUNK)]  # fmt: skip
+        self._store = _TableStore(len(self.fast), len(self.keep))
         self.at = np.full(k, -1)
         self.at[self.fast] = np.arange(len(self.fast))
         self.J_rest = J[self.rest]
@@ -563,9 +563,12 @@ class Sweep:
         rows = np.arange(k) if rows is None else np.asarray(rows, dtype=np.intp)
         err, out = np.empty(len(rows)), np.empty((len(rows), l), np.int8)
         at = self.at[rows]
-        for n in np.unique(at[at >= 0] // _CHUNK):
-            sel = np.flatnonzero((at >= 0) & (at // _CHUNK == n))
-            err[sel], out[sel] = self._chunk(n, at[sel] - n * _CHUNK, d)
+        swept = np.flatnonzero(at >= 0)
+        kept = self._store.has(at[swept])
+        for part in (swept[kept], swept[~kept]):  # stored tables first, then the others
+            for c in range(0, len(part), _CHUNK):
+                sel = part[c : c + _CHUNK]
+                err[sel], out[sel] = self._chunk(at[sel], d)
         for m in np.flatnonzero(at < 0):
             q = int(np.searchsorted(self.rest, rows[m]))
             S = self.sets[q]
@@ -574,14 +577,11 @@ class Sweep:
             err[m], out[m] = e[i], S[i]
         return err, out
 
-    def _chunk(self, n: int, loc: NDArray, d: NDArray) -> tuple[NDArray, NDArray[np.int8]]:
-        """The worst corners of rows ``loc`` of block ``n``: every arc of every circle, both
-        sides.  Coordinates are each circle's own ``(a_i, p_i, q_i)``: the corner ``x`` of an
-        arc gives ``‖x ± Δ_i a_i‖² = x_p² + x_q² + (|x_a| ± Δ_i)²``."""
-        R, s0, order, F = self.tables[n]
-        if len(loc) < len(R):
-            R, s0, order, F = R[loc], s0[loc], order[loc], F[:, loc]
-        g = n * _CHUNK + loc  # rows among the swept ones
+    def _chunk(self, g: NDArray, d: NDArray) -> tuple[NDArray, NDArray[np.int8]]:
+        """The worst corners of rows ``g`` (among the swept ones): every arc of every circle,
+        both sides.  Coordinates are each circle's own ``(a_i, p_i, q_i)``: the corner ``x``
+        of an arc gives ``‖x ± Δ_i a_i‖² = x_p² + x_q² + (|x_a| ± Δ_i)²``."""
+        R, s0, order, F = self._store.tables(g, self.A, self.circle)
         A, rep = self.A[g], self.rep[g]
         m, L, _ = A.shape
         l = rep.shape[1]
@@ -613,6 +613,49 @@ class Sweep:
         full = np.take_along_axis(s, self.slot[g], axis=1) * self.factor[g]
         full = np.where(self.live[g], full, 1).astype(np.int8)  # zero columns: +1
         return full * full[:, :1]
+
+
+# bytes of crossing tables a sweep keeps (~14 kB a row at 19 directions): the rows the rounds
+# evaluate again and again; the others are rebuilt when asked for (first touching 130 MB
+# for 10,000 rows cost more than building their tables)
+_TABLE_BYTES = 2**26
+
+
+class _TableStore:
+    """The crossing tables (:func:`_circle_tables`) of the rows asked for, built when first
+    needed and kept up to :data:`_TABLE_BYTES`; beyond that built for each request."""
+
+    def __init__(self, k: int, L: int) -> None:
+        self.cap = min(k, _TABLE_BYTES // max(self.row_bytes(L), 1))
+        self.slot = np.full(k, -1)
+        self.used = 0
+        # untouched until written: memory is taken only for the rows stored
+        self.R = np.empty((self.cap, L, 3, 3))
+        self.s0 = np.empty((self.cap, L, L), np.int8)
+        self.order = np.empty((self.cap, L, max(L - 1, 0)), np.int32)
+        self.F = np.empty((3, self.cap, L, max(L - 1, 0)))
+
+    @staticmethod
+    def row_bytes(L: int) -> int:
+        """Bytes of one row's tables at ``L`` directions: R, F (float64), s0, order."""
+        return 8 * (9 * L + 3 * L * (L - 1)) + L * L + 4 * L * (L - 1)
+
+    def has(self, g: NDArray) -> NDArray[np.bool_]:
+        return self.slot[g] >= 0
+
+    def tables(self, g: NDArray, A: NDArray, circle: NDArray):
+        """The tables of rows ``g``: all stored, or all built here (and stored if room)."""
+        s = self.slot[g]
+        if np.all(s >= 0):
+            return self.R[s], self.s0[s], self.order[s], self.F[:, s]
+        T = _circle_tables(A[g], circle[g])
+        new = g[(s < 0)][: self.cap - self.used]
+        at = np.flatnonzero(s < 0)[: len(new)]
+        slots = np.arange(self.used, self.used + len(new))
+        self.slot[new], self.used = slots, self.used + len(new)
+        self.R[slots], self.s0[slots], self.order[slots] = T[0][at], T[1][at], T[2][at]
+        self.F[:, slots] = T[3][:, at]
+        return T
 
 
 def _rank_three(U: NDArray) -> NDArray[np.bool_]:

@@ -48,12 +48,7 @@ def candidates(problem, z: NDArray, C: float, above: float) -> NDArray:
 def top_row(problem, z: NDArray, C: float, first) -> tuple[float, int, NDArray]:
     """The largest worst error over every row, its row and corner: the rows in ``first``
     (likely binding) are evaluated, then only those whose upper bound exceeds their best."""
-    first = np.unique(np.asarray(list(first), dtype=np.intp))
-    err, S = worst_of(problem, z, first, C)
-    rows = np.setdiff1d(candidates(problem, z, C, err.max() if err.size else -1.0), first)
-    more, T = worst_of(problem, z, rows, C)
-    err, S = np.concatenate([err, more]), np.concatenate([S, T])
-    rows = np.concatenate([first, rows])
+    rows, err, S = problem.leading_rows(z * C, 0.0, list(first))
     i = int(np.argmax(err))
     return float(err[i]), int(rows[i]), S[i]
 

@@ -31,6 +31,8 @@ BRUTE_FORCE_UP_TO = 4  # variables: up to 2^3 corners per pose, every corner is 
 # ~25x one of its evaluations, and a study of many poses evaluates few boxes; a small one
 # keeps its cells for its many verbs
 SWEEP_FROM = 500
+# rows evaluated first when looking for the leading rows: enough to hold the largest error
+_FIRST = 64
 
 
 def shared_corners(corners) -> NDArray | None:
@@ -305,6 +307,45 @@ class ToleranceProblem:
             i = int(np.argmax(e))
             errs[n], out[n] = e[i], S[i]
         return errs, out
+
+    def leading_rows(
+        self, tolerances: ArrayLike, rtol: float = 0.0, first: ArrayLike = ()
+    ) -> tuple[NDArray[np.intp], NDArray, NDArray[np.int8]]:
+        """The rows of :attr:`virtual` whose exact worst error / C is within ``rtol`` of the
+        largest over all rows (ascending), their errors and corners; Euclidean norms only.
+
+        The rows in ``first`` (by default those of largest upper bound) are evaluated, then
+        only the rows whose upper bound (:meth:`upper_bounds`) reaches ``1 - rtol`` times
+        their largest error: the others cannot lead.
+        """
+        d = self.check_tolerances(tolerances)
+        first = np.unique(np.asarray(first, dtype=np.intp))
+        if not first.size:
+            first = np.argsort(-self.upper_bounds(d))[:_FIRST]
+        err, S = self.worst_rows(d, first)
+        limit = float(err.max()) * (1 - rtol) if err.size else -1.0
+        more = np.setdiff1d(np.flatnonzero(self.upper_bounds(d, limit) >= limit), first)
+        err2, S2 = self.worst_rows(d, more)
+        rows, err, S = np.r_[first, more], np.r_[err, err2], np.concatenate([S, S2])
+        lead = err >= err.max() * (1 - rtol)
+        order = np.argsort(rows[lead])
+        return rows[lead][order], err[lead][order], S[lead][order]
+
+    def leading_poses(
+        self, tolerances: ArrayLike, rtol: float = 0.0
+    ) -> tuple[NDArray[np.intp], NDArray, NDArray[np.int8]]:
+        """The poses whose exact worst error / C (over their blocks) is within ``rtol`` of the
+        largest (ascending), with that error and corner; all poses are evaluated only when
+        the norms are per axis (:meth:`leading_rows`)."""
+        if self.accuracy.per_axis:
+            errs, cs = self.worst_corners(tolerances)
+            lead = np.flatnonzero(errs >= errs.max() * (1 - rtol))
+            return lead, errs[lead], cs[lead]
+        rows, err, S = self.leading_rows(tolerances, rtol)
+        pose = self.owner[rows]
+        order = np.lexsort((-err, pose))  # each pose's worst block first
+        top = order[np.r_[True, pose[order][1:] != pose[order][:-1]]]
+        return pose[top], err[top], S[top]
 
     def row_corners(self, q: int) -> NDArray[np.int8]:
         """The candidate corners of one row of :attr:`virtual` (enumerated for that row alone
