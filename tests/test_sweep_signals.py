@@ -118,3 +118,29 @@ def test_sigkill_of_the_main_process_ends_the_workers(tmp_path):
         assert _wait_all_gone(proc.pid, 5) == []  # they die with their parent (Linux)
     finally:
         _kill_group(proc)
+
+
+def test_a_ctrl_c_while_submitting_is_raised_after_the_block():
+    """The race behind a hung exit: Ctrl-C inside a ``with lock`` can leave the lock held.
+    Inside ``deferred_interrupt`` the block finishes, then KeyboardInterrupt is raised."""
+    from mechtol.study.signals import deferred_interrupt
+
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with deferred_interrupt():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler has run by now: it only noted the signal
+            done.append(True)
+    assert done == [True]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_completed_yields_every_future_as_it_finishes():
+    from concurrent.futures import ThreadPoolExecutor
+
+    from mechtol.study.signals import completed
+
+    with ThreadPoolExecutor(2) as ex:
+        fs = [ex.submit(time.sleep, t) for t in (0.3, 0.0, 0.1)]
+        order = [fs.index(f) for f in completed(fs)]
+    assert order == [1, 2, 0]

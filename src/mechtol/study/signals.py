@@ -11,16 +11,18 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import time
 import warnings
-from collections.abc import Iterator
-from concurrent.futures import Executor, ProcessPoolExecutor
+from collections import deque
+from collections.abc import Iterable, Iterator
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 
 from ..errors import one_line
 
-__all__ = ["Terminated", "local_executor", "one_line", "one_line_warnings",
-           "second_interrupt_exits", "stop_executor", "terminate_on_sigterm",
-           "worker_count"]  # fmt: skip
+__all__ = ["Terminated", "completed", "deferred_interrupt", "local_executor", "one_line",
+           "one_line_warnings", "second_interrupt_exits", "stop_executor",
+           "terminate_on_sigterm", "worker_count"]  # fmt: skip
 
 
 class Terminated(BaseException):
@@ -52,6 +54,41 @@ def _worker_init() -> None:
 def local_executor(workers: int) -> ProcessPoolExecutor:
     """A process pool whose workers ignore Ctrl-C and end with their parent."""
     return ProcessPoolExecutor(max_workers=workers, initializer=_worker_init)
+
+
+def completed(futures: Iterable[Future]) -> Iterator[Future]:
+    """The futures as they finish, as ``as_completed`` yields them, but sharing no lock with
+    the executor's thread while waiting: a Ctrl-C between a lock's acquisition and its
+    ``with`` block leaves it held (a CPython race), and as_completed's per-result locks then
+    hung the executor's thread and the exit.  A callback notes each finished future (a deque
+    append, atomic); the wait is a short sleep."""
+    fs = list(futures)
+    finished: deque[Future] = deque()
+    with deferred_interrupt():
+        for f in fs:
+            f.add_done_callback(finished.append)
+    for _ in fs:
+        while not finished:
+            time.sleep(0.005)
+        yield finished.popleft()
+
+
+@contextmanager
+def deferred_interrupt() -> Iterator[None]:
+    """Ctrl-C during the block is raised at its end, not inside it (submitting work and
+    registering callbacks take locks the executor's thread needs: see :func:`completed`)."""
+    got: list[int] = []
+    try:
+        old = signal.signal(signal.SIGINT, lambda signum, frame: got.append(signum))
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+    if got:
+        raise KeyboardInterrupt
 
 
 def stop_executor(ex: Executor) -> None:

@@ -11,7 +11,7 @@ designs are drawn before anything runs, so a parallel sweep equals the serial on
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import Executor
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -216,23 +216,24 @@ def sweep(
     base = (chain, dict(m.variables_map), m.poses.values, m.axes, m.orientation_scale,
             study.requirement, study.minimum, study.maximum, names)  # fmt: skip
     tasks = [(*base, tuple(x)) for x in X]
-    from .signals import local_executor, second_interrupt_exits, stop_executor, worker_count
+    from . import signals as sg
 
     own = executor is None
-    ex = executor or local_executor(worker_count(workers, len(tasks)))
+    ex = executor or sg.local_executor(sg.worker_count(workers, len(tasks)))
     results: list = [None] * len(tasks)
     interrupted = False
     try:
         futures = {}
         try:
-            futures = {ex.submit(_evaluate, t): i for i, t in enumerate(tasks)}
-            for done, f in enumerate(as_completed(futures), start=1):
+            with sg.deferred_interrupt():  # submit takes locks the executor's thread needs
+                futures = {ex.submit(_evaluate, t): i for i, t in enumerate(tasks)}
+            for done, f in enumerate(sg.completed(futures), start=1):
                 results[futures[f]] = f.result()
                 if progress:
                     progress(done, len(tasks))
         except KeyboardInterrupt:  # keep what is finished; the rest is cancelled
             interrupted = True
-            with second_interrupt_exits():  # from now on a second Ctrl-C exits at once
+            with sg.second_interrupt_exits():  # from now on a second Ctrl-C exits at once
                 for f in futures:
                     f.cancel()
                 for f, i in futures.items():
@@ -240,17 +241,17 @@ def sweep(
                         if f.exception() is None:
                             results[i] = f.result()
                 if own:
-                    stop_executor(ex)
+                    sg.stop_executor(ex)
                     own = False
     except BaseException:  # SIGTERM or an error: no worker outlives the sweep
         if own:
-            stop_executor(ex)
+            sg.stop_executor(ex)
             own = False
         raise
     finally:
         if own:
             if interrupted:
-                stop_executor(ex)
+                sg.stop_executor(ex)
             else:
                 ex.shutdown(wait=True, cancel_futures=True)
     keep = [i for i, r in enumerate(results) if r is not None]
