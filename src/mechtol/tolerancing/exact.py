@@ -42,7 +42,7 @@ def worst_of(problem, z: NDArray, rows: NDArray, C: float) -> tuple[NDArray, NDA
 
 def candidates(problem, z: NDArray, C: float, above: float) -> NDArray:
     """The rows whose worst error may exceed ``above``: the others' upper bound does not."""
-    return np.flatnonzero(problem.upper_bounds(z * C, above) > above)
+    return problem.rows_reaching(z * C, above)
 
 
 def top_row(problem, z: NDArray, C: float, first) -> tuple[float, int, NDArray]:
@@ -243,11 +243,15 @@ def _initial_active(problem, M: NDArray, c: NDArray, C: float, every: bool = Fal
     """
     k, _, l = M.shape
     z = 1.0 / (l * c)
-    if every or k <= 4 * l + 50:
+    # multipliers on at most l cones certify the optimum (Carathéodory on the KKT conditions):
+    # a few more than l rows usually hold them, and each cone costs the solver (4 l + 50 rows
+    # made 2R at 100 poses twice as slow as brute force)
+    start = 2 * l + 10
+    if every or k <= start:
         chosen = np.arange(k)
     else:
         strongest = np.argmax(np.linalg.norm(M, axis=1), axis=0)  # (l,) pose per variable
-        chosen = np.union1d(_most_loaded(problem, z, C, 4 * l + 50), strongest)
+        chosen = np.union1d(_most_loaded(problem, z, C, start), strongest)
     _, S = worst_of(problem, z, chosen, C)
     return {int(q): {s.tobytes(): s} for q, s in zip(chosen, S)}
 
@@ -255,6 +259,8 @@ def _initial_active(problem, M: NDArray, c: NDArray, C: float, every: bool = Fal
 def _most_loaded(problem, z: NDArray, C: float, n: int) -> NDArray:
     """The ``n`` rows of largest exact worst error at ``z``, evaluating only the rows whose
     upper bound reaches the ``n``-th largest error among the ``4 n`` of largest bound."""
+    if problem.all_corners_shared:  # all rows at once
+        return np.argsort(-worst_of(problem, z, None, C)[0], kind="stable")[:n]
     likely = np.argsort(-problem.upper_bounds(z * C))[: 4 * n]
     worst, _ = worst_of(problem, z, likely, C)
     more = np.setdiff1d(candidates(problem, z, C, np.sort(worst)[-n]), likely)

@@ -43,8 +43,8 @@ def shared_corners(corners) -> NDArray | None:
 
 def corner_norms(V: NDArray, S: NDArray, d: NDArray) -> NDArray:
     """``‖V_q (s ∘ d)‖`` for every row ``q`` and corner ``s`` of one shared set: (rows, m)."""
-    E = np.einsum("ml,qrl->qmr", S * d, V, optimize=True)
-    return np.sqrt(np.einsum("qmr,qmr->qm", E, E))
+    E = V @ (S * d).T  # (rows, outputs, m): one BLAS product (einsum's path search cost more)
+    return np.sqrt(np.einsum("qrm,qrm->qm", E, E))
 
 
 def _frozen(a: ArrayLike) -> NDArray:
@@ -283,6 +283,22 @@ class ToleranceProblem:
         k, _, l = self.virtual.shape
         return k >= SWEEP_FROM and l > BRUTE_FORCE_UP_TO and not self.accuracy.per_axis
 
+    @property
+    def all_corners_shared(self) -> bool:
+        """Whether every row's candidates are all the corners (few variables): one product
+        then evaluates every row, for less than bounding them (:meth:`rows_reaching`)."""
+        if "shared" not in self._cache:
+            shared = not (self.sweeps or self.accuracy.per_axis)
+            self._cache["shared"] = shared and shared_corners(self.corners) is not None
+        return self._cache["shared"]
+
+    def rows_reaching(self, tolerances: ArrayLike, level: float) -> NDArray[np.intp]:
+        """The rows of :attr:`virtual` whose worst error / C may reach ``level``: those whose
+        upper bound (:meth:`upper_bounds`) does, or every row where that is cheaper."""
+        if self.all_corners_shared:
+            return np.arange(len(self.virtual))
+        return np.flatnonzero(self.upper_bounds(tolerances, level) >= level)
+
     def worst_rows(
         self, tolerances: ArrayLike, rows: ArrayLike | None = None
     ) -> tuple[NDArray, NDArray[np.int8]]:
@@ -295,8 +311,8 @@ class ToleranceProblem:
             if "sweep" not in self._cache:
                 self._cache["sweep"] = Sweep(V)
             return self._cache["sweep"].worst(d, rows)
-        S = shared_corners(self.corners)
-        if S is not None:  # one candidate set for every row (brute force): one product
+        if self.all_corners_shared:  # one candidate set for every row: one product
+            S = self.corners[0]
             E = corner_norms(V[rows], S, d)
             idx = np.argmax(E, axis=1)
             return E[np.arange(len(rows)), idx], S[idx]
@@ -319,12 +335,16 @@ class ToleranceProblem:
         their largest error: the others cannot lead.
         """
         d = self.check_tolerances(tolerances)
+        if self.all_corners_shared:  # every row in one product
+            err, S = self.worst_rows(d)
+            lead = np.flatnonzero(err >= err.max() * (1 - rtol))
+            return lead, err[lead], S[lead]
         first = np.unique(np.asarray(first, dtype=np.intp))
         if not first.size:
             first = np.argsort(-self.upper_bounds(d))[:_FIRST]
         err, S = self.worst_rows(d, first)
         limit = float(err.max()) * (1 - rtol) if err.size else -1.0
-        more = np.setdiff1d(np.flatnonzero(self.upper_bounds(d, limit) >= limit), first)
+        more = np.setdiff1d(self.rows_reaching(d, limit), first)
         err2, S2 = self.worst_rows(d, more)
         rows, err, S = np.r_[first, more], np.r_[err, err2], np.concatenate([S, S2])
         lead = err >= err.max() * (1 - rtol)
