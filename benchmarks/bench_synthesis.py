@@ -121,18 +121,24 @@ def brute_force(mech) -> np.ndarray:
 
 
 def run(method: str, mech) -> dict:
-    t0 = time.perf_counter()
+    """One method on one problem; a time below 0.3 s is the median of 5 runs (single runs
+    that short move by ±50 %)."""
     # θ6 turns the tool about its own axis: no effect on the position, so it needs a cap
     cap = {"maximum": {"theta6": 1e-3}} if "theta6" in getattr(mech, "variables_map", {}) else {}
+    times = []
     try:
-        if method == "brute-force":
-            d, rounds, cons = brute_force(mech), 0, 2 ** (len(mech.variables) - 1) * len(mech.poses)
-        else:
-            box = synthesize_tolerances(mech, C, method=method, **cap)
-            d, rounds, cons = box.tolerances, box.iterations, box.constraints
+        while not times or (len(times) < 5 and min(times) < 0.3):
+            t0 = time.perf_counter()
+            if method == "brute-force":
+                d, rounds = brute_force(mech), 0
+                cons = 2 ** (len(mech.variables) - 1) * len(mech.poses)
+            else:
+                box = synthesize_tolerances(mech, C, method=method, **cap)
+                d, rounds, cons = box.tolerances, box.iterations, box.constraints
+            times.append(time.perf_counter() - t0)
     except MechtolError as exc:
         return {"method": method, "error": str(exc).split(";")[0]}
-    elapsed = time.perf_counter() - t0
+    elapsed = float(np.median(times))
     v = validate_box(mech, d, C)
     return {
         "method": method,
@@ -157,7 +163,11 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="100 poses only")
     ap.add_argument("--baseline", help="src folder of the previous version, measured first")
     ap.add_argument("--json", help="write the measurements to this file instead of RESULTS.md")
+    ap.add_argument("--first-call", type=int, metavar="SEED", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.first_call is not None:  # one synthesis in this fresh process (fresh_rows)
+        print(_time(puma_mechanism(10_000, np.random.default_rng(args.first_call))))
+        return
     base = None
     if args.baseline:
         out = Path("/tmp/mechtol-baseline.json")
@@ -175,13 +185,28 @@ def main() -> None:
                 print(_line(r), flush=True)
     mc = monte_carlo_rows(rng, quick=args.quick)
     scaling = scaling_rows(rng, quick=args.quick)
-    cli = cli_rows()
+    cli = cli_rows() + fresh_rows()
     if args.json:
         Path(args.json).write_text(json.dumps({"rows": rows, "mc": mc, "scaling": scaling,
                                                "cli": cli}))  # fmt: skip
         return
     profile = profile_row(rng)
     _write(rows, mc, scaling, profile, cli, base)
+
+
+FRESH = "exact PUMA 24 x 10,000, first synthesis in a fresh process (median of seeds 1-3)"
+
+
+def fresh_rows() -> list[dict]:
+    """The exact PUMA 24 × 10,000 synthesis as a user meets it: the first in its process
+    (the rows above come after other problems have warmed up the process)."""
+    times = []
+    for seed in (1, 2, 3):
+        out = subprocess.run([sys.executable, __file__, "--first-call", str(seed)],
+                             capture_output=True, text=True, check=True)  # fmt: skip
+        times.append(float(out.stdout.split()[-1]))
+    print(f"{FRESH}: {times}")
+    return [{"command": FRESH, "time": float(np.median(times)), "exit": 0, "runs": times}]
 
 
 def cli_rows() -> list[dict]:
@@ -349,7 +374,7 @@ def _write(rows, mc, scaling, profile, cli, base) -> None:
               + (f" {_ratio(r['time'], old_scaling.get((r['variables'], r['poses'])))} |"
                  if b else "") for r in scaling]  # fmt: skip
     t = profile["total"]
-    lines += _targets(rows, mc)
+    lines += _targets(rows, mc, cli)
     lines += [
         "",
         "## Profile at 24 variables x 1,000 poses",
@@ -366,26 +391,44 @@ def _write(rows, mc, scaling, profile, cli, base) -> None:
     _figure(scaling)
 
 
-def _targets(rows: list[dict], mc: list[dict]) -> list[str]:
-    """The issue-6 targets, read off this run."""
+def _targets(rows: list[dict], mc: list[dict], cli: list[dict]) -> list[str]:
+    """Issue 16's targets, read off this run."""
 
     def exact_time(k: int) -> float:
         r = [x for x in rows if x.get("method") == "exact" and x["poses"] == k
              and x["problem"].startswith("PUMA") and "time" in x]  # fmt: skip
         return r[0]["time"] if r else float("nan")
 
+    def time_of(problem, k, method):
+        r = [x.get("time", np.nan) for x in rows
+             if (x["problem"], x["poses"], x["method"]) == (problem, k, method)]  # fmt: skip
+        return r[0] if r else float("nan")
+
+    brute = [time_of(r["problem"], r["poses"], "exact") / r["time"]
+             for r in rows if r.get("method") == "brute-force" and "time" in r]  # fmt: skip
+    worst_ratio = max(brute, default=float("nan"))
     rate = {r["model"]: r["rate"] for r in mc}
-    t1, t10 = exact_time(1000), exact_time(10_000)
+    cmd = {r["command"]: r["time"] for r in cli}
+    t1, t10 = exact_time(1000), cmd.get(FRESH, float("nan"))
+    panda = next((t for c, t in cmd.items() if "Panda" in c), float("nan"))
+    help_ = cmd.get("mechtol --help", float("nan"))
     checks = [
-        ("exact synthesis, 24 variables x 1,000 poses (with the corners)", t1, "< 2 s", t1 < 2),
-        ("exact synthesis, 24 variables x 10,000 poses", t10, "< 20 s", t10 < 20),
-        ("Monte Carlo, linear (sample-poses/s)", rate["linear"], "≥ 1e7", rate["linear"] >= 1e7),
-        ("Monte Carlo, full 6-joint model (sample-poses/s)", rate["nonlinear"], "≥ 1e6",
-         rate["nonlinear"] >= 1e6),
+        ("exact synthesis, PUMA 24 x 1,000 poses (s)", t1, "≤ 0.5", t1 <= 0.5),
+        ("exact synthesis, PUMA 24 x 10,000 poses, first in a fresh process (s)", t10, "≤ 2",
+         t10 <= 2),
+        ("exact / brute force, largest ratio over the brute-force rows", worst_ratio, "≤ 1.5",
+         worst_ratio <= 1.5),
+        ("Panda study, 48 tolerances, 200 postures (s)", panda, "≤ 15", panda <= 15),
+        ("mechtol --help (s)", help_, "≤ 0.3", help_ <= 0.3),
+        ("Monte Carlo, linear (sample-poses/s)", rate["linear"], "≥ 5e7", rate["linear"] >= 5e7),
+        ("Monte Carlo, full 6-joint model (sample-poses/s)", rate["nonlinear"], "≥ 5e6",
+         rate["nonlinear"] >= 5e6),
     ]  # fmt: skip
-    out = ["", f"## Targets ({os.cpu_count()} cores)", "", "| target | measured | goal | met |",
-           "|---|---|---|---|"]  # fmt: skip
+    out = ["", f"## Issue 16 targets, this run ({os.cpu_count()} cores)", "",
+           "| target | measured | goal | met |", "|---|---|---|---|"]  # fmt: skip
     out += [f"| {n} | {v:.3g} | {g} | {'yes' if ok else 'no'} |" for n, v, g, ok in checks]
+    out += ["", "`mechtol reproduce` and the test suite are timed with `farm-bench` and CI "
+            "(notes below)."]  # fmt: skip
     return out
 
 

@@ -112,18 +112,19 @@ def test_a_large_problem_with_blocks_or_weights_sweeps_too(kind):
     assert worst.max() <= 1 + 1e-12 and worst.max() >= 1 - 1e-6
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=30, deadline=None)
 @given(st.sampled_from([3, 6]), st.integers(3, 9), st.integers(0, 2**31),
-       st.sampled_from([0.0, 1e-6, 0.05, 0.5]), OPS)  # fmt: skip
-def test_the_leading_rows_and_poses_are_those_of_every_row(n, l, seed, rtol, ops):
+       st.sampled_from([0.0, 1e-6, 0.05, 0.5]), OPS, st.sampled_from([0, 10**9]))  # fmt: skip
+def test_the_leading_rows_and_poses_are_those_of_every_row(n, l, seed, rtol, ops, sweep_from):
     """Property: the rows (and poses) evaluated through the pruning bound are exactly those
-    within ``rtol`` of the largest error over every row, with the same errors and corners."""
+    within ``rtol`` of the largest error over every row, with the same errors and corners
+    (swept rows, enumerated cells, all corners: l ≤ 4)."""
     rng = np.random.default_rng(seed)
     J = structured(rng, 40, n, l, ops)
     J[rng.random(40) < 0.2] *= 1.0 + 1e-9  # near ties
     acc = Accuracy.split(1.0, 2.0) if n == 6 else Accuracy.of(1.0)
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(problem_module, "SWEEP_FROM", 0)  # swept, as a large problem
+        mp.setattr(problem_module, "SWEEP_FROM", sweep_from)
         mp.setattr(problem_module, "_FIRST", 3)  # few rows first: the bound decides the rest
         problem = ToleranceProblem.of(J, acc)
         d = rng.random(l) * rng.choice([1e-3, 1.0], l)
