@@ -90,10 +90,21 @@ def test_kernel_is_the_norm_of_j_delta(seed, kind, k, l, m, keep, slice_values):
         full = validation._linear_errors(problem, dx)
     assert worst.shape == (m,) and pose_max.shape == (k,) and kept.shape == (keep, k)
     np.testing.assert_array_equal(worst > 1, E.max(axis=1) > 1)
-    np.testing.assert_allclose(worst, E.max(axis=1), rtol=1e-12, atol=0)
-    np.testing.assert_allclose(pose_max, E.max(axis=0), rtol=1e-12, atol=0)
-    np.testing.assert_allclose(kept, E[:keep], rtol=1e-12, atol=1e-300)
-    np.testing.assert_allclose(full, E, rtol=1e-12, atol=1e-300)
+    # a small error from large terms that cancel is exact only to the terms' rounding
+    scale = 1e-13 * _term_scale(problem, dx)
+    np.testing.assert_allclose(worst, E.max(axis=1), rtol=1e-12, atol=scale.max())
+    np.testing.assert_allclose(pose_max, E.max(axis=0), rtol=1e-12, atol=scale.max())
+    assert np.all(np.abs(kept - E[:keep]) <= 1e-12 * E[:keep] + scale[:keep])
+    assert np.all(np.abs(full - E) <= 1e-12 * E + scale)
+
+
+def _term_scale(problem, dx):
+    """Per sample and pose, the norm of ``|M| |δ|`` over the normalised rows: what the
+    rounding of ``M δ`` is relative to (found by hypothesis: 2.4e-4 from terms near 1 came
+    out 1.6e-12 apart)."""
+    M = np.abs(problem.virtual)  # (k·blocks, n, l)
+    T = np.linalg.norm(np.einsum("qnl,ml->mqn", M, np.abs(dx)), axis=2)
+    return T.reshape(len(dx), len(problem.jacobians), -1).max(axis=2)
 
 
 def _stream(seed: int, samples: int, chunk: int, d, distribution: str, level: float = 3.0):
@@ -169,3 +180,12 @@ def test_boundary_samples_in_a_long_run():
     assert mc.reject_rate * 5000 == pytest.approx(rejects, abs=1e-9)
     assert mc.max_error == pytest.approx(E.max(), rel=1e-12)
     np.testing.assert_allclose(mc.pose_max, E.max(axis=0), rtol=1e-12)
+
+
+def test_an_error_in_a_kernel_thread_is_raised_in_the_caller():
+    """The pipeline's threads hand their exceptions back (a MemoryError in a half-chunk must
+    not become a silently shorter result)."""
+    job = validation._Job(lambda: 1 / 0)
+    with pytest.raises(ZeroDivisionError):
+        job.result()
+    assert validation._Job(lambda a, b: a + b, 2, 3).result() == 5

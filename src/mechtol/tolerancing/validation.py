@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
@@ -476,34 +477,23 @@ def monte_carlo(
         problem.require_mechanism("the non-linear model")
     gen = np.random.default_rng(rng)
     d = problem.check_tolerances(tolerances)
-    l = d.size
     out = np.empty(min(samples, KEEP_SAMPLES), dtype=np.float32)
     pose_max = None
     kept: list[NDArray] = []
     rejects = undefined = 0
     top = -np.inf
-    for start in range(0, samples, chunk):
-        m = min(chunk, samples - start)
-        # the products in place: the same values, and no second (m, l) array per chunk,
-        # whose fresh pages (allocated and freed every chunk) cost more than the sampling
-        if distribution == "uniform":
-            dx = gen.uniform(-1.0, 1.0, size=(m, l))
-            dx *= d
-        elif distribution == "truncnormal":  # inverse CDF on (Φ(-k), Φ(k))
-            from scipy.special import ndtr, ndtri
 
-            p = ndtr(sigma_level)
-            dx = gen.uniform(1.0 - p, p, size=(m, l))
-            ndtri(dx, out=dx)
-            dx *= d / sigma_level
-        else:
-            dx = gen.standard_normal((m, l))
-            dx *= d / sigma_level
-        if model == "linear":  # the maxima come from the kernel's cache-resident slices
-            worst, pm, E = _linear_errors(problem, dx, max(0, min(m, keep - start)))
-        else:
-            E = _nonlinear_batch(problem, dx, fast=True)
-            worst, pm = E.max(axis=1), E.max(axis=0)  # NaN where undefined at some pose
+    def draws():
+        for start in range(0, samples, chunk):
+            yield start, _draw(gen, distribution, min(chunk, samples - start), d, sigma_level)
+
+    if model == "linear":  # the maxima come from the kernel's cache-resident slices
+        results = _pipelined(problem, draws(), keep)
+    else:
+        results = ((start, *_nonlinear_worst(problem, dx, max(0, keep - start)))
+                   for start, dx in draws())  # fmt: skip
+    for start, worst, pm, E in results:
+        m = len(worst)
         rejects += int(np.sum(~(worst <= 1.0)))  # in float64, before the float32 store
         undefined += int(np.isnan(worst).sum())
         defined = worst[~np.isnan(worst)]
@@ -530,6 +520,87 @@ def monte_carlo(
         samples,
         float("nan") if undefined else top,
     )
+
+
+def _draw(gen, distribution: str, m: int, d: NDArray, sigma_level: float) -> NDArray:
+    """``m`` deviations ``(m, l)`` of half-widths ``d`` from ``distribution``."""
+    # the products in place: the same values, and no second (m, l) array per chunk,
+    # whose fresh pages (allocated and freed every chunk) cost more than the sampling
+    if distribution == "uniform":  # uniform(-1, 1) is -1 + 2 u: the same values, faster
+        dx = gen.random((m, d.size))
+        dx *= 2.0
+        dx -= 1.0
+        dx *= d
+    elif distribution == "truncnormal":  # inverse CDF on (Φ(-k), Φ(k))
+        from scipy.special import ndtr, ndtri
+
+        p = ndtr(sigma_level)
+        dx = gen.uniform(1.0 - p, p, size=(m, d.size))
+        ndtri(dx, out=dx)
+        dx *= d / sigma_level
+    else:
+        dx = gen.standard_normal((m, d.size))
+        dx *= d / sigma_level
+    return dx
+
+
+def _nonlinear_worst(problem: ToleranceProblem, dx: NDArray, keep: int):
+    """The full model's ``(worst, pose_max, E)`` of :func:`_linear_errors` (NaN where
+    undefined at some pose)."""
+    E = _nonlinear_batch(problem, dx, fast=True)
+    return E.max(axis=1), E.max(axis=0), E[:keep]
+
+
+def _pipelined(problem: ToleranceProblem, draws, keep: int):
+    """``(start, worst, pose_max, E)`` of each ``(start, dx)`` of ``draws``, in order: the
+    linear kernel runs on two threads, each on half of a chunk, while the main thread draws
+    the next (numpy releases the GIL in the products and the elementwise steps; the draws
+    stay in the main thread, in order, so the samples are those of a serial run)."""
+    _rows_t(problem)  # built once, before the threads
+
+    def submit(start, dx):
+        h, want = (len(dx) + 1) // 2, max(0, min(len(dx), keep - start))
+        parts = [(dx[:h], min(h, want)), (dx[h:], max(0, want - h))]
+        return start, [_Job(_linear_errors, problem, x, n) for x, n in parts if len(x)]
+
+    def merged(start, jobs):
+        out = [j.result() for j in jobs]
+        worst = np.concatenate([o[0] for o in out])
+        pm = np.max([o[1] for o in out], axis=0)
+        return start, worst, pm, np.concatenate([o[2] for o in out])
+
+    prev = None
+    for start, dx in draws:
+        cur = submit(start, dx)
+        if prev is not None:
+            yield merged(*prev)
+        prev = cur
+    if prev is not None:
+        yield merged(*prev)
+
+
+class _Job(threading.Thread):
+    """``fn(*args)`` on its own thread; :meth:`result` joins it.  A plain thread, not an
+    executor: a Ctrl-C while waiting on a future's lock can leave the lock held (a CPython
+    race) and hang the executor's exit; joining a thread shares no lock with it, and a
+    daemon thread cannot hold the exit either."""
+
+    def __init__(self, fn, *args) -> None:
+        super().__init__(daemon=True)
+        self.fn, self.args, self.out, self.err = fn, args, None, None
+        self.start()
+
+    def run(self) -> None:
+        try:
+            self.out = self.fn(*self.args)
+        except BaseException as exc:  # raised again in the caller's thread
+            self.err = exc
+
+    def result(self):
+        self.join()
+        if self.err is not None:
+            raise self.err
+        return self.out
 
 
 _SLICE = 1 << 16  # values of one slice's products (512 kB): they stay in cache
