@@ -52,7 +52,8 @@ def test_the_sweep_finds_the_worst_of_all_corners(n, l, seed, ops):
             assert np.array_equal(e2, err[fast][part] if part is not None else err[fast])
             assert np.array_equal(S2, S[fast][part] if part is not None else S[fast])
     assert np.array_equal(small.fast, np.arange(len(fast)))
-    assert small._store.used <= small._store.cap == min(3, len(fast))
+    assert small._store.cap == min(3, len(fast))
+    assert np.sum(small._store.slot >= 0) <= small._store.cap
 
 
 @settings(max_examples=40, deadline=None)
@@ -140,3 +141,19 @@ def test_the_leading_rows_and_poses_are_those_of_every_row(n, l, seed, rtol, ops
         lead = np.flatnonzero(worst >= worst.max() * (1 - rtol))
         assert np.array_equal(poses, lead)
         assert np.array_equal(e, worst[lead]) and np.array_equal(T, cs[lead])
+
+
+def test_an_interrupted_store_leaves_its_rows_unstored_not_garbage():
+    """A failure while the tables are copied in (a Ctrl-C, a MemoryError on fresh pages)
+    must not leave a row pointing at unwritten memory: asked again, the errors are exact
+    (found in review: the rows were published before their tables)."""
+    rng = np.random.default_rng(11)
+    J = rng.normal(size=(20, 3, 8))
+    d = rng.random(8)
+    sweep = Sweep(J)
+    sweep._store.F.setflags(write=False)  # the last copy fails
+    with pytest.raises(ValueError):
+        sweep.worst(d, np.arange(5))
+    sweep._store.F.setflags(write=True)
+    np.testing.assert_allclose(sweep.worst(d, np.arange(5))[0], brute_force(J[:5], d),
+                               rtol=1e-12)  # fmt: skip

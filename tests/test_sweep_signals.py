@@ -144,3 +144,19 @@ def test_completed_yields_every_future_as_it_finishes():
         fs = [ex.submit(time.sleep, t) for t in (0.3, 0.0, 0.1)]
         order = [fs.index(f) for f in completed(fs)]
     assert order == [1, 2, 0]
+
+
+def test_deferred_interrupt_leaves_an_ignored_or_custom_handler_alone():
+    from mechtol.study.signals import deferred_interrupt
+
+    seen = []
+    for handler in (signal.SIG_IGN, lambda signum, frame: seen.append(signum)):
+        old = signal.signal(signal.SIGINT, handler)
+        try:
+            with deferred_interrupt():  # no KeyboardInterrupt: the handler decides
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)
+            assert signal.getsignal(signal.SIGINT) is handler
+        finally:
+            signal.signal(signal.SIGINT, old)
+    assert seen == [signal.SIGINT]

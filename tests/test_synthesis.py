@@ -415,3 +415,20 @@ def test_caro_tb_on_a_sphere_is_its_closed_form():
         J = np.sqrt(c) * np.eye(l)[None]
         box = synthesize_tolerances(J, 1.0, method="caro")
         np.testing.assert_allclose(box.tolerances, 1 / np.sqrt(c * l), rtol=1e-7)
+
+
+def test_per_axis_contributions_are_the_worst_rows_shares():
+    """Per-axis bounds: the contributions are each variable's share |m_ij| Δ_j / C_i of the
+    worst row's error at the worst pose, computed here from the Jacobians (they sum to 100)."""
+    from mechtol import Accuracy
+
+    rng = np.random.default_rng(3)
+    J = rng.normal(size=(50, 3, 5))
+    C = np.array([1.0, 2.0, 0.5])
+    box = synthesize_tolerances(J, Accuracy(tuple(C), per_axis=True))
+    M = np.abs(J) / C[None, :, None]
+    e = M @ box.tolerances
+    q, i = np.unravel_index(np.argmax(e), e.shape)
+    assert box.worst_pose == f"P{q + 1}"
+    share = 100 * M[q, i] * box.tolerances / e[q, i]
+    np.testing.assert_allclose(box.influence.contributions, share, rtol=1e-9)

@@ -78,9 +78,12 @@ def deferred_interrupt() -> Iterator[None]:
     """Ctrl-C during the block is raised at its end, not inside it (submitting work and
     registering callbacks take locks the executor's thread needs: see :func:`completed`)."""
     got: list[int] = []
+    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield  # ignored, or someone else's handler: theirs to run
+        return
     try:
         old = signal.signal(signal.SIGINT, lambda signum, frame: got.append(signum))
-    except ValueError:  # not the main thread
+    except ValueError:  # not the main thread: signals left alone
         yield
         return
     try:

@@ -628,7 +628,7 @@ class _TableStore:
     def __init__(self, k: int, L: int) -> None:
         self.cap = min(k, _TABLE_BYTES // max(self.row_bytes(L), 1))
         self.slot = np.full(k, -1)
-        self.used = 0
+        self.free = itertools.count()
         # untouched until written: memory is taken only for the rows stored
         self.R = np.empty((self.cap, L, 3, 3))
         self.s0 = np.empty((self.cap, L, L), np.int8)
@@ -649,12 +649,15 @@ class _TableStore:
         if np.all(s >= 0):
             return self.R[s], self.s0[s], self.order[s], self.F[:, s]
         T = _circle_tables(A[g], circle[g])
-        new = g[(s < 0)][: self.cap - self.used]
-        at = np.flatnonzero(s < 0)[: len(new)]
-        slots = np.arange(self.used, self.used + len(new))
-        self.slot[new], self.used = slots, self.used + len(new)
+        at = np.flatnonzero(self.slot[g] < 0)
+        _, first = np.unique(g[at], return_index=True)  # a repeated row: one slot
+        # slots from a counter (atomic: two threads never share one), and a row published
+        # only once its tables are in (an interruption leaves it unstored, not garbage)
+        slots = np.array([next(self.free) for _ in first], dtype=np.intp)
+        at, slots = at[np.sort(first)][slots < self.cap], slots[slots < self.cap]
         self.R[slots], self.s0[slots], self.order[slots] = T[0][at], T[1][at], T[2][at]
         self.F[:, slots] = T[3][:, at]
+        self.slot[g[at]] = slots
         return T
 
 

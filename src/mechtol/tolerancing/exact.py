@@ -209,6 +209,7 @@ def _cvxpy_program(st: Setup, cost: CostModel | None, c, lo, hi):
 def _per_axis_box(st, cost, M, c, lo, hi, t0) -> ToleranceBox:
     """Per-axis accuracy: the worst case is linear, one LP row per pose and output."""
     k, n, l = M.shape
+    C = st.acc.scale
     cp, y, obj, base = _cvxpy_program(st, cost, c, lo, hi)
     A = np.abs(M).reshape(k * n, l)
     lin = (A / c) @ y <= 1
@@ -219,7 +220,9 @@ def _per_axis_box(st, cost, M, c, lo, hi, t0) -> ToleranceBox:
     ref = _cost_ref(st, cost)
     unit = ref if cost is not None else float(st.weights.sum()) / float(prob.value)
     lam = np.clip(np.asarray(lin.dual_value).ravel(), 0, None) * unit
-    return _certified(st, cost, zv, lam, A, 1, k * n, t0, ref, None)
+    errs, corners = st.problem.worst_corners(zv * C)  # per axis: sign(M_i) of the worst row
+    q = int(np.argmax(errs))
+    return _certified(st, cost, zv, lam, A, 1, k * n, t0, ref, None, (q, corners[q]))
 
 
 def _onto_bounds(st: Setup, zv: NDArray, lo: NDArray, hi: NDArray) -> NDArray:
@@ -459,6 +462,9 @@ def _influence(st, M, z, poses, grad=None, top=None) -> Influence:
     row and its corner (the rows are scaled alike by the final shrink), else found here."""
     _, q, corner = top_row(st.problem, z, st.acc.scale, ()) if top is None else (0, *top)
     parts = M[q] * (corner * z)  # (n, l): contribution vectors a_j s_j z_j
+    if st.acc.per_axis:  # the requirement at the pose is its worst row's |·| alone
+        row = int(np.argmax(np.abs(M[q]) @ z))
+        parts = parts[row : row + 1]
     e = parts.sum(axis=1)
     contrib = 100.0 * (parts.T @ e) / float(e @ e) if e @ e > 0 else np.zeros_like(z)
     # a binding bound's gain follows from the stationarity of the box variable: the gain of
