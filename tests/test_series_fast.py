@@ -263,3 +263,22 @@ def test_clustered_weights_over_small_ones_are_bracketed(r, small, width, spread
     sl_below = float(np.sum(c * 2 * beta * F)) * (1 - 1e-9) - 1e-12
     sl = chi2_mixture_stoploss(lam[None], [[x]])[0, 0]
     assert sl_below <= sl <= sl_below * (1 + 2e-4) + 1e-12
+
+
+def test_the_cache_keeps_its_byte_count_and_budget(monkeypatch):
+    """The running byte count (it replaced a sum over every store at each insertion, which
+    made a statistical synthesis quadratic in its evaluations) is the stores' total after
+    insertions, growth and eviction, and the cache stays within its budget."""
+    monkeypatch.setattr(series, "CACHE_BYTES", 400_000)
+    series.clear_cache()
+    rng = np.random.default_rng(2)
+    for _ in range(60):
+        lam = rng.uniform(0.0005, 0.05, (int(rng.integers(1, 6)), int(rng.integers(1, 5))))
+        for x in (2.0, 0.5, 0.05):  # smaller thresholds need more terms: the stores grow
+            chi2_mixture_tail(lam, x)
+    total = sum(st.nbytes for st in series._CACHE.values())
+    assert series._BYTES[0] == total
+    assert total <= series.CACHE_BYTES + max(st.nbytes for st in series._CACHE.values())
+    assert all(st.counted for st in series._CACHE.values())
+    series.clear_cache()
+    assert series._BYTES[0] == 0

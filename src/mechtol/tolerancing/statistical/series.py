@@ -113,13 +113,14 @@ class _Store:
     recurrence's state ``h_{·, done}`` (``state[i]``), kept between calls: the syntheses
     evaluate the same eigenvalues at many thresholds (regula falsi on a scale)."""
 
-    __slots__ = ("coef", "done", "state")
+    __slots__ = ("coef", "counted", "done", "state")
 
     def __init__(self, c0: NDArray, r: int):
         self.coef = np.zeros((len(c0), 1 + 2 * CHUNK))
         self.coef[:, 0] = c0
         self.state = np.repeat(c0[:, None], r, axis=1)  # h_{i,0} = c_0
         self.done = np.zeros(len(c0), dtype=np.int64)
+        self.counted = False  # in _CACHE and in _BYTES
 
     @property
     def nbytes(self) -> int:
@@ -128,6 +129,7 @@ class _Store:
 
 _CACHE: OrderedDict[bytes, _Store] = OrderedDict()  # least recently used first
 _LOCK = threading.Lock()
+_BYTES = [0]  # of the stores in _CACHE, kept up to date (summing them each time was O(n²))
 
 
 def _cached(a: NDArray, c0: NDArray) -> _Store | None:
@@ -141,6 +143,8 @@ def _cached(a: NDArray, c0: NDArray) -> _Store | None:
         store = _CACHE.get(key)
         if store is None:
             store = _CACHE[key] = _Store(c0, r)
+            store.counted = True
+            _BYTES[0] += store.nbytes
             _trim(store)
         _CACHE.move_to_end(key)
     return store
@@ -148,18 +152,24 @@ def _cached(a: NDArray, c0: NDArray) -> _Store | None:
 
 def _trim(keep: _Store) -> None:
     """Drop the least recently used stores until the cache fits (``_LOCK`` held)."""
-    total = sum(st.nbytes for st in _CACHE.values())
+    if _BYTES[0] <= CACHE_BYTES:
+        return
     for key in list(_CACHE):
-        if total <= CACHE_BYTES:
+        if _BYTES[0] <= CACHE_BYTES:
             break
         if _CACHE[key] is not keep:
-            total -= _CACHE.pop(key).nbytes
+            gone = _CACHE.pop(key)
+            gone.counted = False
+            _BYTES[0] -= gone.nbytes
 
 
 def clear_cache() -> None:
     """Forget the weights kept between calls."""
     with _LOCK:
+        for st in _CACHE.values():
+            st.counted = False
         _CACHE.clear()
+        _BYTES[0] = 0
 
 
 class _Series:
@@ -259,6 +269,8 @@ class _Series:
                     return  # too large to keep: later blocks are recomputed
                 coef = np.zeros((len(st.coef), grown))
                 coef[:, : st.coef.shape[1]] = st.coef
+                if st.counted:  # not dropped from the cache since
+                    _BYTES[0] += coef.nbytes - st.coef.nbytes
                 st.coef = coef
                 _trim(st)
             st.coef[rows[ok], k + 1 : k + size + 1] = new[ok]
