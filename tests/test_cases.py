@@ -298,3 +298,4 @@ def test_every_row_has_a_status_of_the_vocabulary_and_its_reason(reports):
                 assert r.note.startswith("under ") and "physically possible" in r.note, r
             if r.status == "differs":
                 assert r.note, r
+

@@ -131,7 +131,7 @@ def test_cases_and_an_unknown_case_start_without_numpy():
 def test_several_cases_at_once_report_a_library_error_as_the_serial_run_does(monkeypatch, capsys):
     """The cases run in forked processes: an error whose class cannot be unpickled (several
     arguments) still ends in its one line and exit 1, and a bug in exit 3, as in one process."""
-    from mechtol.cases import damper
+    from mechtol.cases import damper, planar2r
     from mechtol.errors import SolverError
 
     def fails():
@@ -141,6 +141,7 @@ def test_several_cases_at_once_report_a_library_error_as_the_serial_run_does(mon
         raise ZeroDivisionError("boom")
 
     monkeypatch.setattr("os.cpu_count", lambda: 2)
+    monkeypatch.setattr(planar2r, "reproduce", damper.reproduce)  # a quick case beside it
     monkeypatch.setattr(damper, "reproduce", fails)
     assert main(["reproduce", "damper", "2r", "--no-figures"]) == 1
     err = capsys.readouterr().err

@@ -65,14 +65,18 @@ def test_2r_ri2_is_the_engine_to_the_bit():
     assert n > 100
 
 
-def test_2r_isotropy_is_the_chain_jacobian_to_the_bit():
+def test_2r_isotropy_is_that_of_the_chain_jacobian():
+    """The closed form against the SVD of the chain's own Jacobian (to rounding, which near
+    the singular elbow is amplified by κ)."""
+
     def chain_cond(l1, l2, t2):
         Jk = planar_2r_chain(l1, l2).kinematic_jacobian([[0.0, t2]])[:, :2, :]
         return float(robustness_indices(Jk)[0][0])
 
     rng = np.random.default_rng(4)
     for l1, l2, t2 in zip(rng.uniform(1, 9, 200), rng.uniform(1, 9, 200), rng.uniform(0, 3, 200)):
-        assert p2r._isotropy_at(l1, l2, t2) == chain_cond(l1, l2, t2)
+        ref = chain_cond(l1, l2, t2)
+        assert p2r._isotropy_at(l1, l2, t2) == pytest.approx(ref, rel=1e-12 + 1e-15 * ref)
 
 
 def test_2r_isotropy_minimum_is_one_on_the_line_l2_equal_l1_sqrt2_over_2():

@@ -8,6 +8,7 @@ Uses only mechtol's public API.
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -18,7 +19,6 @@ from mechtol import (
     compare_methods,
     evaluate_grid,
     robust_dimensions,
-    robustness_indices,
     sensitivity,
     sensitivity_jacobian,
     stacked_robustness_indices,
@@ -113,11 +113,15 @@ def best_isotropy(design) -> float:
 
 def _isotropy_at(l1: float, l2: float, t2: float) -> float:
     """κ(J_k) at θ1 = 0, θ2 = ``t2``: J_k built as the chain builds it (tool point
-    p = (l1 + l2 cos θ2, l2 sin θ2), column j = z × (p - o_j)), the same numbers to the bit
-    without a chain per call (the minimisation calls it thousands of times)."""
-    px, py = l1 + l2 * np.cos(t2), l2 * np.sin(t2)
-    J = np.array([[[-py, -py], [px, px - l1]]])
-    return float(robustness_indices(J)[0][0])
+    p = (l1 + l2 cos θ2, l2 sin θ2), column j = z × (p - o_j)), without a chain per call,
+    and κ in the closed form of :func:`~mechtol.models.par2.cond_2x2` in scalar arithmetic
+    (the minimisation calls it ~40,000 times: an SVD each took a third of the case)."""
+    px, py = l1 + l2 * math.cos(t2), l2 * math.sin(t2)
+    a, b, c, d = -py, -py, px, px - l1
+    F = a * a + b * b + c * c + d * d
+    D = abs(a * d - b * c)
+    root = math.sqrt(((a - d) ** 2 + (b + c) ** 2) * ((a + d) ** 2 + (b - c) ** 2))
+    return (F + root) / (2 * D) if D > 0 else math.inf
 
 
 def task_dexterity(design) -> float:
