@@ -31,11 +31,18 @@ def _group_alive(pgid: int) -> list[int]:
     return pids
 
 
+def _as_from_a_terminal():
+    """In the child: Ctrl-C and SIGTERM at their defaults, as a shell starts a command (an
+    ignored SIGINT is inherited across exec, and the test worker's may have been changed)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def _start(tmp_path, *extra, settle: float = 0.3):
     path = write(tmp_path, MANY)
     cmd = [sys.executable, "-m", "mechtol.cli", "sweep", str(path), "--workers", "2", *extra]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # fmt: skip
+                            start_new_session=True, preexec_fn=_as_from_a_terminal)  # fmt: skip
     end = time.monotonic() + 30
     while len(_group_alive(proc.pid)) < 3 and time.monotonic() < end:  # main + two workers
         assert proc.poll() is None, proc.communicate()
@@ -126,6 +133,7 @@ def test_a_ctrl_c_while_submitting_is_raised_after_the_block():
     from mechtol.study.signals import deferred_interrupt
 
     done = []
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal
     with pytest.raises(KeyboardInterrupt):
         with deferred_interrupt():
             os.kill(os.getpid(), signal.SIGINT)
@@ -133,6 +141,7 @@ def test_a_ctrl_c_while_submitting_is_raised_after_the_block():
             done.append(True)
     assert done == [True]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    signal.signal(signal.SIGINT, old)
 
 
 def test_completed_yields_every_future_as_it_finishes():
