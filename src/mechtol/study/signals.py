@@ -77,21 +77,29 @@ def completed(futures: Iterable[Future]) -> Iterator[Future]:
 def deferred_interrupt() -> Iterator[None]:
     """Ctrl-C during the block is raised at its end, not inside it (submitting work and
     registering callbacks take locks the executor's thread needs: see :func:`completed`)."""
-    got: list[int] = []
     if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
         yield  # ignored, or someone else's handler: theirs to run
         return
+    got: list[int] = []
+    with _handling(signal.SIGINT, lambda signum, frame: got.append(signum)):
+        yield
+    if got:
+        raise KeyboardInterrupt
+
+
+@contextmanager
+def _handling(signum: int, handler) -> Iterator[None]:
+    """``handler`` for ``signum`` while the block runs, the previous one after; outside the
+    main thread (where Python takes no handler) signals are left alone."""
     try:
-        old = signal.signal(signal.SIGINT, lambda signum, frame: got.append(signum))
-    except ValueError:  # not the main thread: signals left alone
+        old = signal.signal(signum, handler)
+    except ValueError:
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, old)
-    if got:
-        raise KeyboardInterrupt
+        signal.signal(signum, old)
 
 
 def stop_executor(ex: Executor) -> None:
@@ -121,15 +129,8 @@ def stop_executor(ex: Executor) -> None:
 def terminate_on_sigterm() -> Iterator[None]:
     """Turn SIGTERM into :class:`Terminated` in the main thread while the block runs, so that
     ``finally`` clauses (ending the workers) run; the previous handler comes back after."""
-    try:
-        old = signal.signal(signal.SIGTERM, _raise_terminated)
-    except ValueError:  # not the main thread: leave signals alone
+    with _handling(signal.SIGTERM, _raise_terminated):
         yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, old)
 
 
 def _raise_terminated(signum, frame) -> None:
@@ -139,15 +140,8 @@ def _raise_terminated(signum, frame) -> None:
 @contextmanager
 def second_interrupt_exits() -> Iterator[None]:
     """After a first Ctrl-C has been handled: a second one exits at once (code 130)."""
-    try:
-        old = signal.signal(signal.SIGINT, _exit_now)
-    except ValueError:
+    with _handling(signal.SIGINT, _exit_now):
         yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old)
 
 
 def _exit_now(signum, frame) -> None:
