@@ -17,7 +17,8 @@ def test_readme_has_exactly_two_setup_commands_and_ci_runs_the_test_one_verbatim
     run, test = blocks
     assert "mechtol reproduce" in run and "pytest" in test
     ci = (ROOT / ".ci" / "run").read_text().strip().splitlines()
-    assert ci[-1] == test
+    assert test in ci  # a line of its own, verbatim (a second pass with two BLAS threads follows)
+    assert ci.index(test) > max(i for i, line in enumerate(ci) if line.startswith("rm -rf .venv"))
 
 
 def test_readme_python_example_runs(capsys):

@@ -127,3 +127,32 @@ def test_a_tiny_reject_rate_gives_a_table(tmp_path, capsys):
     spec.write_text(STUDY.replace('"1000 ppm"', '"10 ppb"'))
     code, doc = _json(capsys, "synthesize", spec, "--json", "--quiet")
     assert code == 0 and doc["statistical"]["rate"]["worst_rate"] <= 1e-8
+
+
+def _solve_times_dropped(doc):
+    if isinstance(doc, dict):
+        return {k: _solve_times_dropped(v) for k, v in doc.items() if not k.endswith("_time")}
+    if isinstance(doc, list):
+        return [_solve_times_dropped(v) for v in doc]
+    return doc
+
+
+def test_the_tables_do_not_depend_on_the_blas_thread_count(tmp_path):
+    """Regression (issue 30): with one BLAS thread SLSQP's local step took another path (its
+    LAPACK calls round differently), left the trust region a free tolerance needs and issued
+    nothing ("could not be certified"); with two it succeeded.  Property: one and two BLAS
+    threads give the same JSON, bit for bit, apart from the timings."""
+    import os
+    import subprocess
+    import sys
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(STUDY.replace('"1000 ppm"', '"10 ppb"'))
+    docs = []
+    for threads in ("1", "2"):
+        env = dict(os.environ, OPENBLAS_NUM_THREADS=threads, OMP_NUM_THREADS=threads)
+        cmd = [sys.executable, "-m", "mechtol.cli", "synthesize", str(spec), "--json", "--quiet"]
+        out = subprocess.run(cmd, env=env, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        docs.append(_solve_times_dropped(json.loads(out.stdout)))
+    assert docs[0] == docs[1]

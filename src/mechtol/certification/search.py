@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._blas import one_blas_thread
 from ..kinematics.closedloop import LoopMechanism
 from ..kinematics.mechanism import ChainMechanism
 from ..model import Poses
@@ -131,8 +132,9 @@ def search_worst(
     for k in np.argsort(-e)[:starts]:
         q, s = Q[k], S[k].copy()
         for _ in range(2):  # poses for the corner, then the corner at the pose
-            res = minimize(lambda x, s=s: -_errors(mechanism, d, x[None], s[None])[0], q,
-                           method="L-BFGS-B", bounds=bounds)  # fmt: skip
+            with one_blas_thread():  # its path must not depend on the BLAS thread count
+                res = minimize(lambda x, s=s: -_errors(mechanism, d, x[None], s[None])[0], q,
+                               method="L-BFGS-B", bounds=bounds)  # fmt: skip
             q = np.clip(res.x, region.lo, region.hi)
             s = _flip(mechanism, d, q, s)
         err = float(_errors(mechanism, d, q[None], s[None])[0])

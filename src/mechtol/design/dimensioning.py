@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
+from .._blas import one_blas_thread
 from ..errors import InputError, MechtolError
 
 __all__ = [
@@ -210,7 +211,7 @@ def _local(
     method: Method = "SLSQP",
     maxiter: int = 500,
 ) -> tuple[NDArray, float, bool]:
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), one_blas_thread():
         warnings.simplefilter("ignore")
         if method == "SLSQP":
             res = minimize(

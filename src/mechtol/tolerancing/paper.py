@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize
 
+from .._blas import one_blas_thread
 from ..errors import InputError, MechtolError
 from .box import (
     FEAS,
@@ -72,7 +73,7 @@ def _caro_box(
             np.full(len(free), 1.0 / np.sqrt(np.trace(S)))
         ) + 0.3 * trial * rng.standard_normal(len(free))
         stall = _Stall()
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), one_blas_thread():
             warnings.simplefilter("ignore")
             res = minimize(
                 lambda y: -np.sum(y),

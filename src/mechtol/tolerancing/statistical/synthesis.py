@@ -28,6 +28,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..._blas import one_blas_thread
 from ...errors import InputError
 from ..box import check_bounded, setup
 from ..cost import CostModel
@@ -442,11 +443,13 @@ def _target_table(st, prog: _Program, dist, target, max_rounds, digits, refine, 
             break
     d = best[1] if best is not None else _scale_free(st, prog, d, dist, target)
     if refine:
-        # the fixed point's last table may miss the target slightly: compare both at it
+        # the local step's table is scaled to the target over every pose, and kept only
+        # when that scaled table meets the target and is better
         r = _refine(st, prog, d, kind, share)
         if r is not d:
             r = _scale_free(st, prog, r, dist, target)
-            d = r if prog.merit(r) > prog.merit(d) else d
+            if prog.merit(r) > prog.merit(d) and _pose_upper(st, prog, r, dist).max() <= target:
+                d = r
     d = _issue(st, prog, d, dist, target, digits)
     rate = reject_rate(st.problem, d, dist, blocks=[r.tolist() for r in prog.rows])
     upper = prog.value(prog.tolerances(prog.solve(prog.lmi({key: outer[key[1]]
@@ -465,12 +468,17 @@ def _target_table(st, prog: _Program, dist, target, max_rounds, digits, refine, 
 
 
 REFINE_POSES = 30  # most loaded (pose, block) pairs kept as constraints of the local step
+TRUST = math.log(2.0)  # the local step moves each tolerance by at most this factor
 
 
 def _refine(st, prog: _Program, d: NDArray, kind: str, share: float) -> NDArray:
     """SLSQP in ``ln Δ`` of the free tolerances with ``ln(rate / share) ≤ 0`` at the most loaded
     (pose, block) pairs; the result is scaled to the target over every pose afterwards, so a
-    pose left out cannot be broken.  Kept only if it improves the objective."""
+    pose left out cannot be broken.  Kept only if it improves the objective.
+
+    The step stays within a factor :data:`TRUST` of ``d``: a tolerance that matters only at
+    poses left out is unconstrained in this program (SLSQP sent one to 1e48), and SLSQP runs
+    on one BLAS thread (its LAPACK calls, rounded otherwise, changed its path)."""
     from scipy.optimize import minimize
 
     if prog.cost is not None or st.groups:
@@ -496,8 +504,9 @@ def _refine(st, prog: _Program, d: NDArray, kind: str, share: float) -> NDArray:
 
     w = st.weights[free]
     x0 = np.log(d[free])
-    bounds = list(zip(np.log(np.maximum(st.lo[free], 1e-300)), np.log(st.hi[free])))
-    with warnings.catch_warnings():
+    bounds = list(zip(np.maximum(np.log(np.maximum(st.lo[free], 1e-300)), x0 - TRUST),
+                      np.minimum(np.log(st.hi[free]), x0 + TRUST)))  # fmt: skip
+    with warnings.catch_warnings(), one_blas_thread():
         warnings.simplefilter("ignore")
         try:
             res = minimize(lambda x: -w @ x, x0, jac=lambda x: -w, method="SLSQP",
