@@ -224,7 +224,7 @@ def test_the_csv_table_has_name_nominal_tolerance_unit_contribution(tmp_path, ca
         assert nominal == pytest.approx(x.nominal, rel=1e-9, abs=1e-15)
     assert main(["synthesize", str(EXAMPLES / "ur5_urdf.toml"), "--output",
                  str(tmp_path / "t.json"), "--quiet"]) == 1  # fmt: skip
-    assert "give a .toml or .csv" in capsys.readouterr().err
+    assert "unknown format '.json'; use .toml, .csv" in capsys.readouterr().err
 
 
 # ---------------------------------------------------------------- point 4: study-file terms

@@ -250,6 +250,8 @@ def _json_safe(obj):
 
 def _check_out_dir(out: Path) -> None:
     """Fail before computing anything if the figures cannot be written."""
+    if out.is_symlink():
+        raise MechtolError(f"--out {out}: is a symbolic link; mechtol does not follow it")
     if out.exists() and not out.is_dir():
         raise MechtolError(f"--out {out} exists and is not a folder")
     try:
@@ -282,20 +284,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     from rich.text import Text
 
-    from .study.signals import Terminated, one_line_warnings
+    from ._files import forget_inputs
+    from .study.signals import Terminated, one_line_warnings, terminate_on_sigterm
 
     console, err = _consoles()
+    forget_inputs()  # this run's inputs are the files it reads
 
+    # warnings are held until the command succeeds: an error is one line on stderr (the
+    # warnings that led to it are its consequences, and the error says what to change)
+    held: list[str] = []
     try:
-        with one_line_warnings(lambda text: err.print(Text(text), soft_wrap=True)):
-            if args.command == "cases":
-                _cases_table(console)
-                return EXIT_OK
-            if args.command in ("analyze", "synthesize", "validate", "sweep", "certify"):
-                from .study.cli import run as run_study  # numpy and the library load here
-
-                return run_study(args, console, err, _json_safe)
-            return _reproduce(args, console)
+        # SIGTERM as an exception: the clean-ups run (a file being written is removed)
+        with one_line_warnings(held.append), terminate_on_sigterm():
+            code = _command(args, console, err)
+        for text in dict.fromkeys(held):
+            err.print(Text(text), soft_wrap=True)
+        return code
     except MechtolError as exc:
         _error(err, "error", str(exc))
         usage = isinstance(exc, UsageError) or "unknown case" in str(exc)
@@ -318,6 +322,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         _error(err, "internal error", f"{type(exc).__name__}: {exc} "
                "(please report it; MECHTOL_DEBUG=1 shows the traceback)")  # fmt: skip
         return EXIT_INTERNAL
+
+
+def _command(args: argparse.Namespace, console: Console, err: Console) -> int:
+    if args.command == "cases":
+        _cases_table(console)
+        return EXIT_OK
+    if args.command in ("analyze", "synthesize", "validate", "sweep", "certify"):
+        from .study.cli import run as run_study  # numpy and the library load here
+
+        return run_study(args, console, err, _json_safe)
+    return _reproduce(args, console)
 
 
 def _consoles() -> tuple[Console, Console]:

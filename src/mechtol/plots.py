@@ -46,13 +46,28 @@ def _axes(ax: Axes | None, size: tuple[float, float] = (5.5, 4.2)) -> Axes:
 
 
 def save(ax: Axes, out_dir: str | Path, filename: str) -> Path:
-    """Write the figure of ``ax`` to ``out_dir/filename`` and close it."""
+    """Write the figure of ``ax`` to ``out_dir/filename`` and close it (a file there that
+    mechtol did not write is refused, as for :func:`save_as`)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    path = out / filename
-    ax.figure.savefig(path, dpi=130)
-    plt.close(ax.figure)
-    return path
+    return _write(ax, out / filename, "--out", hint="choose another folder")
+
+
+def _write(ax: Axes, path: Path, option: str, *, force: bool = False, hint: str) -> Path:
+    """Render to memory with mechtol's mark in the metadata (so a later run may replace the
+    file), then write it with :func:`~mechtol._files.write_atomic`."""
+    import io
+
+    from ._files import write_atomic
+
+    fmt = path.suffix.lower().lstrip(".") or "png"
+    key = "Software" if fmt == "png" else "Creator"
+    buf = io.BytesIO()
+    try:
+        ax.figure.savefig(buf, dpi=130, format=fmt, metadata={key: "mechtol (matplotlib)"})
+    finally:
+        plt.close(ax.figure)
+    return write_atomic(path, buf.getvalue(), option, force=force, hint=hint)
 
 
 def save_all(jobs: Sequence[Callable[[], Path]], workers: int = 2) -> list[Path]:
@@ -273,12 +288,11 @@ def error_per_sample_figure(
     return save(ax, out_dir, filename)
 
 
-def save_as(ax: Axes, path: str | Path) -> Path:
-    """Write the figure of ``ax`` to the file ``path`` (its suffix gives the format) and
-    close it."""
-    ax.figure.savefig(path, dpi=130)
-    plt.close(ax.figure)
-    return Path(path)
+def save_as(ax: Axes, path: str | Path, *, option: str = "--plot", force: bool = False) -> Path:
+    """Write the figure of ``ax`` to the file ``path`` (its suffix gives the format: png, pdf
+    or svg) and close it; an input, a link, or an existing file that mechtol did not write
+    (unless ``force``) is refused (:class:`~mechtol.errors.InputError`)."""
+    return _write(ax, Path(path), option, force=force, hint="choose another name or add --force")
 
 
 def plot_sweep(result, *, ax: Axes | None = None) -> Axes:

@@ -54,10 +54,11 @@ def _progress(quiet: bool, err: Console):
 
 def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> int:
     """Run one study command; returns the exit code."""
-    from .options import check_outputs
+    from .options import check_combinations, check_outputs
     from .study import load_study
     from .workflow import analyze, read_tolerances, synthesize, validate
 
+    check_combinations(args)
     check_outputs(args)  # before anything is computed
     if args.command == "sweep":
         return _sweep(args, console, err, json_safe)
@@ -83,7 +84,7 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
         if getattr(args, "output", None):
             from .table import write_table
 
-            paths.append(write_table(result, args.output))
+            paths.append(write_table(result, args.output, force=args.force))
         if getattr(args, "report", None):
             from .report import write_report
 
@@ -151,7 +152,7 @@ def _sweep_output(args, study, result, console: Console, err: Console, json_safe
         from .safety import escape_tex
 
         labelled = replace(result, names=tuple(escape_tex(n) for n in result.names))
-        plots.save_as(plots.plot_sweep(labelled), args.plot)
+        plots.save_as(plots.plot_sweep(labelled), args.plot, force=args.force)
     code = 130 if result.interrupted else 0
     if args.json:
         doc = {"command": "sweep", "study": study.name, **result.to_dict(top)}

@@ -117,14 +117,10 @@ def run_synthesize_certified(args: argparse.Namespace, console: Console, json_sa
     """``synthesize --certify``: synthesise on the study's poses, certify the issued table
     over the region, add the counterexamples, repeat; exit as ``certify``."""
     from .certify import synthesize_certified_study
-    from .spec import SpecError
     from .study import load_study
 
     study = load_study(args.spec)
     region = region_of_study(study)
-    if args.method not in (None, "exact") or args.compare:
-        raise SpecError(f"{args.spec}: --certify synthesises with the exact method (no "
-                        "--method, no --compare)")  # fmt: skip
     ex, own = _executor(args)
     try:
         result = synthesize_certified_study(
@@ -138,7 +134,7 @@ def run_synthesize_certified(args: argparse.Namespace, console: Console, json_sa
     if args.output:
         from .table import write_table
 
-        paths.append(write_table(_Issued(result), args.output))
+        paths.append(write_table(_Issued(result), args.output, force=args.force))
     c = result.table.certificate
     if args.json:
         doc = {"command": "synthesize", **result.to_dict()}

@@ -38,9 +38,10 @@ def add_commands(sub) -> None:
     v.add_argument("--samples", type=positive_int, default=10_000, help="Monte Carlo samples")
     v.add_argument("--seed", type=nonnegative_int, default=0, help="Monte Carlo seed")
     v.add_argument("--report", type=folder_arg, help="write an HTML and Markdown report here")
-    for p in (s, v):
+    for p in (s, v, w):
         p.add_argument("--force", action="store_true",
-                       help="allow a non-empty report folder not made by mechtol")  # fmt: skip
+                       help="replace a file, or fill a non-empty folder, that mechtol did not "
+                       "write (never an input of the run)")  # fmt: skip
     w.add_argument("--scheduler", help="Dask scheduler address (tcp://…; needs mechtol[dask])")
     w.add_argument("--workers", type=positive_int,
                    help="local worker processes (default and cap: the CPUs)")  # fmt: skip
@@ -58,10 +59,12 @@ def add_certify(sub) -> None:
 
 
 def _budget(p) -> None:
-    p.add_argument("--time-budget", type=positive_float, default=120.0,
-                   help="seconds of branch and bound at most (default %(default)s)")
-    p.add_argument("--max-boxes", type=positive_int, default=200_000,
-                   help="sub-boxes of the region at most (default %(default)s)")
+    # no argparse defaults: an option given without --certify is refused by name, and the
+    # defaults (BUDGET_DEFAULTS) are filled in by check_combinations
+    p.add_argument("--time-budget", type=positive_float,
+                   help="seconds of branch and bound at most (default 120)")
+    p.add_argument("--max-boxes", type=positive_int,
+                   help="sub-boxes of the region at most (default 200000)")
     p.add_argument("--scheduler", help="Dask scheduler address (tcp://…; needs mechtol[dask])")
-    p.add_argument("--workers", type=nonnegative_int, default=0,
+    p.add_argument("--workers", type=nonnegative_int,
                    help="local worker processes for the sub-boxes (default 0: here)")

@@ -6,10 +6,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-__all__ = ["check_outputs", "folder_arg", "nonnegative_int", "output_file_arg", "positive_float",
-           "positive_int"]
+__all__ = ["check_combinations", "check_outputs", "folder_arg", "nonnegative_int",
+           "output_file_arg", "positive_float", "positive_int"]
 
 PLOT_FORMATS = (".png", ".pdf", ".svg")
+TABLE_FORMATS = (".toml", ".csv")
 
 
 def _whole(text: str, low: int) -> int:
@@ -61,7 +62,45 @@ def check_outputs(args: argparse.Namespace) -> None:
     """Refuse outputs that cannot be written before the study is computed."""
     from .safety import check_output_file, check_report_dir
 
+    force = getattr(args, "force", False)
+    inputs = (getattr(args, "spec", None), getattr(args, "tolerances", None))
     if getattr(args, "report", None) is not None:
-        check_report_dir(args.report, force=getattr(args, "force", False))
+        check_report_dir(args.report, force=force)
     if getattr(args, "plot", None) is not None:
-        check_output_file(args.plot, "--plot", PLOT_FORMATS)
+        check_output_file(args.plot, "--plot", PLOT_FORMATS, force=force, inputs=inputs)
+    if getattr(args, "output", None) is not None:
+        check_output_file(args.output, "--output", TABLE_FORMATS, force=force, inputs=inputs)
+
+
+def check_combinations(args: argparse.Namespace) -> None:
+    """Refuse options that would have no effect, or that exclude each other, by name (a usage
+    error, exit 2, before anything is read)."""
+    from ..errors import UsageError
+
+    def given(name: str) -> bool:
+        value = getattr(args, name, None)
+        return value not in (None, False, 0)
+
+    if getattr(args, "certify", False):
+        if args.method not in (None, "exact"):
+            raise UsageError(f"--certify synthesises with the exact method; --method "
+                             f"{args.method} cannot be combined with it")  # fmt: skip
+        for name in ("compare", "report"):
+            if given(name):
+                raise UsageError(f"--{name} cannot be combined with --certify (the certified "
+                                 "table is judged by its certificate)")  # fmt: skip
+    if args.command == "synthesize" and not getattr(args, "certify", False):
+        for name in (*BUDGET_DEFAULTS, "scheduler"):
+            if getattr(args, name, None) is not None:
+                raise UsageError(f"--{name.replace('_', '-')} applies to synthesize --certify "
+                                 "only")  # fmt: skip
+    if given("scheduler") and given("workers"):
+        raise UsageError("--workers and --scheduler exclude each other: local worker "
+                         "processes, or the Dask cluster's")  # fmt: skip
+    if args.command in ("synthesize", "certify"):
+        for name, value in BUDGET_DEFAULTS.items():
+            if getattr(args, name, None) is None:
+                setattr(args, name, value)
+
+
+BUDGET_DEFAULTS = {"time_budget": 120.0, "max_boxes": 200_000, "workers": 0}

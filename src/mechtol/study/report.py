@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import is_input
 from ..errors import MechtolError
 from .cli import linear_text, reject_text
 from .safety import REPORT_MARK, check_report_dir
@@ -228,6 +229,8 @@ def write_report(result, out_dir: str | Path, *, force: bool = False) -> list[Pa
 
     final = Path(out_dir)
     check_report_dir(final, force=force)
+    made_folders = [p for p in (final, *final.parents) if not p.exists()]
+    ok = False
     try:
         final.mkdir(parents=True, exist_ok=True)
         out = Path(tempfile.mkdtemp(prefix=".mechtol-report-", dir=final))
@@ -236,16 +239,28 @@ def write_report(result, out_dir: str | Path, *, force: bool = False) -> list[Pa
     try:
         made = _write_report(result, out)
         (out / REPORT_MARK).write_text("written by mechtol; --report may overwrite this folder\n")
-        paths = []
-        for f in [*made, out / REPORT_MARK, *sorted(out.glob("*.png"))]:
+        files = [*made, out / REPORT_MARK, *sorted(out.glob("*.png"))]
+        for f in files:  # every target checked before the first is replaced
             target = final / f.name
+            if is_input(target):
+                raise MechtolError(f"--report {final}: {target} is an input of this run; "
+                                   "mechtol never overwrites its inputs")  # fmt: skip
             if target.is_dir() and not target.is_symlink():
                 raise MechtolError(f"cannot write the report: {target} is a folder")
-            f.replace(target)  # replaces a link at the target, never follows it
-            paths.append(target)
+        for f in files:
+            f.replace(final / f.name)  # replaces a link at the target, never follows it
+        ok = True
         return [final / "report.html", final / "report.md"]
+    except OSError as exc:
+        raise MechtolError(f"cannot write the report to {final}: {exc.strerror or exc}") from None
     finally:
         shutil.rmtree(out, ignore_errors=True)
+        if not ok:  # the folders this call made go too (they are empty again)
+            for folder in made_folders:
+                try:
+                    folder.rmdir()
+                except OSError:
+                    break
 
 
 def _write_report(result, out: Path) -> list[Path]:

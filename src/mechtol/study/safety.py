@@ -3,8 +3,10 @@
 Names come from user files (study names, joint names, patterns, units) and are printed in four
 languages: Rich console markup, HTML, Markdown and matplotlib's mathtext (TeX).  Each has an
 escape function here, so that ``[/]``, ``<script>``, ``|`` or ``$\\alpha$`` print as written.
-Input files are read as UTF-8 with a size cap and a one-line error; output paths are checked
-before anything is computed, and a report never overwrites a folder mechtol did not write.
+Input files are read as UTF-8 with a size cap and a one-line error, and noted as inputs; output
+paths are checked before anything is computed (:mod:`mechtol._files`: never an input, a link, a
+FIFO, or a file mechtol did not write), and a report never overwrites a folder mechtol did not
+write.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import os
 import re
 from pathlib import Path
 
+from .._files import check_target, note_input
 from ..errors import InputError
 
 __all__ = [
@@ -82,6 +85,7 @@ def read_text(path: str | Path, what: str) -> str:
             raise InputError(f"{p}: the {what} file is a folder")
         with open(p, "rb") as fh:
             data = fh.read(MAX_INPUT_BYTES + 1)
+        note_input(p)  # no output of this run may replace it
     except OSError as exc:
         raise InputError(f"{p}: cannot read the {what} file ({exc.strerror or exc})") from None
     if len(data) > MAX_INPUT_BYTES:
@@ -100,24 +104,19 @@ def _writable_folder(folder: Path, option: str) -> None:
         raise InputError(f"{option} {folder}: the folder is not writable")
 
 
-def check_output_file(path: Path, option: str, suffixes: tuple[str, ...]) -> None:
-    """Refuse an output file that cannot be written (before anything is computed): an empty
-    path, a folder, an unknown format, a missing or read-only folder."""
+def check_output_file(
+    path: Path, option: str, suffixes: tuple[str, ...], *, force: bool = False,
+    inputs: tuple[Path | None, ...] = (),
+) -> None:  # fmt: skip
+    """Refuse an output file before anything is computed: an unknown format, or what
+    :func:`mechtol._files.check_target` refuses (an input, a link, a FIFO or device, a file
+    mechtol did not write unless ``force``, a missing or read-only folder)."""
     if str(path) == "":
         raise InputError(f"{option} needs a file name")
-    if path.is_dir():
-        raise InputError(f"{option} {path}: is a folder; give a file name (e.g. sweep.png)")
-    if path.suffix.lower() not in suffixes:
+    if path.suffix.lower() not in suffixes and not path.is_dir():
         raise InputError(f"{option} {path}: unknown format {path.suffix or '(none)'!r}; use "
                          f"{', '.join(suffixes)}")  # fmt: skip
-    if path.is_symlink():
-        raise InputError(f"{option} {path}: is a symbolic link; mechtol does not follow it")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"{option} {path}: the folder {parent} does not exist")
-    _writable_folder(parent, option)
-    if path.exists() and not os.access(path, os.W_OK):
-        raise InputError(f"{option} {path}: the file is not writable")
+    check_target(path, option, force=force, inputs=inputs)
 
 
 def check_report_dir(path: Path, *, force: bool = False, option: str = "--report") -> None:
@@ -145,19 +144,3 @@ def check_report_dir(path: Path, *, force: bool = False, option: str = "--report
     if not parent.is_dir():
         raise InputError(f"{option} {path}: {parent} is not a folder")
     _writable_folder(parent, option)
-
-
-def write_file(folder: Path, name: str, data: bytes | str) -> Path:
-    """Write ``folder/name`` without following a link there (a link is replaced, not
-    followed): the file is written beside it and renamed over it."""
-    target = folder / name
-    tmp = folder / f".{name}.mechtol-tmp"
-    payload = data.encode("utf-8") if isinstance(data, str) else data
-    flags = os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0)
-    if tmp.is_symlink() or tmp.exists():
-        tmp.unlink()
-    fd = os.open(tmp, flags, 0o644)
-    with os.fdopen(fd, "wb") as fh:
-        fh.write(payload)
-    os.replace(tmp, target)  # replaces a link itself, never its target
-    return target

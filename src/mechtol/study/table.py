@@ -95,17 +95,17 @@ def table_csv(result) -> str:
     return buf.getvalue()
 
 
-def write_table(result, path: str | Path) -> Path:
+def write_table(result, path: str | Path, *, force: bool = False) -> Path:
     """Write the issued table of a synthesis to ``path`` (``.toml`` or ``.csv``): anything
-    with its ``study``, ``issued`` table and ``box``."""
+    with its ``study``, ``issued`` table and ``box``.  Never over an input of the run, through
+    a link, or over a file mechtol did not write unless ``force``
+    (:func:`mechtol._files.write_atomic`)."""
+    from .._files import write_atomic
+
     p = Path(path)
     if not all(hasattr(result, a) for a in ("study", "issued", "box")):
         raise MechtolError("--output writes the table of synthesize")
     if p.suffix.lower() not in (".toml", ".csv"):
         raise MechtolError(f"--output {p}: give a .toml or .csv file name")
     text = table_toml(result) if p.suffix.lower() == ".toml" else table_csv(result)
-    try:
-        p.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise MechtolError(f"cannot write the table to {p}: {exc.strerror}") from None
-    return p
+    return write_atomic(p, text, "--output", force=force)
