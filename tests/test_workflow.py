@@ -24,8 +24,10 @@ def test_the_panda_study_computes_each_poses_corners_once(monkeypatch):
     assert len(study.variables) == 48 and len(study.mechanism.poses) == 200
     r = synthesize(study, compare=True)
     assert len(calls) == 200
-    # the issued table is the box rounded down (3 significant digits), verified as printed
-    assert r.validation.passed and np.all(r.tolerances <= r.box.tolerances * (1 + 1e-12))
+    # the issued table is the box rounded down (3 significant digits), verified as printed; a
+    # value within the solver's accuracy (1e-9) below a drawable one is issued on it (the
+    # maximum 500 arcsec of panda_joint8.yaw, solved to 2.42406840e-3 of 2.42406841e-3 rad)
+    assert r.validation.passed and np.all(r.tolerances <= r.box.tolerances * (1 + 1e-9))
     assert {m.method for m in r.comparison} == {"exact", "sufficient"}
     # no tolerance left its bounds, and the issued table passes an independent re-validation
     assert np.all(r.tolerances >= study.minimum * (1 - 1e-12))

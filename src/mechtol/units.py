@@ -11,7 +11,8 @@ import re
 
 from .errors import InputError
 
-__all__ = ["ANGLE_UNITS", "LENGTH_UNITS", "format_quantity", "parse_quantity"]
+__all__ = ["ANGLE_UNITS", "LENGTH_UNITS", "format_percent", "format_quantity", "parse_quantity",
+           "parse_with_unit"]
 
 LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "micron": 1e-6, "nm": 1e-9,
                 "in": 0.0254, "mil": 2.54e-5}  # fmt: skip
@@ -43,6 +44,8 @@ def parse_quantity(value: str | float | int, kind: str = "length") -> float:
     if not m:
         raise InputError(f"{value!r} is not a {kind}: write a number and a unit, e.g. '10 um'")
     number, unit = float(m.group(1)), (m.group(2) or "").strip()
+    if not math.isfinite(number):
+        raise InputError(f"{value!r} is not a finite {kind}")
     if not unit:
         return number
     if unit not in units:
@@ -52,9 +55,42 @@ def parse_quantity(value: str | float | int, kind: str = "length") -> float:
     return number * units[unit]
 
 
+EXAMPLES = {"length": "'50 um'", "angle": "'20 arcsec'"}
+
+
+def parse_with_unit(value: str | float | int, kind: str = "length") -> float:
+    """:func:`parse_quantity` for what a user writes in a file: the unit is required (a bare
+    number or a string without a unit is refused, its unit would be a guess), except for 0.
+
+    >>> parse_with_unit("10 um"), parse_with_unit("0"), parse_with_unit(0)
+    (1e-05, 0.0, 0.0)
+    >>> parse_with_unit("50")
+    Traceback (most recent call last):
+    ...
+    mechtol.errors.InputError: '50' has no unit; write the length with its unit, e.g. '50 um'
+    """
+    si = parse_quantity(value, kind)
+    unitless = not isinstance(value, str) or not (_RE.match(value).group(2) or "").strip()
+    if unitless and si != 0:
+        shown = repr(value) if isinstance(value, str) else f"{value:g}"
+        raise InputError(f"{shown} has no unit; write the {kind} with its unit, e.g. "
+                         f"{EXAMPLES[kind]}")  # fmt: skip
+    return si
+
+
 def format_quantity(value: float, unit: str, digits: int = 4) -> str:
     """``value`` (SI) in ``unit``, e.g. ``format_quantity(1e-5, "um") == "10 um"``."""
     scale = LENGTH_UNITS.get(unit) or ANGLE_UNITS.get(unit)
     if scale is None:
         raise InputError(f"unknown unit {unit!r}")
     return f"{value / scale:.{digits}g} {unit}"
+
+
+def format_percent(value: float, digits: int = 1) -> str:
+    """A percentage with ``digits`` decimals, never ``-0.0`` (a rounding residue is zero).
+
+    >>> format_percent(-1e-9), format_percent(33.349, 2)
+    ('0.0', '33.35')
+    """
+    text = f"{value:.{digits}f}"
+    return f"{0.0:.{digits}f}" if float(text) == 0 else text

@@ -18,6 +18,7 @@ from rich.table import Table
 from rich.text import Text
 
 from ..errors import InputError
+from ..units import format_percent
 from .commands import add_commands  # noqa: F401  (re-exported)
 from .safety import escape_rich as _e
 
@@ -247,7 +248,7 @@ def _synthesis_tables(r) -> list[Table]:
     for i in _by_contribution(contrib):
         n, c, x = st.variables[i], contrib[i], st.mechanism.variables[i]
         nominal = f"{x.nominal:.6g} {'rad' if st.is_angle(n) else 'm'}"
-        share = f"{c:.1f}" if c == c else "—"  # heuristics report no contributions
+        share = format_percent(c) if c == c else "—"  # heuristics report no contributions
         grade = [r.issued.grades[i] or "—"] if grades else []
         t.add_row(_e(n), nominal, _e(r.issued.texts[i]), *grade, share)
     down = r.issued.stepped_down

@@ -17,6 +17,7 @@ import numpy as np
 
 from .._files import is_input
 from ..errors import MechtolError
+from ..units import format_percent
 from .cli import linear_text, reject_text
 from .safety import REPORT_MARK, check_report_dir
 from .safety import escape_markdown as _md
@@ -285,7 +286,7 @@ def _write_report(result, out: Path) -> list[Path]:
         nominal = f"{x.nominal:.6g} {'rad' if st.is_angle(n) else 'm'}"
         rows.append([n, nominal, text]
                     + ([result.issued.grades[i] or "—"] if grades else [])
-                    + ([f"{contrib[i]:.1f}"] if contrib is not None else []))  # fmt: skip
+                    + ([format_percent(contrib[i])] if contrib is not None else []))  # fmt: skip
     head = (["parameter", "nominal", "± tolerance"] + (["ISO 286 grade"] if grades else [])
             + (["contribution to the worst error (%)"] if contrib is not None else []))
     parts.append(("Tolerance table (largest contribution first)" if contrib is not None

@@ -4,6 +4,7 @@ values with ``file:line: key`` errors."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,11 @@ from numpy.typing import NDArray
 
 from .spec import SpecError, StudySpec, locate
 
-__all__ = ["region_of", "statistical_of"]
+__all__ = ["K_RANGE", "MIN_RATE", "region_of", "statistical_of"]
+
+K_RANGE = (0.1, 20.0)  # Δ = k σ: below 0.1 σ a tolerance is no longer a tolerance
+MIN_RATE = 1e-11  # 0.01 ppb: the rate's series is certified to ~1e-13 absolute (its atol)
+_RATE_UNIT = re.compile(r"(ppm|ppb|%)\s*$")
 
 
 def statistical_of(spec: StudySpec, names, path: Path, text: str):
@@ -25,20 +30,28 @@ def statistical_of(spec: StudySpec, names, path: Path, text: str):
     from .statistical import StatisticalSettings
 
     where = locate(text, path, "synthesis", "statistical", "reject_rate")
-    if sec.reject_rate is not None and not isinstance(sec.reject_rate, str):  # a bare
-        # number's unit (fraction? ppm?) would be a guess
-        raise SpecError(f"{where}: synthesis.statistical.reject_rate: {sec.reject_rate!r} has "
-                        "no unit; write the rate as '1000 ppm' or '0.1 %'")  # fmt: skip
+    rate = sec.reject_rate
+    if rate is not None and not (isinstance(rate, str) and _RATE_UNIT.search(rate)):
+        # a bare number's unit (fraction? ppm?) would be a guess
+        raise SpecError(f"{where}: synthesis.statistical.reject_rate: {rate!r} has no unit; "
+                        "write the rate as '1000 ppm', '10 ppb' or '0.1 %'")  # fmt: skip
+    _no_effect(sec, path, text)
     try:
-        settings = StatisticalSettings(sec.reject_rate, sec.distribution, sec.k, sec.method)
+        settings = StatisticalSettings(rate, sec.distribution, sec.k, sec.method)
     except InputError as exc:
         raise SpecError(f"{where}: synthesis.statistical: {exc}") from None
+    if settings.reject_rate is not None and settings.reject_rate < MIN_RATE:
+        raise SpecError(f"{where}: synthesis.statistical.reject_rate: {rate!r} is below "
+                        f"{MIN_RATE * 1e9:g} ppb, the smallest target mechtol takes: the rate's "
+                        "series is certified to about 1e-13 absolute, below which only a "
+                        "crude bound (and a needlessly small table) is left; 6 sigma is 2 "
+                        "ppb")  # fmt: skip
     where = locate(text, path, "synthesis", "statistical", "k")
     ks = sec.k.values() if isinstance(sec.k, dict) else [sec.k]
-    bad = [v for v in ks if not 0 < v <= 20]
+    bad = [v for v in ks if not K_RANGE[0] <= v <= K_RANGE[1]]
     if bad:
-        raise SpecError(f"{where}: synthesis.statistical.k: {bad[0]:g} must be in (0, 20] "
-                        "(Δ = k σ; k = 3 is Cp = 1)")  # fmt: skip
+        raise SpecError(f"{where}: synthesis.statistical.k: {bad[0]:g} must be in "
+                        f"[{K_RANGE[0]:g}, {K_RANGE[1]:g}] (Δ = k σ; k = 3 is Cp = 1)")  # fmt: skip
     try:
         settings.distribution_for(list(names))
     except InputError as exc:
@@ -50,6 +63,20 @@ def statistical_of(spec: StudySpec, names, path: Path, text: str):
                         "alike)")  # fmt: skip
     _check_combination(spec, path, text)
     return settings
+
+
+def _no_effect(sec, path: Path, text: str) -> None:
+    """Keys the chosen distribution or method would ignore, refused by name."""
+    given = sec.model_fields_set
+    if sec.distribution == "uniform" and "k" in given:
+        raise SpecError(f"{locate(text, path, 'synthesis', 'statistical', 'k')}: synthesis."
+                        "statistical.k has no effect with distribution = 'uniform' (uniform on "
+                        "±Δ); remove it, or use 'normal' or 'truncnormal'")  # fmt: skip
+    if sec.method == "rss" and "reject_rate" in given:
+        raise SpecError(f"{locate(text, path, 'synthesis', 'statistical', 'reject_rate')}: "
+                        "synthesis.statistical.reject_rate has no effect with method = 'rss' "
+                        "(the classical stack-up: its rate is reported, not controlled); "
+                        "remove one of them")  # fmt: skip
 
 
 def _check_combination(spec: StudySpec, path: Path, text: str) -> None:

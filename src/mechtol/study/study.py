@@ -27,7 +27,7 @@ from ..model import Poses
 from ..tolerancing.accuracy import Accuracy
 from ..tolerancing.cost import CostModel
 from ..tolerancing.rounding import Step
-from ..units import ANGLE_UNITS, LENGTH_UNITS, parse_quantity
+from ..units import ANGLE_UNITS, LENGTH_UNITS, parse_with_unit
 from .sections import region_of, statistical_of
 from .spec import SpecError, StudySpec, locate, read_spec
 
@@ -247,12 +247,9 @@ def _vary(spec: StudySpec, chain: Chain, path: Path, text: str) -> list[str]:
 
 
 def _si(q, kind: str) -> float:
-    """A quantity of the study file in SI; a bare number other than 0 is refused (its unit
-    would be a guess)."""
-    if isinstance(q, int | float) and not isinstance(q, bool) and q != 0:
-        example = "'50 um'" if kind == "length" else "'20 arcsec'"
-        raise InputError(f"{q:g} has no unit; write the {kind} with its unit, e.g. {example}")
-    return parse_quantity(q, kind)
+    """A quantity of the study file in SI; without a unit (a number or a string) only 0 is
+    taken (any other unit would be a guess)."""
+    return parse_with_unit(q, kind)
 
 
 def _fixed(spec: StudySpec, chain: Chain, names, lo, hi, path, text):
@@ -275,6 +272,40 @@ def _fixed(spec: StudySpec, chain: Chain, names, lo, hi, path, text):
                             "its tolerances.minimum and tolerances.maximum")  # fmt: skip
         out[name], texts[name] = v, str(q)
     return out, texts
+
+
+def _groups(spec: StudySpec, chain: Chain, names, lo, hi, fixed, fixed_text, path, text):
+    """Each group: varying parameters, each once, of one kind; its fixed members (their value
+    is the group's) equal, and within every member's minimum and maximum."""
+    where = locate(text, path, "tolerances", "groups")
+    for i, g in enumerate(spec.tolerances.groups):
+        key = f"{where}: tolerances.groups[{i}]"
+        if not g:
+            raise SpecError(f"{key}: an empty group; a group lists the parameters that share "
+                            "one tolerance")  # fmt: skip
+        bad = [n for n in g if n not in names]
+        if bad:
+            raise SpecError(f"{key}: {bad[0]!r} is not a varying parameter")
+        twice = [n for n in dict.fromkeys(g) if g.count(n) > 1]
+        if twice:
+            raise SpecError(f"{key}: {twice[0]!r} is listed twice")
+        angles = [n for n in g if chain.is_angle(n)]
+        lengths = [n for n in g if not chain.is_angle(n)]
+        if angles and lengths:
+            raise SpecError(f"{key}: mixes a length ({lengths[0]}) and an angle ({angles[0]}); "
+                            "one tolerance cannot be both")  # fmt: skip
+        given = {fixed_text[n]: fixed[n] for n in g if n in fixed}
+        if len(set(given.values())) > 1:
+            raise SpecError(f"{key}: its fixed members differ ({', '.join(given)}); a group has "
+                            "one tolerance")  # fmt: skip
+        for v in given.values():
+            for n in g:
+                j = names.index(n)
+                low = 0.0 if lo is None else lo[j]
+                high = np.inf if hi is None else hi[j]
+                if not low <= v <= high:
+                    raise SpecError(f"{key}: the fixed tolerance {next(iter(given))} of the "
+                                    f"group is outside the minimum or maximum of {n}")  # fmt: skip
 
 
 def _steps(spec: StudySpec, chain: Chain, names, path, text) -> tuple[Step | None, ...]:
@@ -483,15 +514,11 @@ def load_study(path: str | Path) -> Study:
         return ChainMechanism(chain, vmap, Poses(np.asarray(Q)), axes, orientation_scale=scale)
 
     Q, note = _poses(spec, chain, mech_for, p, text)
-    for g in spec.tolerances.groups:
-        bad = [n for n in g if n not in names]
-        if bad:
-            raise SpecError(f"{locate(text, p, 'tolerances', 'groups')}: tolerances.groups: "
-                            f"{bad[0]!r} is not a varying parameter")  # fmt: skip
     lo = _bounds("minimum", spec, chain, names, p, text)
     hi = _bounds("maximum", spec, chain, names, p, text)
     _check_order(lo, hi, names, p, text)
     fixed, fixed_text = _fixed(spec, chain, names, lo, hi, p, text)
+    _groups(spec, chain, names, lo, hi, fixed, fixed_text, p, text)
     steps = _steps(spec, chain, names, p, text)
     syn = spec.synthesis
     for n in syn.reduce:

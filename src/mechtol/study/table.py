@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MechtolError
-from ..units import ANGLE_UNITS, LENGTH_UNITS
+from ..units import ANGLE_UNITS, LENGTH_UNITS, format_percent
 
 __all__ = ["table_csv", "table_toml", "write_table"]
 
@@ -78,7 +78,7 @@ def _rows(result) -> list[list[str]]:
         value, _, unit = text.partition(" ")
         scale = (ANGLE_UNITS if st.is_angle(name) else LENGTH_UNITS).get(unit, 1.0)
         nominal = st.mechanism.variables[i].nominal / scale
-        share = "" if contrib[i] != contrib[i] else f"{contrib[i]:.2f}"
+        share = "" if contrib[i] != contrib[i] else format_percent(contrib[i], 2)
         rows.append([name, f"{nominal:.10g}", value, unit, t.grades[i] or "", share])
     return rows
 

@@ -22,7 +22,7 @@ from ..tolerancing.problem import ToleranceProblem
 from ..tolerancing.rounding import IssuedTable, issue_table
 from ..tolerancing.synthesis import synthesize_tolerances
 from ..tolerancing.validation import BoxValidation, MonteCarlo, monte_carlo, validate_box
-from ..units import parse_quantity
+from ..units import parse_quantity, parse_with_unit
 from .spec import SpecError, locate
 from .study import Study
 
@@ -213,6 +213,7 @@ def issue(study: Study, problem: ToleranceProblem, tolerances: NDArray) -> Issue
         return issue_table(
             problem, tolerances, steps=study.steps or None, units=units,
             minimum=study.minimum, maximum=study.maximum, fixed=study.fixed_text,
+            groups=study.groups,
         )  # fmt: skip
     except InputError as exc:
         raise SpecError(f"{locate(study.spec_text, study.path, 'tolerances', 'step')}: "
@@ -429,14 +430,12 @@ def read_tolerances(study: Study, path: str | Path) -> NDArray[np.float64]:
             raise SpecError(f"{p}: tolerances.{name}: missing (the study varies it)")
         kind = "angle" if study.is_angle(name) else "length"
         try:
-            if isinstance(table[name], int | float) and not isinstance(table[name], bool):
-                raise InputError(f"{table[name]!r} has no unit; write the {kind} with its unit, "
-                                 "e.g. '5 um'")  # fmt: skip
-            v = parse_quantity(table[name], kind)
+            v = parse_with_unit(table[name], kind)
         except InputError as exc:
             raise SpecError(f"{line(name)}: tolerances.{name} ({kind}): {exc}") from None
-        if not v > 0:
-            raise SpecError(f"{line(name)}: tolerances.{name} must be > 0, got {table[name]!r}")
+        if not v >= 0:
+            raise SpecError(f"{line(name)}: tolerances.{name} must be ≥ 0 (0: an exact part), "
+                            f"got {table[name]!r}")  # fmt: skip
         out.append(v)
     return np.array(out)
 

@@ -243,8 +243,14 @@ def setup(source, bound, minimum, maximum, groups, fixed, weights) -> Setup:
     idx_groups = []
     for g in groups:
         idx = [names.index(n) if n in names else -1 for n in g]
+        if not idx:
+            raise InputError("an empty group; a group lists the variables of one tolerance")
         if -1 in idx:
             raise InputError(f"group {list(g)}: unknown variable; variables are {list(names)}")
+        kinds = {data.units[i] for i in idx}
+        if len(kinds) > 1:
+            raise InputError(f"group {list(g)} mixes units ({', '.join(sorted(kinds))}): one "
+                             "tolerance cannot be both a length and an angle")  # fmt: skip
         idx_groups.append(idx)
     fix: dict[int, float] = {}
     for key, v in (fixed or {}).items():
@@ -267,6 +273,26 @@ def setup(source, bound, minimum, maximum, groups, fixed, weights) -> Setup:
                 f"[{gl:g}, {gh:g}], fixed {sorted(fixed_in)}"
             )
     return Setup(data, acc, M, lo, hi, w, idx_groups, fix)
+
+
+def shared_units(groups: Sequence[Sequence[int]], l: int) -> list[list[int]]:
+    """The variables that share one tolerance: groups that overlap merged (union-find),
+    each variable once, the ungrouped ones alone, in order of their first variable."""
+    root = list(range(l))
+
+    def find(j: int) -> int:
+        while root[j] != j:
+            root[j] = root[root[j]]
+            j = root[j]
+        return j
+
+    for g in groups:
+        for j in g[1:]:
+            root[find(j)] = find(g[0])
+    units: dict[int, list[int]] = {}
+    for j in range(l):
+        units.setdefault(find(j), []).append(j)
+    return list(units.values())
 
 
 def worst_indices(M: NDArray, corners: list[NDArray], d: NDArray) -> tuple[NDArray, NDArray]:

@@ -20,6 +20,7 @@ from .box import (
     finish,
     name_index,
     pose_index,
+    shared_units,
 )
 
 __all__ = ["paper_box"]
@@ -270,7 +271,7 @@ def _water_fill(st: Setup, c: NDArray, lo: NDArray, hi: NDArray) -> NDArray:
     the breakpoints ``n_g / (c_g hi_g)`` and ``n_g / (c_g lo_g)``: solved on its segment."""
     z = np.empty(len(c))
     free, budget = [], 1.0
-    for u in _units(st.groups, len(c)):
+    for u in shared_units(st.groups, len(c)):
         fixed = [st.fixed[j] / st.acc.scale for j in u if j in st.fixed]
         if fixed:  # the group takes its fixed value
             z[u] = fixed[0]
@@ -290,26 +291,6 @@ def _water_fill(st: Setup, c: NDArray, lo: NDArray, hi: NDArray) -> NDArray:
     for u, v in zip(free, z_u):
         z[u] = v
     return z
-
-
-def _units(groups: list[list[int]], l: int) -> list[list[int]]:
-    """The variables that share one tolerance: groups that overlap merged (union-find),
-    each variable once, the ungrouped ones alone."""
-    root = list(range(l))
-
-    def find(j: int) -> int:
-        while root[j] != j:
-            root[j] = root[root[j]]
-            j = root[j]
-        return j
-
-    for g in groups:
-        for j in g[1:]:
-            root[find(j)] = find(g[0])
-    units: dict[int, list[int]] = {}
-    for j in range(l):
-        units.setdefault(find(j), []).append(j)
-    return list(units.values())
 
 
 def _fill(n: NDArray, c: NDArray, lo: NDArray, hi: NDArray, budget: float) -> NDArray:

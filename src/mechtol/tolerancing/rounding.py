@@ -155,6 +155,10 @@ class Step:
 
 
 _SCALES = {**LENGTH_UNITS, **ANGLE_UNITS, "1": 1.0}
+# relative: a box value this close below a drawable value is issued on it (the solvers'
+# accuracy, ~1e-10 at a bound, and unit conversions, a few ulps); the printed table is verified
+_SNAP = Decimal("1e-9")
+_ULPS = Decimal("1e-12")  # unit conversions alone (floor_text: no solver between)
 
 
 def _dec(x: float) -> Decimal:
@@ -256,10 +260,11 @@ def floor_text(value: float, unit: str, step: Step | None = None, nominal: float
     ('26.3 um', '26 um')
     """
     lad = _Ladder(step or Step(), unit, nominal)
-    c = lad.floor(_dec(value / lad.scale))
+    v = _dec(value) / _dec(lad.scale) * (1 + _ULPS)  # a value on the ladder stays there
+    c = lad.floor(v)
     if c is None:
         lad = _Ladder(Step(), unit, nominal)
-        c = lad.floor(_dec(value / lad.scale))
+        c = lad.floor(v)
     return lad.text(c)
 
 
@@ -339,6 +344,7 @@ def issue_table(
     minimum: ArrayLike | None = None,
     maximum: ArrayLike | None = None,
     fixed: Mapping[str, str] | None = None,
+    groups: Sequence[Sequence[str]] = (),
     max_steps: int | None = None,
 ) -> IssuedTable:
     """Round a box down onto its drawing steps and verify what is printed (module docstring).
@@ -361,13 +367,17 @@ def issue_table(
         Bounds every issued value keeps (SI).
     fixed : mapping of name to text, optional
         Tolerances issued exactly as given (``{"a2": "5 um"}``), never stepped.
+    groups : sequence of sequences of str, optional
+        Variables issued with one tolerance (one text; stepped down together; a fixed member
+        gives every member its text).  Members need the same unit and step.
     max_steps : int, optional
         Limit of the step-down rounds (default ``20 × variables``).
 
     Raises
     ------
     InputError
-        When no drawable value of a tolerance lies in its ``[minimum, maximum]``.
+        When no drawable value of a tolerance lies in its ``[minimum, maximum]``, or a group's
+        members have different units or steps.
 
     Examples
     --------
@@ -391,24 +401,30 @@ def issue_table(
     hi = np.full(l, np.inf) if maximum is None else np.asarray(maximum, float)
     hi = np.broadcast_to(hi, (l,))
     fixed = dict(fixed or {})
-    ladders, values, texts, si = [], [], [], np.empty(l)
-    for i in range(l):
+    cells = _cells(groups, names, units, steps, fixed)
+    ladders: list[_Ladder] = [None] * l  # type: ignore[list-item]
+    values: list[Decimal | None] = [None] * l
+    texts, si = [""] * l, np.empty(l)
+    movable = np.zeros(l, bool)
+    for cell in cells:
+        i = cell[0]
         lad = _Ladder(steps[i] or Step(), units[i], float(problem.nominal[i]))
-        ladders.append(lad)
-        if names[i] in fixed:
-            values.append(None)
-            texts.append(fixed[names[i]])
-            si[i] = d[i]
-            continue
-        c = _place(lad, d[i], lo[i], hi[i], names[i])
-        values.append(c)
-        texts.append(lad.text(c))
-        si[i] = lad.si(c)
-    movable = [names[i] not in fixed for i in range(l)]
+        given = next((fixed[names[j]] for j in cell if names[j] in fixed), None)
+        if given is not None:
+            c, text, v = None, given, d[next(j for j in cell if names[j] in fixed)]
+        else:
+            label = names[i] if len(cell) == 1 else f"group {[names[j] for j in cell]}"
+            c = _place(lad, float(d[cell].min()), float(lo[cell].max()), float(hi[cell].min()),
+                       label)  # fmt: skip
+            text, v = lad.text(c), lad.si(c)
+            movable[i] = True
+        for j in cell:
+            ladders[j], values[j], texts[j], si[j] = lad, c, text, v
     linear_safe = float(problem.worst_corners(d)[0].max()) <= 1 + 1e-9
     val = validate_box(problem, si)
     down: list[str] = []
     M = problem.normalized
+    cell_of = {j: cell for cell in cells for j in cell}
     for _ in range(20 * l if max_steps is None else max_steps):
         if val.passed or not linear_safe:
             break  # a method's box with linear rejects is issued as it is (and flagged)
@@ -422,24 +438,59 @@ def issue_table(
             share = np.abs(parts).max(axis=0)
         else:
             share = parts.T @ parts.sum(axis=1)
-        order = np.argsort(-share)
-        for j in order:
-            if not movable[j]:
+        share = np.array([share[cell_of[j]].sum() for j in range(l)])  # a group's together
+        for j in np.argsort(-share, kind="stable"):
+            cell = cell_of[int(j)]
+            if not movable[cell[0]]:
                 continue
             c = ladders[j].below(values[j])
-            if c is None or ladders[j].si(c) < lo[j]:
+            if c is None or ladders[j].si(c) < lo[cell].max():
                 continue
-            values[j], texts[j], si[j] = c, ladders[j].text(c), ladders[j].si(c)
-            down.append(names[j])
+            for m in cell:
+                values[m], texts[m], si[m] = c, ladders[m].text(c), ladders[m].si(c)
+            down.append(names[cell[0]] if len(cell) == 1 else "+".join(names[m] for m in cell))
             break
         else:
             break  # nothing left to step down: issued with its rejects, and flagged
         val = validate_box(problem, si)
     grades = tuple(None if v is None else lad.grade(v) for lad, v in zip(ladders, values))
-    how = tuple("fixed" if names[i] in fixed else (steps[i] or Step()).describe() for i in range(l))
+    how = tuple("fixed" if values[i] is None else (steps[i] or Step()).describe()
+                for i in range(l))  # fmt: skip
     out = si.copy()
     out.setflags(write=False)
     return IssuedTable(names, tuple(texts), out, grades, how, val, tuple(down))
+
+
+def _cells(groups, names, units, steps, fixed) -> list[list[int]]:
+    """The variables issued with one text: the groups (overlapping ones merged), every
+    other variable alone; a group's members must share their unit, step and fixed text."""
+    from .box import shared_units
+
+    idx = []
+    for g in groups:
+        missing = [n for n in g if n not in names]
+        if missing or not g:
+            raise InputError(f"group {list(g)}: unknown or no variable; variables are "
+                             f"{list(names)}")  # fmt: skip
+        idx.append([names.index(n) for n in g])
+    cells = shared_units(idx, len(names))
+    for cell in cells:
+        if len(cell) == 1:
+            continue
+        members = [names[j] for j in cell]
+        if len({units[j] for j in cell}) > 1:
+            raise InputError(f"group {members}: its members are shown in different units "
+                             f"({', '.join(sorted({units[j] for j in cell}))})")  # fmt: skip
+        how = sorted({(steps[j] or Step()).describe() for j in cell})
+        if len(how) > 1:
+            raise InputError(f"group {members}: its members have different steps "
+                             f"({', '.join(how)}); give them one step")  # fmt: skip
+        given = {fixed[names[j]] for j in cell if names[j] in fixed}
+        if len(given) > 1:
+            raise InputError(f"group {members}: its fixed members differ "
+                             f"({', '.join(sorted(given))}); a group has one "
+                             "tolerance")  # fmt: skip
+    return cells
 
 
 def _by_pattern(step: str | Mapping[str, str], names: Sequence[str]) -> list[Step | None]:
@@ -459,7 +510,9 @@ def _by_pattern(step: str | Mapping[str, str], names: Sequence[str]) -> list[Ste
 def _place(lad: _Ladder, value: float, low: float, high: float, name: str) -> Decimal:
     """The largest drawable value ≤ ``value`` inside ``[low, high]`` (in SI, as printed)."""
     v = _dec(value) / _dec(lad.scale)
-    c = lad.floor(v)
+    # a value on a drawable one, found a hair below it (a maximum of 300 arcsec solved to
+    # 1e-11 and converted), is issued on it: the table is verified as printed afterwards
+    c = lad.floor(v * (1 + _SNAP))
     while c is not None and lad.si(c) > high:
         c = lad.below(c)
     if c is None and lad.step.kind == "IT":
