@@ -155,13 +155,14 @@ def synthesize_certified_study(
     ``seed``), certify the issued table, add the poses above C, repeat
     (:func:`~mechtol.certification.synthesize_certified`).  The study's minimum, maximum,
     groups, fixed tolerances and cost apply; the method is the exact one."""
-    from .workflow import issue
+    from .workflow import issue, study_terms
 
-    t = synthesize_certified(
-        study.mechanism, study.requirement, region, poses=poses, samples=samples, rng=seed,
-        max_rounds=max_rounds, minimum=study.minimum, maximum=study.maximum,
-        groups=study.groups, fixed=study.fixed or None, cost=study.cost,
-        issue=lambda problem, tol: issue(study, problem, tol), max_boxes=max_boxes,
-        time_budget=time_budget, executor=executor,
-    )  # fmt: skip
+    with study_terms(study):
+        t = synthesize_certified(
+            study.mechanism, study.requirement, region, poses=poses, samples=samples, rng=seed,
+            max_rounds=max_rounds, minimum=study.minimum, maximum=study.maximum,
+            groups=study.groups, fixed=study.fixed or None, cost=study.cost,
+            issue=lambda problem, tol: issue(study, problem, tol), max_boxes=max_boxes,
+            time_budget=time_budget, executor=executor,
+        )  # fmt: skip
     return StudyCertifiedSynthesis(study, t)

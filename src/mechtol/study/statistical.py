@@ -305,13 +305,17 @@ def statistical_synthesis(
     dist = settings.distribution_for(study.variables)
     opts: dict[str, object] = {"minimum": study.minimum, "maximum": study.maximum,
                                "groups": study.groups, "fixed": study.fixed or None}  # fmt: skip
+    from .workflow import study_terms
+
     progress(f"statistical synthesis ({settings.method}, {dist.describe()})")
-    table = statistical_tolerances(problem, settings.reject_rate, dist, method=settings.method,
-                                   cost=study.cost, **opts)  # fmt: skip
+    with study_terms(study):
+        table = statistical_tolerances(problem, settings.reject_rate, dist,
+                                       method=settings.method, cost=study.cost, **opts)
     box = gains = None
     if worst_case:
         progress("worst-case synthesis (exact)")
-        box = synthesize_tolerances(problem, cost=study.cost, **opts)
+        with study_terms(study):
+            box = synthesize_tolerances(problem, cost=study.cost, **opts)
         gains = np.asarray(table.tolerances) / np.asarray(box.tolerances)
     mc = None
     if samples:

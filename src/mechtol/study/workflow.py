@@ -7,7 +7,8 @@ prints them and the report renders them.  ``progress(step)`` is called before ea
 from __future__ import annotations
 
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -16,13 +17,14 @@ from numpy.typing import NDArray
 
 from ..design.sensitivity import Sensitivity, sensitivity
 from ..errors import InputError
-from ..tolerancing.box import ToleranceBox
+from ..tolerancing.box import InfeasibleToleranceError, ToleranceBox
 from ..tolerancing.comparison import MethodResult, compare_methods
 from ..tolerancing.problem import ToleranceProblem
 from ..tolerancing.rounding import IssuedTable, issue_table
 from ..tolerancing.synthesis import synthesize_tolerances
 from ..tolerancing.validation import BoxValidation, MonteCarlo, monte_carlo, validate_box
 from ..units import parse_quantity, parse_with_unit
+from .messages import budget_message, display_units
 from .spec import SpecError, locate
 from .study import Study
 
@@ -220,6 +222,20 @@ def issue(study: Study, problem: ToleranceProblem, tolerances: NDArray) -> Issue
                         f"tolerances.step: {exc}") from None  # fmt: skip
 
 
+@contextmanager
+def study_terms(study: Study) -> Iterator[None]:
+    """Infeasible minima said in the study's terms (:func:`.messages.budget_message`)."""
+    from ..tolerancing.statistical.synthesis import InfeasibleRateError
+
+    where = locate(study.spec_text, study.path, "tolerances", "minimum")
+    try:
+        yield
+    except InfeasibleToleranceError as exc:
+        raise SpecError(budget_message(exc, display_units(study), where)) from None
+    except InfeasibleRateError as exc:
+        raise SpecError(f"{where}: tolerances.minimum: {exc}") from None
+
+
 def _check_terms(study: Study, problem: ToleranceProblem, m: str) -> None:
     """Refuse, in study-file terms, what the synthesis would refuse in Python terms."""
     col = np.linalg.norm(problem.normalized, axis=1).max(axis=0)
@@ -294,7 +310,8 @@ def synthesize(
     if m == "brahmia":
         opts["options"] = {"reduce": tuple(study.reduce)}
     progress(f"synthesis ({m})")
-    box = synthesize_tolerances(problem, method=m, **opts)
+    with study_terms(study):
+        box = synthesize_tolerances(problem, method=m, **opts)
     progress("rounding and validation (exact worst case and full model)")
     issued = issue(study, problem, box.tolerances)
     comparison: tuple[MethodResult, ...] = ()

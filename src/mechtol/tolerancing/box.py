@@ -30,18 +30,48 @@ class InfeasibleToleranceError(InputError):
         The smallest accuracy bound C the minimum box meets (same unit as C).
     pose : str
         The pose that limits it.
+    bound : float
+        The bound C it exceeds.
+    which : str
+        The requirement's name with separate bounds (``orientation``), else empty.
+    shares : tuple of (str, float, float)
+        The parameters that use up the budget at that pose, largest first: name, its minimum
+        (or fixed) tolerance Δ_j, and the error it gives alone, ``‖J_k e_j‖ Δ_j`` (its lever
+        ``‖J_k e_j‖`` times Δ_j), in the unit of C.
     """
 
-    def __init__(self, smallest_bound: float, pose: str, bound: float, which: str = ""):
+    def __init__(self, smallest_bound: float, pose: str, bound: float, which: str = "",
+                 shares: Sequence[tuple[str, float, float]] = ()):  # fmt: skip
         self.smallest_bound = float(smallest_bound)
         self.pose = pose
+        self.bound = float(bound)
+        self.which = which
+        self.shares = tuple(shares)
         excess = self.smallest_bound / bound - 1 if bound > 0 else float("inf")
         of = f"{which} " if which else ""
+        top = "; ".join(f"{n}: {t:.3g} gives {e:.3g} alone" for n, t, e in self.shares[:3])
         super().__init__(
             f"the minimum tolerances alone exceed the {of}accuracy bound C = {bound:.6g} (by "
             f"{excess:.2g} relative): the smallest achievable C is {self.smallest_bound:.10g}, "
-            f"limited by pose {pose}"
+            f"limited by pose {pose}" + (f" ({top})" if top else "")
         )
+
+
+def budget_shares(st: Setup, d: NDArray, row: int) -> tuple[tuple[str, float, float], ...]:
+    """Each non-zero tolerance of ``d`` (normalised, ``d × scale`` in SI) with the error it
+    gives alone in requirement row ``row`` of ``st.M`` (the unit of that row's bound), the
+    largest first."""
+    acc = st.acc
+    M = st.M[row]
+    b = row % acc.block_count
+    C = acc.bound[b] if acc.blocks is not None else acc.scale
+    if acc.per_axis:  # the worst coordinate's row, in its own bound
+        i = int(np.argmax(np.abs(M) @ (d * acc.scale)))
+        M, C = M[[i]], float(np.broadcast_to(np.asarray(acc.bound, float), (len(st.M[row]),))[i])
+    t = d * acc.scale  # SI
+    alone = np.linalg.norm(M, axis=0) * t * C  # M is J / C
+    order = [int(j) for j in np.argsort(-alone, kind="stable") if alone[j] > 0]
+    return tuple((st.problem.names[j], float(t[j]), float(alone[j])) for j in order)
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from .box import (
     Influence,
     Setup,
     ToleranceBox,
+    budget_shares,
     finish,
     frozen,
     objective_text,
@@ -450,7 +451,8 @@ def _check_minimum(st: Setup, lo: NDArray) -> None:
         label = st.problem.poses.labels[k]
         acc = st.acc
         C, which = (acc.bound[b], acc.labels[b]) if acc.blocks is not None else (acc.scale, "")
-        raise InfeasibleToleranceError(worst[k * B + b] * C, label, C, which)
+        shares = budget_shares(st, d, k * B + b)
+        raise InfeasibleToleranceError(worst[k * B + b] * C, label, C, which, shares)
 
 
 def _influence(st, M, z, poses, grad=None, top=None) -> Influence:

@@ -36,7 +36,7 @@ from ..options import Status
 from .distributions import ErrorDistribution
 from .rate import Blocks, RejectRate, block_rates, block_rows, eigenvalues, reject_rate
 
-__all__ = ["StatisticalTable", "statistical_tolerances"]
+__all__ = ["InfeasibleRateError", "StatisticalTable", "statistical_tolerances"]
 
 StatMethod = Literal["target", "rss"]
 
@@ -560,9 +560,17 @@ def _check_minimum(st, prog, dist, target) -> None:
     up = _pose_upper(st, prog, d, dist)
     if up.max() > target:
         k = int(np.argmax(up))
-        raise InputError(f"the minimum (and fixed) tolerances alone have a reject rate of "
-                         f"{up[k] * 1e6:.4g} ppm at pose {st.problem.poses.labels[k]}, above the "
-                         f"target {target * 1e6:.4g} ppm")  # fmt: skip
+        raise InfeasibleRateError(float(up[k]), st.problem.poses.labels[k], target)
+
+
+class InfeasibleRateError(InputError):
+    """The minimum (and fixed) tolerances alone exceed the reject-rate target at a pose."""
+
+    def __init__(self, rate: float, pose: str, target: float):
+        self.rate, self.pose, self.target = rate, pose, target
+        super().__init__(f"the minimum (and fixed) tolerances alone have a reject rate of "
+                         f"{rate * 1e6:.4g} ppm at pose {pose}, above the target "
+                         f"{target * 1e6:.4g} ppm")  # fmt: skip
 
 
 def _free(st) -> NDArray:

@@ -1,0 +1,56 @@
+"""Library errors said in a study's terms: its keys, its units (µm, arcsec), its names."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+from ..tolerancing.box import InfeasibleToleranceError
+from ..units import ANGLE_UNITS, LENGTH_UNITS
+
+__all__ = ["budget_message", "display_units"]
+
+# a unit of display: (text, SI per unit)
+Unit = tuple[str, float]
+
+
+def display_units(study) -> dict[str, Unit]:
+    """Each varying parameter's report unit, and ``"position"`` / ``"orientation"`` for the
+    errors (µm; the report's angle unit)."""
+    out = {n: (study.unit_of(n), (ANGLE_UNITS if study.is_angle(n) else LENGTH_UNITS)[
+        study.unit_of(n)]) for n in study.variables}  # fmt: skip
+    out["position"] = ("µm", 1e-6)
+    out["orientation"] = (study.angle_unit, ANGLE_UNITS[study.angle_unit])
+    return out
+
+
+def _q(value: float, unit: Unit, up: bool = False) -> str:
+    """``value`` (SI) in ``unit``, 4 significant digits (rounded up with ``up``: a bound the
+    minima allow must hold as printed)."""
+    v = value / unit[1]
+    if up and v > 0:
+        q = 10.0 ** (math.floor(math.log10(v)) - 3)
+        v = math.ceil(v / q * (1 - 1e-12)) * q
+    return f"{v:.4g} {'µm' if unit[0] == 'um' else unit[0]}"
+
+
+def budget_message(exc: InfeasibleToleranceError, units: Mapping[str, Unit], where: str) -> str:
+    """``where: tolerances.minimum: …`` — the error the minima give alone at the limiting
+    pose against C, the parameters that use it up (minimum × lever = error alone) and the C
+    they allow, in the study's units."""
+    err = units["orientation" if exc.which == "orientation" else "position"]
+    parts = []
+    for name, t, alone in exc.shares[:4]:
+        u = units.get(name, ("", 1.0))
+        lever = ""  # an angle moves the tool point by its lever arm (m per rad)
+        if err[0] == "µm" and u[0] in ANGLE_UNITS and t > 0:
+            lever = f" on a {alone / t:.3g} m lever"
+        parts.append(f"{name} {_q(t, u)}{lever} gives {_q(alone, err)} alone")
+    more = len(exc.shares) - len(parts)
+    which = f"{exc.which} " if exc.which else ""
+    return (f"{where}: tolerances.minimum: the minimum (and fixed) tolerances alone give "
+            f"{_q(exc.smallest_bound, err)} at pose {exc.pose}, above the {which}bound "
+            f"{_q(exc.bound, err)}: " + "; ".join(parts)
+            + (f"; and {more} more" if more > 0 else "")
+            + f"; these minima allow a bound of {_q(exc.smallest_bound, err, up=True)} or "
+            "more")  # fmt: skip
