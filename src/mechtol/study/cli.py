@@ -271,15 +271,27 @@ def _synthesis_tables(r) -> list[Table]:
         ):
             c.add_column(col)
         rows = [_method_row(m, i) for m, i in zip(r.comparison, r.issued_comparison)]
-        ref = rows[0]["volume_m^l"] or float("nan")
+        ref = next((row["volume_m^l"] for row in rows if row["volume_m^l"]), None)
         for row in rows:
-            vol = f"{row['volume_m^l'] / ref:.4g}" if row["volume_m^l"] is not None else "—"
-            c.add_row(row["method"], vol, f"{row['worst_linear_over_C']:.4f}",
-                      f"{row['worst_nonlinear_over_C']:.4f}",
-                      "yes" if row["rejects"] else "no", _e(row["note"][:60]))  # fmt: skip
-        c.caption = "each method's issued table (rounded, printed), validated as the headline's"
+            vol = "—" if row["volume_m^l"] is None or ref is None else (
+                f"{row['volume_m^l'] / ref:.4g}")  # fmt: skip
+            c.add_row(row["method"], vol, *(_e(x) for x in comparison_cells(row)))
+        c.caption = ("each method's table rounded onto the study's steps and validated as the "
+                     "headline's (worst linear and full-model error / C); volumes relative to "
+                     f"{next(row['method'] for row in rows if row['volume_m^l'])}'s; the "
+                     "tables themselves: --json or --report" if ref is not None else
+                     "no method gave a table")  # fmt: skip
         out.append(c)
     return out
+
+
+def comparison_cells(row: dict) -> tuple[str, str, str, str]:
+    """Worst linear / C, worst full model / C, rejects and note of a compared method's row
+    (``workflow._method_row``); a failed method says so, with its reason in full."""
+    if row["failed"]:
+        return "—", "—", "—", f"failed: {row['note']}"
+    return (f"{row['worst_linear_over_C']:.4f}", f"{row['worst_nonlinear_over_C']:.4f}",
+            "yes" if row["rejects"] else "no", row["note"])  # fmt: skip
 
 
 def linear_text(st, v) -> str:

@@ -6,7 +6,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .options import folder_arg, nonnegative_int, output_file_arg, positive_float, positive_int
+from .options import (
+    folder_arg,
+    nonnegative_int,
+    output_file_arg,
+    positive_float,
+    positive_int,
+    sample_count,
+)
 
 __all__ = ["add_certify", "add_commands"]
 
@@ -35,7 +42,8 @@ def add_commands(sub) -> None:
     _budget(s)
     add_certify(sub)
     v.add_argument("--tolerances", type=Path, required=True, help="tolerance table (TOML)")
-    v.add_argument("--samples", type=positive_int, default=10_000, help="Monte Carlo samples")
+    v.add_argument("--samples", type=sample_count, default=10_000,
+                   help="Monte Carlo samples (at most 10,000,000)")
     v.add_argument("--seed", type=nonnegative_int, default=0, help="Monte Carlo seed")
     v.add_argument("--report", type=folder_arg, help="write an HTML and Markdown report here")
     for p in (s, v, w):

@@ -7,20 +7,30 @@ import argparse
 from pathlib import Path
 
 __all__ = ["check_combinations", "check_outputs", "folder_arg", "nonnegative_int",
-           "output_file_arg", "positive_float", "positive_int"]
+           "output_file_arg", "positive_float", "positive_int", "sample_count"]
 
 PLOT_FORMATS = (".png", ".pdf", ".svg")
 TABLE_FORMATS = (".toml", ".csv")
 
 
-def _whole(text: str, low: int) -> int:
+def _whole(text: str, low: int, high: int | None = None) -> int:
     try:
         value = int(text)
     except ValueError:
         value = low - 1
     if value < low:
         raise argparse.ArgumentTypeError(f"expected a whole number ≥ {low}, got {text!r}")
+    if high is not None and value > high:
+        raise argparse.ArgumentTypeError(f"expected at most {high:,}, got {text!r}")
     return value
+
+
+MAX_SAMPLES = 10_000_000  # Monte Carlo samples per pose (the full model runs ~1e6 a second)
+
+
+def sample_count(text: str) -> int:
+    """Monte Carlo samples: an integer in 1 … :data:`MAX_SAMPLES`."""
+    return _whole(text, 1, MAX_SAMPLES)
 
 
 def positive_int(text: str) -> int:

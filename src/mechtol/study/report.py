@@ -18,7 +18,7 @@ import numpy as np
 from .._files import is_input
 from ..errors import MechtolError
 from ..units import format_percent
-from .cli import linear_text, reject_text
+from .cli import comparison_cells, linear_text, reject_text
 from .safety import REPORT_MARK, check_report_dir
 from .safety import escape_markdown as _md
 from .safety import escape_tex as _tex
@@ -333,19 +333,11 @@ def _write_report(result, out: Path) -> list[Path]:
         rows_c = [_method_row(r, i) for r, i in zip(result.comparison, result.issued_comparison)]
         parts.append(
             (
-                "Comparison of methods (each method's issued table, validated as the headline)",
+                "Comparison of methods (each method's table rounded onto the study's steps, "
+                "validated as the headline's)",
                 _table(
                     ["method", "worst linear / C", "worst full model / C", "rejects", "note"],
-                    [
-                        [
-                            r["method"],
-                            f"{r['worst_linear_over_C']:.4f}",
-                            f"{r['worst_nonlinear_over_C']:.4f}",
-                            "yes" if r["rejects"] else "no",
-                            r["note"],
-                        ]
-                        for r in rows_c
-                    ],
+                    [[r["method"], *comparison_cells(r)] for r in rows_c],
                 ),
             )
         )

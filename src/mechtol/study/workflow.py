@@ -191,12 +191,14 @@ def _method_row(r: MethodResult, issued: IssuedTable | None) -> dict[str, object
     """A compared method's issued table, validated as the headline's (linear and full model
     of the rounded, printed table)."""
     v = issued.validation if issued is not None else None
+    failed = r.box is None
     return {
         "method": r.method,
+        "failed": failed,
         "volume_m^l": None if issued is None else float(np.prod(2 * issued.tolerances)),
         "worst_linear_over_C": r.worst_linear if v is None else v.linear.worst,
         "worst_nonlinear_over_C": r.worst_nonlinear if v is None else v.worst_nonlinear,
-        "rejects": r.rejects if v is None else not v.passed,
+        "rejects": None if failed else (r.rejects if v is None else not v.passed),
         "note": r.note,
     }
 
