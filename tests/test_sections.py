@@ -54,7 +54,8 @@ def test_rates_are_read_with_their_unit(text, rate):
         ('"1000 ppm"', '"150 %"', 11, "strictly between 0 and 1"),
         ('"a2" = 4', '"b*" = 4', 12, "matches no varying parameter"),
         ("[-30, 30], [-60, 0]", "[-30, 30]", 7, "5 rows for the 6 joints"),
-        ("[-20, 20]", "[-200, 20]", 7, r"leaves the limits \[-100, 100\] of joint 5"),
+        ("[-20, 20]", "[-200, 20]", 7,  # joint and row both 1-based (issue 30)
+         r"\[-200, 20\] for joint 5 \(row 5\) leaves its limits \[-100, 100\]"),
     ],
 )
 def test_bad_sections_are_refused_with_their_line(tmp_path, old, new, line, message):

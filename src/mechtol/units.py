@@ -58,9 +58,13 @@ def parse_quantity(value: str | float | int, kind: str = "length") -> float:
 EXAMPLES = {"length": "'50 um'", "angle": "'20 arcsec'"}
 
 
+LARGEST = 1e3  # m or rad: a tolerance or bound beyond it is a typo, and overflows downstream
+
+
 def parse_with_unit(value: str | float | int, kind: str = "length") -> float:
     """:func:`parse_quantity` for what a user writes in a file: the unit is required (a bare
-    number or a string without a unit is refused, its unit would be a guess), except for 0.
+    number or a string without a unit is refused, its unit would be a guess), except for 0;
+    magnitudes above :data:`LARGEST` (1 km, 1000 rad) are refused.
 
     >>> parse_with_unit("10 um"), parse_with_unit("0"), parse_with_unit(0)
     (1e-05, 0.0, 0.0)
@@ -75,6 +79,9 @@ def parse_with_unit(value: str | float | int, kind: str = "length") -> float:
         shown = repr(value) if isinstance(value, str) else f"{value:g}"
         raise InputError(f"{shown} has no unit; write the {kind} with its unit, e.g. "
                          f"{EXAMPLES[kind]}")  # fmt: skip
+    if abs(si) > LARGEST:
+        raise InputError(f"{value!r} is beyond {LARGEST:g} {'m' if kind == 'length' else 'rad'}; "
+                         f"no mechanism's {kind} tolerance or bound is that large")  # fmt: skip
     return si
 
 

@@ -16,7 +16,7 @@ from ..kinematics.closedloop import LoopMechanism
 from ..kinematics.mechanism import ChainMechanism
 from ..model import Poses
 from ..tolerancing.accuracy import Accuracy
-from ..tolerancing.box import ToleranceBox
+from ..tolerancing.box import InfeasibleToleranceError, ToleranceBox
 from ..tolerancing.cost import CostModel
 from ..tolerancing.problem import ToleranceProblem
 from ..tolerancing.synthesis import synthesize_tolerances
@@ -149,7 +149,12 @@ def synthesize_certified(
     for _ in range(int(max_rounds)):
         problem = ToleranceProblem.of(mechanism.with_poses(Poses(Q)),
                                       Accuracy(Cs, weights=acc.weights))  # fmt: skip
-        box = synthesize_tolerances(problem, **opts)
+        try:
+            box = synthesize_tolerances(problem, **opts)
+        except InfeasibleToleranceError as exc:
+            if not rounds:
+                raise
+            raise exc.lowered_from(C, len(rounds)) from None
         issued = None if issue is None else issue(problem, box.tolerances)
         tol = box.tolerances if issued is None else getattr(issued, "tolerances", issued)
         cert = certify(mechanism, tol, region, acc, max_boxes=max_boxes,

@@ -44,7 +44,11 @@ def _parse(path: Path) -> ET.Element:
     return stack[0][0]
 
 
-def _vector(el: ET.Element | None, attr: str, default, path: Path, n: int = 3) -> tuple:
+LARGEST = {"xyz": 1e4, "rpy": 1e3}  # m, rad: beyond these a value is a typo, not a robot
+
+
+def _vector(el: ET.Element | None, attr: str, default, path: Path, n: int = 3,
+            largest: float = 1e4) -> tuple:  # fmt: skip
     if el is None or el.get(attr) is None:
         return tuple(default)
     text = el.get(attr, "")
@@ -54,6 +58,9 @@ def _vector(el: ET.Element | None, attr: str, default, path: Path, n: int = 3) -
         v = ()
     if len(v) != n or not all(np.isfinite(v)):
         raise InputError(f"{path}:{el.get('_line')}: {attr}={text!r} must be {n} finite numbers")
+    if max(map(abs, v)) > largest:
+        raise InputError(f"{path}:{el.get('_line')}: {attr}={text!r}: a value beyond ±{largest:g} "
+                         f"({'m' if attr == 'xyz' else 'rad'}) is not a robot's")  # fmt: skip
     return v
 
 
@@ -64,9 +71,9 @@ def _number(el: ET.Element | None, attr: str, default: float, path: Path) -> flo
         v = float(el.get(attr))
     except ValueError:
         v = float("nan")
-    if not np.isfinite(v):
+    if not np.isfinite(v) or abs(v) > 1e4:
         raise InputError(f"{path}:{el.get('_line')}: {attr}={el.get(attr)!r} must be a finite "
-                         "number")  # fmt: skip
+                         "number within ±1e4")  # fmt: skip
     return v
 
 
@@ -101,7 +108,7 @@ def read_urdf(path: str | Path, *, tip: str | None = None, name: str | None = No
     by_child: dict[str, ET.Element] = {}
     parents: set[str] = set()
     names: dict[str, str] = {}
-    for j in root.iter("joint"):
+    for j in root.findall("joint"):  # a <transmission>'s <joint name=…> is a reference
         where = f"{p}:{j.get('_line')}"
         if not (j.get("name") or "").strip():
             raise InputError(f"{where}: a joint without a name (its parameters are named "
@@ -125,10 +132,10 @@ def read_urdf(path: str | Path, *, tip: str | None = None, name: str | None = No
                              "mimic)")  # fmt: skip
         by_child[chi.get("link")] = j
         parents.add(par.get("link"))
-    for link in root.iter("link"):
+    for link in root.findall("link"):
         if not (link.get("name") or "").strip():
             raise InputError(f"{p}:{link.get('_line')}: a link without a name")
-    links = {link.get("name") for link in root.iter("link")} | parents | set(by_child)
+    links = {link.get("name") for link in root.findall("link")} | parents | set(by_child)
     if tip is None:
         leaves = sorted(links - parents)
         if len(leaves) != 1:
@@ -149,8 +156,12 @@ def read_urdf(path: str | Path, *, tip: str | None = None, name: str | None = No
     for j in chain:
         jtype = j.get("type", "")
         o = j.find("origin")
-        origin = Origin(_vector(o, "xyz", (0, 0, 0), p), _vector(o, "rpy", (0, 0, 0), p))
+        origin = Origin(_vector(o, "xyz", (0, 0, 0), p, largest=LARGEST["xyz"]),
+                        _vector(o, "rpy", (0, 0, 0), p, largest=LARGEST["rpy"]))
         axis = _vector(j.find("axis"), "xyz", (1, 0, 0), p)
+        if jtype != "fixed" and not any(axis):
+            raise InputError(f"{p}:{j.find('axis').get('_line')}: joint {j.get('name')!r}: the "
+                             "axis xyz='0 0 0' has no direction")  # fmt: skip
         if jtype not in ("fixed", "revolute", "continuous", "prismatic"):
             raise InputError(f"{p}:{j.get('_line')}: joint {j.get('name')!r} has type {jtype!r}; "
                              "use revolute, continuous, prismatic or fixed")  # fmt: skip

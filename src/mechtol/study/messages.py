@@ -48,9 +48,13 @@ def budget_message(exc: InfeasibleToleranceError, units: Mapping[str, Unit], whe
         parts.append(f"{name} {_q(t, u)}{lever} gives {_q(alone, err)} alone")
     more = len(exc.shares) - len(parts)
     which = f"{exc.which} " if exc.which else ""
+    lowered = "" if exc.requirement is None else (
+        f" (the certification lowered the synthesis bound from C = {_q(exc.requirement, err)} "
+        f"after {exc.rounds} round(s): its margin for the error between the poses and of the "
+        "full model over the region)")  # fmt: skip
     return (f"{where}: tolerances.minimum: the minimum (and fixed) tolerances alone give "
             f"{_q(exc.smallest_bound, err)} at pose {exc.pose}, above the {which}bound "
-            f"{_q(exc.bound, err)}: " + "; ".join(parts)
+            f"{_q(exc.bound, err)}{lowered}: " + "; ".join(parts)
             + (f"; and {more} more" if more > 0 else "")
             + f"; these minima allow a bound of {_q(exc.smallest_bound, err, up=True)} or "
             "more")  # fmt: skip

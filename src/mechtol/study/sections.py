@@ -110,6 +110,8 @@ def region_of(spec: StudySpec, chain, angle: float, path: Path, text: str) -> ND
             i = int(out[0])
             k = angle if rev[i] else 1.0
             lim_text = f"[{lim[i, 0] / k:.6g}, {lim[i, 1] / k:.6g}]"
-            raise SpecError(f"{where}: poses.region.ranges row {i} ({reg.ranges[i]}) leaves the "
-                            f"limits {lim_text} of joint {i + 1} of {chain.name}")  # fmt: skip
+            given = "[" + ", ".join(f"{v:g}" for v in reg.ranges[i]) + "]"
+            raise SpecError(f"{where}: poses.region.ranges: {given} for joint {i + 1} "
+                            f"(row {i + 1}) leaves its limits {lim_text} of "
+                            f"{chain.name}")  # fmt: skip
     return R

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import (
+    AfterValidator,
     BaseModel,
     BeforeValidator,
     ConfigDict,
@@ -38,12 +39,32 @@ def _not_bool(value):
     return value
 
 
-# numbers: finite, and never a boolean; integers: never a boolean
-Number = Annotated[float, BeforeValidator(_not_bool), Field(allow_inf_nan=False)]
-Integer = Annotated[int, BeforeValidator(_not_bool)]
+def _number(value):
+    """A TOML number: not a boolean, not a string (pydantic would read ``"3"`` as 3)."""
+    if isinstance(value, bool | str):
+        shown = str(value).lower() if isinstance(value, bool) else repr(value)
+        raise ValueError(f"expected a number, got {shown}")
+    return value
+
+
+# numbers: finite, never a boolean or a string; integers: the same
+Number = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False)]
+LARGEST = 1e4  # a geometric value (m, or angle_unit) beyond it is a typo, not a robot
+
+
+def _geometric(value: float) -> float:
+    if abs(value) > LARGEST:
+        raise ValueError(f"{value:g} is beyond ±{LARGEST:g} (m, or angle_unit): not a robot's "
+                         "(and the kinematics would overflow)")  # fmt: skip
+    return value
+
+
+Coordinate = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False),
+                       AfterValidator(_geometric)]  # fmt: skip
+Integer = Annotated[int, BeforeValidator(_number)]
 Quantity = Annotated[str | float, BeforeValidator(_not_bool)]
-Vector3 = Annotated[list[Number], Field(min_length=3, max_length=3)]
-Pair = Annotated[list[Number], Field(min_length=2, max_length=2)]
+Vector3 = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
+Pair = Annotated[list[Coordinate], Field(min_length=2, max_length=2)]
 
 
 class SpecError(InputError):
@@ -60,11 +81,11 @@ class OriginSpec(_Strict):
 
 
 class DHSpec(_Strict):
-    theta: Number = 0.0
-    d: Number = 0.0
-    a: Number = 0.0
-    alpha: Number = 0.0
-    r: Number = 0.0
+    theta: Coordinate = 0.0
+    d: Coordinate = 0.0
+    a: Coordinate = 0.0
+    alpha: Coordinate = 0.0
+    r: Coordinate = 0.0
     joint: Literal["revolute", "prismatic"] = "revolute"
 
 
@@ -126,8 +147,8 @@ class RegionSpec(_Strict):
 
 
 class PosesSpec(_Strict):
-    joints: list[list[Number]] | None = Field(default=None, max_length=MAX_POSES)
-    targets: list[list[Number]] | None = Field(default=None, max_length=MAX_POSES)
+    joints: list[list[Coordinate]] | None = Field(default=None, max_length=MAX_POSES)
+    targets: list[list[Coordinate]] | None = Field(default=None, max_length=MAX_POSES)
     sample: SampleSpec | None = None
     region: RegionSpec | None = None
     posture: Literal["worst", "all", "first"] = "worst"
@@ -167,9 +188,22 @@ class PosesSpec(_Strict):
 class AccuracySpec(_Strict):
     bound: Quantity | None = None
     per_axis: list[Quantity] | None = None
-    weights: list[float] | list[list[float]] | None = None
+    weights: list[Number] | list[list[Number]] | None = None
     orientation_length: Quantity | None = None
     orientation_bound: Quantity | None = None
+
+    @field_validator("weights")
+    @classmethod
+    def _weights(cls, v):
+        rows = [row for row in (v or []) if isinstance(row, list)]
+        if rows and len({len(row) for row in rows}) > 1:
+            sizes = [len(row) for row in rows]
+            i = next(i for i, n in enumerate(sizes) if n != sizes[0])
+            raise ValueError(f"row {i} has {sizes[i]} values, row 0 has {sizes[0]}: a weight "
+                             "matrix needs rows of one length")  # fmt: skip
+        if v is not None and not v:
+            raise ValueError("an empty list; give one weight per coordinate, or a matrix")
+        return v
 
     @model_validator(mode="after")
     def _one_bound(self) -> AccuracySpec:

@@ -191,6 +191,12 @@ def _chain(spec: StudySpec, path: Path, text: str) -> Chain:
         except InputError as exc:
             raise SpecError(f"{locate(text, path, 'mechanism', 'robot')}: {exc}") from None
     lim = None if m.limits is None else np.array(m.limits, dtype=float)
+    if m.urdf is not None and (m.base or m.tool):
+        key = "base" if m.base else "tool"
+        raise SpecError(f"{locate(text, path, 'mechanism', key)}: mechanism.{key}: a URDF's "
+                        "frames are its own (base and tool apply to dh and mdh); choose the "
+                        "tool link with mechanism.tip, or add a fixed joint to the "
+                        "URDF")  # fmt: skip
     if m.urdf is not None:
         try:
             chain = read_urdf((path.parent / m.urdf), tip=m.tip, name=m.name)
@@ -406,6 +412,8 @@ def _poses(spec: StudySpec, chain: Chain, mech_for, path, text) -> tuple[NDArray
         if Q.ndim != 2 or Q.shape[1] != chain.dof:
             raise SpecError(f"{locate(text, path, 'poses', 'joints')}: poses.joints: each pose "
                             f"needs {chain.dof} joint values")  # fmt: skip
+        _within_limits(Q * scale, Q, chain, scale, f"{locate(text, path, 'poses', 'joints')}: "
+                       "poses.joints")  # fmt: skip
         return Q * scale, f"{len(Q)} joint configurations"
     if p.sample is not None:
         if p.sample.ranges is not None and len(p.sample.ranges) != chain.dof:
@@ -415,6 +423,10 @@ def _poses(spec: StudySpec, chain: Chain, mech_for, path, text) -> tuple[NDArray
         ranges = (
             chain.limits if p.sample.ranges is None else np.array(p.sample.ranges) * scale[:, None]
         )
+        if p.sample.ranges is not None:
+            given = np.array(p.sample.ranges, dtype=float)
+            _within_limits(ranges.T, given.T, chain, scale,
+                           f"{locate(text, path, 'poses', 'sample')}: poses.sample.ranges")
         if ranges is None or ranges.shape != (chain.dof, 2):
             raise SpecError(f"{locate(text, path, 'poses', 'sample')}: poses.sample needs "
                             f"{chain.dof} ranges (the chain has no joint limits)")  # fmt: skip
@@ -432,6 +444,24 @@ def _poses(spec: StudySpec, chain: Chain, mech_for, path, text) -> tuple[NDArray
     return _postures(
         sol, p.posture, mech_for
     ), f"{len(sol.postures)} target points ({p.posture} posture)"
+
+
+def _within_limits(Q: NDArray, given: NDArray, chain: Chain, scale: NDArray, key: str) -> None:
+    """Joint values (SI, one row per pose or range end) inside the chain's limits, else
+    refused naming the row, the joint (1-based, as the limits are listed) and both in the
+    study's angle unit."""
+    lim = chain.limits
+    if lim is None:
+        return
+    out = np.argwhere((Q < lim[:, 0] - 1e-12) | (Q > lim[:, 1] + 1e-12))
+    if out.size:
+        row, j = (int(v) for v in out[0])
+        unit = " m" if chain.joint_types[j] == "prismatic" else (
+            " deg" if scale[j] != 1 else " rad")  # fmt: skip
+        low, high = lim[j] / scale[j]
+        raise SpecError(f"{key}: {given[row, j]:g}{unit} for joint {j + 1} (row {row + 1}) "
+                        f"leaves its limits [{low:.6g}, {high:.6g}]{unit} of {chain.name}; "
+                        "the robot cannot take it")  # fmt: skip
 
 
 def _postures(sol, mode: str, mech_for) -> NDArray:
@@ -503,11 +533,18 @@ def load_study(path: str | Path) -> Study:
         scale = 1.0  # rows δω in rad (L = 1 m): bounded on their own, never mixed with δp
         accuracy = Accuracy.split(bound, orientation, position_rows=len(spec.poses.axes))
     elif acc_spec.per_axis is not None or acc_spec.weights is not None:
+        if acc_spec.weights is not None:
+            key = "weights"
+            W = np.array(acc_spec.weights, float)
+            if not np.all(np.isfinite(W)) or not np.any(W != 0):
+                raise SpecError(f"{locate(text, p, 'accuracy', key)}: accuracy.weights: "
+                                f"{acc_spec.weights} weighs no coordinate (or overflows); "
+                                "give finite weights, one at least non-zero")  # fmt: skip
         try:
             accuracy = (Accuracy(tuple(bounds), per_axis=True) if acc_spec.per_axis is not None
-                        else Accuracy(bound, weights=np.array(acc_spec.weights, float)))
+                        else Accuracy(bound, weights=W))
         except InputError as exc:
-            raise SpecError(f"{locate(text, p, 'accuracy', key)}: accuracy: {exc}") from None
+            raise SpecError(f"{locate(text, p, 'accuracy', key)}: accuracy.{key}: {exc}") from None
     axes = spec.poses.axes
 
     def mech_for(Q: NDArray) -> ChainMechanism:

@@ -270,6 +270,10 @@ def _check_terms(study: Study, problem: ToleranceProblem, m: str) -> None:
         raise SpecError(f"{locate(study.spec_text, study.path, 'synthesis', 'method')}: "
                         "synthesis.method = 'brahmia' needs synthesis.reduce (the tolerances "
                         "to reduce)")  # fmt: skip
+    if set(study.reduce) >= set(study.variables) and ("brahmia" in (m, *study.compare)):
+        raise SpecError(f"{locate(study.spec_text, study.path, 'synthesis', 'reduce')}: "
+                        "synthesis.reduce lists every varying parameter; Brahmia-TB enlarges "
+                        "the others, so leave at least one out")  # fmt: skip
 
 
 def _check_size(study: Study, method: str) -> None:
@@ -410,35 +414,23 @@ def _flatten(table: dict, prefix: str = "") -> dict:
 
 
 def read_tolerances(study: Study, path: str | Path) -> NDArray[np.float64]:
-    """A tolerance table file (``[tolerances]`` with ``name = "5 um"``) in SI, in the study's
-    variable order.
+    """A tolerance table file in SI, in the study's variable order: TOML (``[tolerances]``
+    with ``name = "5 um"``) or the CSV that ``synthesize --output t.csv`` writes (columns
+    ``name``, ``tolerance``, ``unit``; others ignored).  A value may be written ``±5 um``.
 
     Raises
     ------
     SpecError
-        Unknown or missing names, bad quantities (file and line).
+        Unknown, repeated or missing names, bad quantities (file and line).
     """
     from .safety import read_text
 
     p = Path(path)
     try:
         text = read_text(p, "tolerance")
-        data = tomllib.loads(text)
     except InputError as exc:
         raise SpecError(str(exc)) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{p}: not valid TOML: {exc}") from None
-    except RecursionError:
-        raise SpecError(f"{p}: the TOML is nested too deeply to read") from None
-    unknown = [k for k in data if k != "tolerances"]
-    table = data.get("tolerances")
-    if unknown or not isinstance(table, dict):
-        raise SpecError(f"{p}: the file must hold one [tolerances] table (found {', '.join(data)})")
-    table = _flatten(table)
-
-    def line(key: str) -> str:
-        return locate(text, p, "tolerances", key)
-
+    table, line = (_csv_table if p.suffix.lower() == ".csv" else _toml_table)(text, p)
     out = []
     for key in table:
         if key not in study.variables:
@@ -448,8 +440,11 @@ def read_tolerances(study: Study, path: str | Path) -> NDArray[np.float64]:
         if name not in table:
             raise SpecError(f"{p}: tolerances.{name}: missing (the study varies it)")
         kind = "angle" if study.is_angle(name) else "length"
+        value = table[name]
+        if isinstance(value, str):
+            value = value.strip().removeprefix("±").removeprefix("+/-")
         try:
-            v = parse_with_unit(table[name], kind)
+            v = parse_with_unit(value, kind)
         except InputError as exc:
             raise SpecError(f"{line(name)}: tolerances.{name} ({kind}): {exc}") from None
         if not v >= 0:
@@ -457,6 +452,48 @@ def read_tolerances(study: Study, path: str | Path) -> NDArray[np.float64]:
                             f"got {table[name]!r}")  # fmt: skip
         out.append(v)
     return np.array(out)
+
+
+def _toml_table(text: str, p: Path) -> tuple[dict, Callable[[str], str]]:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        hint = " (a CSV table needs a .csv name)" if text.startswith("name,") else ""
+        raise SpecError(f"{p}: not valid TOML{hint}: {exc}") from None
+    except RecursionError:
+        raise SpecError(f"{p}: the TOML is nested too deeply to read") from None
+    unknown = [k for k in data if k != "tolerances"]
+    table = data.get("tolerances")
+    if unknown or not isinstance(table, dict):
+        raise SpecError(f"{p}: the file must hold one [tolerances] table (found {', '.join(data)})")
+    table = _flatten(table)
+    return table, lambda key: locate(text, p, "tolerances", key)
+
+
+def _csv_table(text: str, p: Path) -> tuple[dict, Callable[[str], str]]:
+    """``name, tolerance, unit`` rows (the header names the columns) as ``name: "v unit"``."""
+    import csv
+
+    rows = list(csv.reader(text.splitlines()))
+    head = [h.strip() for h in rows[0]] if rows else []
+    need = [c for c in ("name", "tolerance", "unit") if c not in head]
+    if need:
+        raise SpecError(f"{p}:1: the CSV header needs the columns name, tolerance and unit "
+                        f"(missing {', '.join(need)})")  # fmt: skip
+    col = {c: head.index(c) for c in ("name", "tolerance", "unit")}
+    table, lines = {}, {}
+    for n, row in enumerate(rows[1:], start=2):
+        if not any(cell.strip() for cell in row):
+            continue
+        if len(row) < len(head):
+            raise SpecError(f"{p}:{n}: {len(row)} columns, the header has {len(head)}")
+        name = row[col["name"]]
+        if name in table:
+            raise SpecError(f"{p}:{n}: tolerances.{name}: given twice (first at line "
+                            f"{lines[name]})")  # fmt: skip
+        table[name] = f"{row[col['tolerance']].strip()} {row[col['unit']].strip()}".strip()
+        lines[name] = n
+    return table, lambda key: f"{p}:{lines[key]}" if key in lines else str(p)
 
 
 def _counting(progress: Progress, what: str) -> Callable[[int, int], None]:

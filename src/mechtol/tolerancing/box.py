@@ -41,20 +41,31 @@ class InfeasibleToleranceError(InputError):
     """
 
     def __init__(self, smallest_bound: float, pose: str, bound: float, which: str = "",
-                 shares: Sequence[tuple[str, float, float]] = ()):  # fmt: skip
+                 shares: Sequence[tuple[str, float, float]] = (),
+                 requirement: float | None = None, rounds: int = 0):  # fmt: skip
         self.smallest_bound = float(smallest_bound)
         self.pose = pose
         self.bound = float(bound)
         self.which = which
         self.shares = tuple(shares)
+        self.requirement, self.rounds = requirement, rounds
         excess = self.smallest_bound / bound - 1 if bound > 0 else float("inf")
         of = f"{which} " if which else ""
         top = "; ".join(f"{n}: {t:.3g} gives {e:.3g} alone" for n, t, e in self.shares[:3])
+        lowered = "" if requirement is None else (
+            f"; the certification had lowered the synthesis bound from C = {requirement:.6g} "
+            f"after {rounds} round(s), its margin for the error between the poses and of the "
+            "full model")  # fmt: skip
         super().__init__(
             f"the minimum tolerances alone exceed the {of}accuracy bound C = {bound:.6g} (by "
             f"{excess:.2g} relative): the smallest achievable C is {self.smallest_bound:.10g}, "
-            f"limited by pose {pose}" + (f" ({top})" if top else "")
+            f"limited by pose {pose}" + (f" ({top})" if top else "") + lowered
         )
+
+    def lowered_from(self, requirement: float, rounds: int) -> InfeasibleToleranceError:
+        """The same, found on a bound that a certification lowered from ``requirement``."""
+        return InfeasibleToleranceError(self.smallest_bound, self.pose, self.bound, self.which,
+                                        self.shares, requirement, rounds)  # fmt: skip
 
 
 def budget_shares(st: Setup, d: NDArray, row: int) -> tuple[tuple[str, float, float], ...]:

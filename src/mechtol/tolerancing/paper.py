@@ -228,6 +228,9 @@ def paper_box(st: Setup, method: str, opts, t0: float) -> ToleranceBox:
                 "Brahmia-TB needs the tolerances to reduce: BrahmiaOptions(reduce=('Lb1', ...))"
             )
         idx = [name_index(st, r) for r in opts.reduce]
+        if len(set(idx)) == l:  # Brahmia sec. 4.1 enlarges the others: one must be left
+            raise InputError(f"Brahmia-TB reduces {', '.join(opts.reduce)}: every tolerance; "
+                             "leave at least one to enlarge")  # fmt: skip
         fix = {i: K1 * d[i] / C for i in idx}
         low = [st.problem.names[i] for i in idx if K1 * d[i] < st.lo[i] * (1 - 1e-12)]
         if low:  # Brahmia sec. 4.1: K1 Δ must not fall below the minimum tolerance
