@@ -48,7 +48,7 @@ STUDY_CASES = [
     ('minimum = "1 um"', 'minimum = "-1 um"', 1,
      "study.toml:15: tolerances.minimum for a1: '-1 um' must be ≥ 0"),
     ('minimum = "1 um"', 'minimum = "2 um"\nmaximum = { "a2" = "1 um" }', 1,
-     "study.toml:16: tolerances.maximum for a2: 1e-06 is below its minimum 2e-06"),
+     "study.toml:16: tolerances.maximum for a2: 1 µm is below its minimum 2 µm"),
     ('bound = "50 um"', 'bound = "50 um"\norientation_length = "-1 mm"', 1,
      "study.toml:22: accuracy.orientation_length must be > 0, got '-1 mm'"),
     ("[sweep]", '[synthesis]\nreduce = ["d9"]\n\n[sweep]', 1,
@@ -208,7 +208,10 @@ def test_a_sweep_with_every_design_infeasible_exits_1(tmp_path, capsys):
     code, out, err = run(capsys, "sweep", path, "--workers", "1", "--quiet")
     line = one_line(err)
     assert code == 1 and out == ""
-    assert "no design of the sweep is feasible (4 tried); the first says: the minimum" in line
+    assert "no design of the sweep is feasible (4 tried); the first says: " in line
+    # in the study's terms (issue 30): its key and line, µm, each minimum's share
+    assert f"{path}:15: tolerances.minimum: the minimum (and fixed) tolerances alone" in line
+    assert "a2 40 µm gives 40 µm alone" in line and "e-0" not in line
 
 
 def test_workers_are_capped_at_the_work_and_the_cpus():

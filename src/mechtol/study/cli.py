@@ -246,8 +246,8 @@ def _synthesis_tables(r) -> list[Table]:
         b.influence.contributions if b.influence is not None else [float("nan")] * len(st.variables)
     )
     for i in _by_contribution(contrib):
-        n, c, x = st.variables[i], contrib[i], st.mechanism.variables[i]
-        nominal = f"{x.nominal:.6g} {'rad' if st.is_angle(n) else 'm'}"
+        n, c = st.variables[i], contrib[i]
+        nominal = st.nominal_text(n)
         share = format_percent(c) if c == c else "—"  # heuristics report no contributions
         grade = [r.issued.grades[i] or "—"] if grades else []
         t.add_row(_e(n), nominal, _e(r.issued.texts[i]), *grade, share)

@@ -94,7 +94,7 @@ def certificate_table(study, c, title: str | None = None) -> Table:
               f"{c.sampled_worst * 1e6:.4f} µm")  # fmt: skip
     if c.counterexample is not None:
         unit = study.spec.mechanism.angle_unit
-        pose = ", ".join(f"{v:.4g}" for v in _pose_out(study, c.pose))
+        pose = ", ".join(f"{v + 0.0:.4g}" for v in _pose_out(study, c.pose))  # never -0
         t.add_row("counterexample pose", f"({pose}) {unit}")
         t.add_row("counterexample corner", " ".join("+" if s > 0 else "−" for s in c.corner))
     t.add_row("sub-boxes", f"{c.boxes:,}")

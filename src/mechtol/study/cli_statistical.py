@@ -81,8 +81,8 @@ def _validation_table(result, stat) -> Table:
     t.add_column("≥", justify="right")
     t.add_column("Cpk-like", justify="right")
     for i in np.argsort(-r.rates)[:5]:
-        t.add_row(_e(r.poses[i]), rate_text(r.rates[i]), rate_text(r.lower[i]),
-                  f"{r.cpk[i]:.3g}")  # fmt: skip
+        cpk = f"{r.cpk[i]:.3g}" if np.isfinite(r.cpk[i]) else "∞ (no reject)"
+        t.add_row(_e(r.poses[i]), rate_text(r.rates[i]), rate_text(r.lower[i]), cpk)
     verdict = {None: "no target given", True: "within the target at every pose",
                False: "ABOVE the target"}[stat.passed]  # fmt: skip
     t.caption = f"the 5 worst poses{_e(_blocks_text(r))}; {verdict}{_mc_text(stat.monte_carlo)}"

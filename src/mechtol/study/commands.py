@@ -25,7 +25,7 @@ def add_commands(sub) -> None:
     v = sub.add_parser("validate", help="validate a given tolerance table for a study")
     w = sub.add_parser("sweep", help="RI2 and tolerance volume over the designs of [sweep]")
     for p in (a, s, v, w):
-        p.add_argument("spec", type=Path, help="study file (TOML; see docs/spec.md)")
+        p.add_argument("spec", type=output_file_arg, help="study file (TOML; see docs/spec.md)")
         p.add_argument("--json", action="store_true", help="print one JSON document")
         p.add_argument("--quiet", action="store_true", help="no progress output")
     s.add_argument(
@@ -41,7 +41,8 @@ def add_commands(sub) -> None:
                    help="synthesise until the table is certified over the study's [poses] region")
     _budget(s)
     add_certify(sub)
-    v.add_argument("--tolerances", type=Path, required=True, help="tolerance table (TOML)")
+    v.add_argument("--tolerances", type=output_file_arg, required=True,
+                   help="tolerance table (TOML, or the CSV of synthesize --output)")
     v.add_argument("--samples", type=sample_count, default=10_000,
                    help="Monte Carlo samples (at most 10,000,000)")
     v.add_argument("--seed", type=nonnegative_int, default=0, help="Monte Carlo seed")
@@ -59,8 +60,9 @@ def add_commands(sub) -> None:
 def add_certify(sub) -> None:
     """Register ``certify`` on the CLI's subparsers, and ``--certify`` on ``synthesize``."""
     c = sub.add_parser("certify", help="certify a tolerance table over the study's region")
-    c.add_argument("spec", type=Path, help="study file (TOML) with a [poses] region")
-    c.add_argument("--tolerances", type=Path, required=True, help="tolerance table (TOML)")
+    c.add_argument("spec", type=output_file_arg, help="study file (TOML) with a [poses] region")
+    c.add_argument("--tolerances", type=output_file_arg, required=True,
+                   help="tolerance table (TOML, or the CSV of synthesize --output)")
     _budget(c)
     c.add_argument("--json", action="store_true", help="print one JSON document")
     c.add_argument("--quiet", action="store_true", help="no progress output")

@@ -62,7 +62,7 @@ def folder_arg(text: str) -> Path:
 
 
 def output_file_arg(text: str) -> Path:
-    """A file name (not empty)."""
+    """A file name (not empty): an input's or an output's."""
     if not text.strip():
         raise argparse.ArgumentTypeError("expected a file name, got an empty one")
     return Path(text)

@@ -281,9 +281,9 @@ def _write_report(result, out: Path) -> list[Path]:
     grades = synth and any(g is not None for g in result.issued.grades)
     rows = []
     for i in order:
-        n, x = st.variables[i], st.mechanism.variables[i]
+        n = st.variables[i]
         text = result.issued.texts[i] if synth else f"{st.display(n, tol[i]):.6g} {st.unit_of(n)}"
-        nominal = f"{x.nominal:.6g} {'rad' if st.is_angle(n) else 'm'}"
+        nominal = st.nominal_text(n)
         rows.append([n, nominal, text]
                     + ([result.issued.grades[i] or "—"] if grades else [])
                     + ([format_percent(contrib[i])] if contrib is not None else []))  # fmt: skip

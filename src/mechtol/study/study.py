@@ -158,6 +158,15 @@ class Study:
         """Report unit of a variable's tolerance."""
         return self.angle_unit if self.is_angle(name) else self.length_unit
 
+    def nominal_text(self, name: str) -> str:
+        """A variable's nominal value as the study writes it: m, or the mechanism's angle
+        unit (``90 deg``); never ``-0``."""
+        v = self.mechanism.variables[self.variables.index(name)].nominal
+        if not self.is_angle(name):
+            return f"{v + 0.0:.6g} m"
+        unit = self.spec.mechanism.angle_unit
+        return f"{v / ANGLE_UNITS[unit] + 0.0:.6g} {unit}"
+
     def display(self, name: str, value: float) -> float:
         """A tolerance (SI) in its report unit."""
         scale = (
@@ -300,6 +309,13 @@ def _groups(spec: StudySpec, chain: Chain, names, lo, hi, fixed, fixed_text, pat
         if angles and lengths:
             raise SpecError(f"{key}: mixes a length ({lengths[0]}) and an angle ({angles[0]}); "
                             "one tolerance cannot be both")  # fmt: skip
+        low = [(0.0 if lo is None else lo[names.index(n)], n) for n in g]
+        high = [(np.inf if hi is None else hi[names.index(n)], n) for n in g]
+        if max(low)[0] > min(high)[0]:
+            (vl, nl), (vh, nh) = max(low), min(high)
+            raise SpecError(f"{key}: no tolerance fits every member: the minimum of {nl} "
+                            f"({_shown(spec, chain, nl, vl)}) is above the maximum of {nh} "
+                            f"({_shown(spec, chain, nh, vh)})")  # fmt: skip
         given = {fixed_text[n]: fixed[n] for n in g if n in fixed}
         if len(set(given.values())) > 1:
             raise SpecError(f"{key}: its fixed members differ ({', '.join(given)}); a group has "
@@ -373,16 +389,28 @@ def _bounds(which: str, spec: StudySpec, chain: Chain, names, path, text):
     return out
 
 
-def _check_order(lo, hi, names, path: Path, text: str) -> None:
-    """A minimum above its maximum, named with the line of ``maximum``."""
+def _check_order(lo, hi, names, path: Path, text: str, spec: StudySpec, chain: Chain) -> None:
+    """A minimum above its maximum, named with the line of ``maximum`` (in the report's
+    units)."""
     if lo is None or hi is None:
         return
+
+    def shown(i: int, v: float) -> str:
+        return _shown(spec, chain, names[i], v)
+
     bad = np.flatnonzero(lo > hi)
     if bad.size:
         i = int(bad[0])
         raise SpecError(f"{locate(text, path, 'tolerances', 'maximum')}: tolerances.maximum "
-                        f"for {names[i]}: {hi[i]:g} is below its minimum {lo[i]:g} "
-                        "(m or rad)")  # fmt: skip
+                        f"for {names[i]}: {shown(i, hi[i])} is below its minimum "
+                        f"{shown(i, lo[i])}")  # fmt: skip
+
+
+def _shown(spec: StudySpec, chain: Chain, name: str, value: float) -> str:
+    """A tolerance (SI) in the study's report unit of its kind: ``2 µm``, ``1.5 arcsec``."""
+    unit = spec.report.angle_unit if chain.is_angle(name) else spec.report.length_unit
+    scale = (ANGLE_UNITS if chain.is_angle(name) else LENGTH_UNITS)[unit]
+    return f"{value / scale:.6g} {'µm' if unit == 'um' else unit}"
 
 
 def _warn_size(k: int, l: int, rows: int) -> None:
@@ -553,7 +581,7 @@ def load_study(path: str | Path) -> Study:
     Q, note = _poses(spec, chain, mech_for, p, text)
     lo = _bounds("minimum", spec, chain, names, p, text)
     hi = _bounds("maximum", spec, chain, names, p, text)
-    _check_order(lo, hi, names, p, text)
+    _check_order(lo, hi, names, p, text, spec, chain)
     fixed, fixed_text = _fixed(spec, chain, names, lo, hi, p, text)
     _groups(spec, chain, names, lo, hi, fixed, fixed_text, p, text)
     steps = _steps(spec, chain, names, p, text)

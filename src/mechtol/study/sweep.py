@@ -102,10 +102,12 @@ class SweepResult:
 def _evaluate(task: tuple) -> tuple[float, float, str]:
     """One design (a module-level function, so that processes and Dask can run it)."""
     from ..design.sensitivity import sensitivity
+    from ..tolerancing.box import InfeasibleToleranceError
     from ..tolerancing.problem import ToleranceProblem
     from ..tolerancing.synthesis import synthesize_tolerances
+    from .messages import budget_message
 
-    chain, vmap, Q, axes, scale, bound, lo, hi, names, values = task
+    chain, vmap, Q, axes, scale, bound, lo, hi, names, (units, where), values = task
     vals = dict(chain.values)
     vals.update(zip(names, values))
     c = replace(chain, values=vals)
@@ -121,6 +123,8 @@ def _evaluate(task: tuple) -> tuple[float, float, str]:
         problem = ToleranceProblem.of(s, bound, mechanism=mech)  # the sensitivity once
         box = synthesize_tolerances(problem, minimum=lo, maximum=hi)
         return float(ri2), float(np.log10(box.volume)), ""
+    except InfeasibleToleranceError as exc:  # said in the study's units
+        return float("nan"), float("nan"), budget_message(exc, units, where)
     except MechtolError as exc:  # an infeasible design is a result, not a crash
         return float("nan"), float("nan"), str(exc)
 
@@ -212,9 +216,13 @@ def sweep(
                              f"({MAX_DESIGNS:,}); use a coarser grid or count")  # fmt: skip
         axes = [np.linspace(lo, hi, int(grid)) for lo, hi in b]
         X = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(names))
+    from .messages import display_units
+    from .spec import locate
+
     m = study.mechanism
+    show = (display_units(study), locate(study.spec_text, study.path, "tolerances", "minimum"))
     base = (chain, dict(m.variables_map), m.poses.values, m.axes, m.orientation_scale,
-            study.requirement, study.minimum, study.maximum, names)  # fmt: skip
+            study.requirement, study.minimum, study.maximum, names, show)  # fmt: skip
     tasks = [(*base, tuple(x)) for x in X]
     from . import signals as sg
 

@@ -77,7 +77,7 @@ def _rows(result) -> list[list[str]]:
     for i, (name, text) in enumerate(zip(t.names, t.texts)):
         value, _, unit = text.partition(" ")
         scale = (ANGLE_UNITS if st.is_angle(name) else LENGTH_UNITS).get(unit, 1.0)
-        nominal = st.mechanism.variables[i].nominal / scale
+        nominal = st.mechanism.variables[i].nominal / scale + 0.0  # never -0
         share = "" if contrib[i] != contrib[i] else format_percent(contrib[i], 2)
         rows.append([name, f"{nominal:.10g}", value, unit, t.grades[i] or "", share])
     return rows

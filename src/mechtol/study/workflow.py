@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..design.sensitivity import Sensitivity, sensitivity
-from ..errors import InputError
+from ..errors import InputError, SolverError
 from ..tolerancing.box import InfeasibleToleranceError, ToleranceBox
 from ..tolerancing.comparison import MethodResult, compare_methods
 from ..tolerancing.problem import ToleranceProblem
@@ -236,6 +236,14 @@ def study_terms(study: Study) -> Iterator[None]:
         raise SpecError(budget_message(exc, display_units(study), where)) from None
     except InfeasibleRateError as exc:
         raise SpecError(f"{where}: tolerances.minimum: {exc}") from None
+    except SolverError as exc:
+        key = "cost" if study.cost is not None else "method"
+        raise SpecError(f"{locate(study.spec_text, study.path, 'synthesis', key)}: the convex "
+                        f"solver ended with status {exc.status!r} (a badly scaled or infeasible "
+                        "program): try fewer poses or tolerances, a tolerances.maximum on the "
+                        "parameters of negligible effect, minima and maxima of one order of "
+                        "magnitude, a milder synthesis.cost, or synthesis.method = "
+                        "\"sufficient\"") from None
 
 
 def _check_terms(study: Study, problem: ToleranceProblem, m: str) -> None:
@@ -403,14 +411,20 @@ def _issue_or_none(study: Study, problem: ToleranceProblem, r: MethodResult):
 
 
 def _flatten(table: dict, prefix: str = "") -> dict:
-    """``tool.z = …`` written without quotes is a nested table in TOML: name it ``tool.z``."""
+    """``tool.z = …`` written without quotes is a nested table in TOML: name it ``tool.z``
+    (a name given both ways is refused: which value counts would be a guess)."""
     out = {}
     for k, v in table.items():
-        if isinstance(v, dict):
-            out.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
+        for name, value in (_flatten(v, f"{prefix}{k}.") if isinstance(v, dict)
+                            else {f"{prefix}{k}": v}).items():  # fmt: skip
+            if name in out:
+                raise _Twice(name)
+            out[name] = value
     return out
+
+
+class _Twice(Exception):
+    """A tolerance name given twice (quoted and dotted)."""
 
 
 def read_tolerances(study: Study, path: str | Path) -> NDArray[np.float64]:
@@ -466,7 +480,12 @@ def _toml_table(text: str, p: Path) -> tuple[dict, Callable[[str], str]]:
     table = data.get("tolerances")
     if unknown or not isinstance(table, dict):
         raise SpecError(f"{p}: the file must hold one [tolerances] table (found {', '.join(data)})")
-    table = _flatten(table)
+    try:
+        table = _flatten(table)
+    except _Twice as twice:
+        name = str(twice.args[0])
+        raise SpecError(f"{locate(text, p, 'tolerances', name)}: tolerances.{name}: given "
+                        "twice (as a quoted and as a dotted key); keep one") from None
     return table, lambda key: locate(text, p, "tolerances", key)
 
 

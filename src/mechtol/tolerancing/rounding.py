@@ -420,6 +420,9 @@ def issue_table(
             movable[i] = True
         for j in cell:
             ladders[j], values[j], texts[j], si[j] = lad, c, text, v
+    # values that the minimum lifted above the box (no drawable value between the two)
+    lifted = [cell for cell in cells if movable[cell[0]]
+              and si[cell[0]] > d[cell].min() * (1 + float(_SNAP))]  # fmt: skip
     linear_safe = float(problem.worst_corners(d)[0].max()) <= 1 + 1e-9
     val = validate_box(problem, si)
     down: list[str] = []
@@ -453,6 +456,14 @@ def issue_table(
         else:
             break  # nothing left to step down: issued with its rejects, and flagged
         val = validate_box(problem, si)
+    if not val.passed and linear_safe and lifted:
+        i = lifted[0][0]
+        lad = ladders[i]
+        raise InputError(
+            f"{names[i]}: the box gives {float(d[i]) / lad.scale:.4g} {lad.unit}, and the "
+            f"smallest {lad.step.describe()} at or above its minimum is {texts[i]}: the table "
+            "on these steps exceeds the requirement; give a finer step"
+        )
     grades = tuple(None if v is None else lad.grade(v) for lad, v in zip(ladders, values))
     how = tuple("fixed" if values[i] is None else (steps[i] or Step()).describe()
                 for i in range(l))  # fmt: skip
@@ -532,7 +543,8 @@ def _place(lad: _Ladder, value: float, low: float, high: float, name: str) -> De
             c = lad.above(c)
     if c is None or lad.si(c) > high or lad.si(c) < low:
         raise InputError(
-            f"{name}: no {lad.step.describe()} lies between its minimum {low:.6g} and "
-            f"maximum {high:.6g} (SI); change its step or its bounds"
+            f"{name}: no {lad.step.describe()} lies between its minimum "
+            f"{low / lad.scale:.6g} {lad.unit} and maximum {high / lad.scale:.6g} {lad.unit}; "
+            "change its step or its bounds"
         )
     return c
