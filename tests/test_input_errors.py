@@ -98,7 +98,11 @@ def test_non_utf8_and_huge_files_are_refused(tmp_path, capsys):
     assert code == 1
     assert one_line(err) == (f"mechtol: error: {path}:1: the study file is not UTF-8 text "
                              "(byte 0xe9 at offset 10)")  # fmt: skip
-    code, _, err = run(capsys, "analyze", "/dev/zero")
+    code, _, err = run(capsys, "analyze", "/dev/zero")  # a device never ends (issue 30)
+    assert code == 1 and "the study file is not a regular file" in one_line(err)
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"#" * 8_000_001)
+    code, _, err = run(capsys, "analyze", big)
     assert code == 1 and "the study file is larger than 8 MB" in one_line(err)
     path.write_text(DH_STUDY)
     (tmp_path / "tol.toml").write_bytes(b"[tolerances]\na1 = '\xff'\n")

@@ -14,6 +14,7 @@ from __future__ import annotations
 import html
 import os
 import re
+import stat
 from pathlib import Path
 
 from .._files import check_target, note_input
@@ -83,6 +84,10 @@ def read_text(path: str | Path, what: str) -> str:
     try:
         if p.is_dir():
             raise InputError(f"{p}: the {what} file is a folder")
+        if p.exists() and not stat.S_ISREG(os.stat(p).st_mode):
+            # a FIFO without a writer blocks the read forever; a device never ends
+            raise InputError(f"{p}: the {what} file is not a regular file (a FIFO, socket or "
+                             "device); give the file itself")  # fmt: skip
         with open(p, "rb") as fh:
             data = fh.read(MAX_INPUT_BYTES + 1)
         note_input(p)  # no output of this run may replace it

@@ -347,17 +347,26 @@ def worst_indices(M: NDArray, corners: list[NDArray], d: NDArray) -> tuple[NDArr
     return worst, idx
 
 
+BOUND_SNAP = 1e-7  # relative: a tolerance solved this close below its maximum is at it
+
+
 def onto_bounds(st: Setup, d) -> NDArray:
     """Every tolerance inside its ``[minimum, maximum]`` and fixed values exactly, whatever
-    the method or the solver's accuracy.  Lowering a tolerance to its maximum never raises the
-    worst error; raising one to its minimum may, and then the others (not at their minimum,
-    not fixed) are shrunk until the linear worst case is back where it was."""
+    the method or the solver's accuracy; one solved within :data:`BOUND_SNAP` below its
+    maximum is at its maximum (the solvers stop ~1e-8 short of an active bound, and the table
+    would be issued one step below it).  Lowering a tolerance to its maximum never raises the
+    worst error; raising one (to its minimum, or onto its maximum) may, and then the others
+    (not raised, not at their minimum, not fixed) are shrunk until the linear worst case is
+    back where it was."""
     d = np.asarray(d, dtype=float)
     out = np.clip(d, st.lo, st.hi)
+    near = np.isfinite(st.hi) & (out < st.hi) & (out >= st.hi * (1 - BOUND_SNAP))
+    out[near] = st.hi[near]
     for i, v in st.fixed.items():
         out[i] = v
     if np.array_equal(out, d) or not np.any(out > d):
         return out
+    raised = out > d
     target = max(float(st.problem.worst_corners(np.minimum(d, st.hi))[0].max()), 0.0)
     free = np.ones(len(out), bool)
     free[list(st.fixed)] = False
@@ -365,7 +374,7 @@ def onto_bounds(st: Setup, d) -> NDArray:
         worst = float(st.problem.worst_corners(out)[0].max())
         if worst <= target or target == 0:
             break
-        movable = free & (out > st.lo)
+        movable = free & (out > st.lo) & ~raised
         if not movable.any():
             break
         out[movable] = np.maximum(out[movable] * target / (worst * (1 + 1e-12)), st.lo[movable])
