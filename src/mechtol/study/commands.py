@@ -13,6 +13,7 @@ from .options import (
     positive_float,
     positive_int,
     sample_count,
+    scheduler_arg,
 )
 
 __all__ = ["add_certify", "add_commands"]
@@ -51,7 +52,8 @@ def add_commands(sub) -> None:
         p.add_argument("--force", action="store_true",
                        help="replace a file, or fill a non-empty folder, that mechtol did not "
                        "write (never an input of the run)")  # fmt: skip
-    w.add_argument("--scheduler", help="Dask scheduler address (tcp://…; needs mechtol[dask])")
+    w.add_argument("--scheduler", type=scheduler_arg,
+                   help="Dask scheduler address (tcp://…; needs mechtol[dask])")
     w.add_argument("--workers", type=positive_int,
                    help="local worker processes (default and cap: the CPUs)")  # fmt: skip
     w.add_argument("--plot", type=output_file_arg, help="write the sweep figure (PNG) here")
@@ -75,6 +77,7 @@ def _budget(p) -> None:
                    help="seconds of branch and bound at most (default 120)")
     p.add_argument("--max-boxes", type=positive_int,
                    help="sub-boxes of the region at most (default 200000)")
-    p.add_argument("--scheduler", help="Dask scheduler address (tcp://…; needs mechtol[dask])")
+    p.add_argument("--scheduler", type=scheduler_arg,
+                   help="Dask scheduler address (tcp://…; needs mechtol[dask])")
     p.add_argument("--workers", type=nonnegative_int,
                    help="local worker processes for the sub-boxes (default 0: here)")

@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 __all__ = ["check_combinations", "check_outputs", "folder_arg", "nonnegative_int",
-           "output_file_arg", "positive_float", "positive_int", "sample_count"]
+           "output_file_arg", "positive_float", "positive_int", "sample_count", "scheduler_arg"]
 
 PLOT_FORMATS = (".png", ".pdf", ".svg")
 TABLE_FORMATS = (".toml", ".csv")
@@ -66,6 +66,14 @@ def output_file_arg(text: str) -> Path:
     if not text.strip():
         raise argparse.ArgumentTypeError("expected a file name, got an empty one")
     return Path(text)
+
+
+def scheduler_arg(text: str) -> str:
+    """A Dask scheduler address (not empty: an empty one would silently run here)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a scheduler address (tcp://host:port), got "
+                                         "an empty one")  # fmt: skip
+    return text
 
 
 def check_outputs(args: argparse.Namespace) -> None:
