@@ -63,7 +63,7 @@ def _digest(files: dict[Path, bytes]) -> dict[Path, str]:
     return {p: hashlib.sha256(b).hexdigest() for p, b in files.items()}
 
 
-@settings(max_examples=40, deadline=None,
+@settings(max_examples=100, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
 @given(mutated=st.one_of(st.none(), mutated_study()), table=tolerance_file(),
        output=st.sampled_from(OUTPUTS), command=st.sampled_from(["synthesize", "validate"]),
@@ -77,6 +77,8 @@ def test_no_input_changes_and_failures_leave_nothing(capsys, mutated, table, out
         name, text = table
         (folder / name).write_text(text)
         kept[folder / name] = text.encode()
+        if force and output == "foreign.toml":  # what --force is for (never through a link)
+            del kept[folder / "foreign.toml"]
         before = _listing(folder)
         argv = [command, str(folder / "study.toml"), "--quiet"]
         if command == "synthesize":
