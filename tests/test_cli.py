@@ -82,7 +82,7 @@ def test_repeated_case_names_run_once(tmp_path, capsys):
 
 
 def test_json_never_contains_nan():
-    from mechtol.cli import _json_safe
+    from mechtol.cli.reproduce import json_safe as _json_safe
 
     doc = _json_safe({"a": float("nan"), "b": [1.0, float("inf")], "c": {"d": 2.0}})
     assert doc == {"a": None, "b": [1.0, None], "c": {"d": 2.0}}

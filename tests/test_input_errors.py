@@ -219,7 +219,7 @@ def test_a_sweep_with_every_design_infeasible_exits_1(tmp_path, capsys):
 
 
 def test_workers_are_capped_at_the_work_and_the_cpus():
-    from mechtol.study.signals import worker_count
+    from mechtol.study.workers import worker_count
 
     cpus = len(os.sched_getaffinity(0))
     assert worker_count(1000, 4) == min(4, cpus)
@@ -296,7 +296,7 @@ def test_markup_in_a_unit_and_brackets_in_messages_survive(tmp_path, capsys):
 @pytest.mark.filterwarnings("ignore::mechtol.SingularPoseWarning")  # a1, a2, a3: rank 2
 def test_a_failing_report_leaves_no_half_written_folder(tmp_path, monkeypatch):
     from mechtol import plots
-    from mechtol.study.report import write_report
+    from mechtol.cli.report import write_report
     from mechtol.study.workflow import synthesize
 
     result = synthesize(load_study(write(tmp_path)), samples=500)

@@ -337,7 +337,7 @@ def test_the_catalogue_panda_equals_the_example_urdf():
 def test_no_reject_prints_an_upper_bound_in_ppm_not_zero_percent():
     from types import SimpleNamespace
 
-    from mechtol.study.cli import reject_text
+    from mechtol.cli.texts import reject_text
     from mechtol.tolerancing.validation import _wilson
 
     n, z = 100_000, 1.959964

@@ -130,7 +130,7 @@ def test_sigkill_of_the_main_process_ends_the_workers(tmp_path):
 def test_a_ctrl_c_while_submitting_is_raised_after_the_block():
     """The race behind a hung exit: Ctrl-C inside a ``with lock`` can leave the lock held.
     Inside ``deferred_interrupt`` the block finishes, then KeyboardInterrupt is raised."""
-    from mechtol.study.signals import deferred_interrupt
+    from mechtol.study.workers import deferred_interrupt
 
     done = []
     old = signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal
@@ -147,7 +147,7 @@ def test_a_ctrl_c_while_submitting_is_raised_after_the_block():
 def test_completed_yields_every_future_as_it_finishes():
     from concurrent.futures import ThreadPoolExecutor
 
-    from mechtol.study.signals import completed
+    from mechtol.study.workers import completed
 
     with ThreadPoolExecutor(2) as ex:
         fs = [ex.submit(time.sleep, t) for t in (0.3, 0.0, 0.1)]
@@ -156,7 +156,7 @@ def test_completed_yields_every_future_as_it_finishes():
 
 
 def test_deferred_interrupt_leaves_an_ignored_or_custom_handler_alone():
-    from mechtol.study.signals import deferred_interrupt
+    from mechtol.study.workers import deferred_interrupt
 
     seen = []
     for handler in (signal.SIG_IGN, lambda signum, frame: seen.append(signum)):

@@ -1,5 +1,8 @@
-"""Files mechtol writes: never an input, never a file it did not write, never through a link
-(private; the bottom layer: the CLI's checks and the figure writers use it).
+"""Files mechtol reads and writes (private; the bottom layer: the study and URDF readers, the
+CLI's checks and the figure writers use it).
+
+* A user file is read whole as UTF-8 (:func:`read_text`): a regular file, at most
+  :data:`MAX_INPUT_BYTES`, one-line errors naming the file (and line, for bad UTF-8).
 
 * Every user file mechtol reads is noted (:func:`note_input`, by device and inode, and by its
   resolved path): no output may replace one, ``--force`` or not.
@@ -19,8 +22,10 @@ from pathlib import Path
 
 from .errors import InputError
 
-__all__ = ["OWN_HEADERS", "check_target", "forget_inputs", "is_input", "note_input",
-           "write_atomic", "written_by_mechtol"]  # fmt: skip
+__all__ = ["MAX_INPUT_BYTES", "OWN_HEADERS", "check_target", "forget_inputs", "is_input",
+           "note_input", "read_text", "write_atomic", "written_by_mechtol"]  # fmt: skip
+
+MAX_INPUT_BYTES = 8_000_000  # a study, URDF or tolerance file larger than this is refused
 
 # the first bytes of the text files mechtol writes (tolerance tables as TOML and CSV)
 OWN_HEADERS = (b"# issued tolerance table of ", b"name,nominal,tolerance,unit,grade,")
@@ -58,6 +63,39 @@ def is_input(path: str | Path) -> str | None:
     except OSError:
         return None
     return _INPUTS.get((st.st_dev, st.st_ino))
+
+
+def read_text(path: str | Path, what: str) -> str:
+    """The UTF-8 text of an input file (``what``: "study", "URDF", "tolerance"), capped at
+    :data:`MAX_INPUT_BYTES`.
+
+    Raises
+    ------
+    InputError
+        One line naming the file: unreadable, not a regular file, too large, not UTF-8.
+    """
+    p = Path(path)
+    try:
+        if p.is_dir():
+            raise InputError(f"{p}: the {what} file is a folder")
+        if p.exists() and not stat.S_ISREG(os.stat(p).st_mode):
+            # a FIFO without a writer blocks the read forever; a device never ends
+            raise InputError(f"{p}: the {what} file is not a regular file (a FIFO, socket or "
+                             "device); give the file itself")  # fmt: skip
+        with open(p, "rb") as fh:
+            data = fh.read(MAX_INPUT_BYTES + 1)
+        note_input(p)  # no output of this run may replace it
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read the {what} file ({exc.strerror or exc})") from None
+    if len(data) > MAX_INPUT_BYTES:
+        raise InputError(f"{p}: the {what} file is larger than {MAX_INPUT_BYTES // 1_000_000} MB; "
+                         "mechtol reads files up to that size")  # fmt: skip
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise InputError(f"{p}:{line}: the {what} file is not UTF-8 text (byte "
+                         f"0x{data[exc.start]:02x} at offset {exc.start})") from None  # fmt: skip
 
 
 def written_by_mechtol(path: str | Path) -> bool:

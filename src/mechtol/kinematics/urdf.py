@@ -22,7 +22,7 @@ __all__ = ["read_urdf"]
 
 def _parse(path: Path) -> ET.Element:
     """Parse with expat, recording each element's line (ElementTree does not)."""
-    from ..study.safety import read_text
+    from .._files import read_text
 
     text = read_text(path, "URDF")
     parser = expat.ParserCreate()

@@ -333,7 +333,7 @@ def read_spec(path: str | Path) -> tuple[StudySpec, str]:
     SpecError
         ``file:line: key: problem`` for bad TOML, unknown keys, wrong types, missing fields.
     """
-    from .safety import read_text
+    from .._files import read_text
 
     p = Path(path)
     try:

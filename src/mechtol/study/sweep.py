@@ -224,7 +224,7 @@ def sweep(
     base = (chain, dict(m.variables_map), m.poses.values, m.axes, m.orientation_scale,
             study.requirement, study.minimum, study.maximum, names, show)  # fmt: skip
     tasks = [(*base, tuple(x)) for x in X]
-    from . import signals as sg
+    from . import workers as sg
 
     own = executor is None
     ex = executor or sg.local_executor(sg.worker_count(workers, len(tasks)))

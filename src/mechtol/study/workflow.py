@@ -437,7 +437,7 @@ def read_tolerances(study: Study, path: str | Path) -> NDArray[np.float64]:
     SpecError
         Unknown, repeated or missing names, bad quantities (file and line).
     """
-    from .safety import read_text
+    from .._files import read_text
 
     p = Path(path)
     try:

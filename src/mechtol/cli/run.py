@@ -19,23 +19,10 @@ from rich.text import Text
 
 from ..errors import InputError
 from ..units import format_percent
-from .commands import add_commands  # noqa: F401  (re-exported)
 from .safety import escape_rich as _e
+from .texts import comparison_cells, linear_text, reject_text
 
 EXIT_REJECTS = 4
-
-
-def reject_text(mc) -> str:
-    """A Monte Carlo reject rate with its 95 % interval, in ppm when small (an upper bound
-    when no reject was seen: never "[0.00%, 0.00%]")."""
-    lo, hi = mc.reject_interval
-    rejects = round(mc.reject_rate * mc.samples)
-    if rejects == 0:
-        bound = f"{hi * 1e6:.3g} ppm" if hi < 1e-3 else f"{hi:.3%}"
-        return f"0 of {mc.samples} (95 % upper bound {bound})"
-    if hi < 1e-3:
-        return f"{mc.reject_rate * 1e6:.3g} ppm [{lo * 1e6:.3g}, {hi * 1e6:.3g}] ppm"
-    return f"{mc.reject_rate:.4%} [{lo:.3%}, {hi:.3%}]"
 
 
 @contextmanager
@@ -55,16 +42,16 @@ def _progress(quiet: bool, err: Console):
 
 def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> int:
     """Run one study command; returns the exit code."""
+    from ..study.study import load_study
+    from ..study.workflow import analyze, read_tolerances, synthesize, validate
     from .options import check_combinations, check_outputs
-    from .study import load_study
-    from .workflow import analyze, read_tolerances, synthesize, validate
 
     check_combinations(args)
     check_outputs(args)  # before anything is computed
     if args.command == "sweep":
         return _sweep(args, console, err, json_safe)
     if args.command == "certify" or getattr(args, "certify", False):
-        from .cli_certify import run_certify, run_synthesize_certified
+        from .certify import run_certify, run_synthesize_certified
 
         run_one = run_certify if args.command == "certify" else run_synthesize_certified
         return run_one(args, console, json_safe)
@@ -109,9 +96,10 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
 
 
 def _sweep(args, console: Console, err: Console, json_safe) -> int:
-    from .signals import second_interrupt_exits, terminate_on_sigterm
-    from .study import load_study
-    from .sweep import dask_executor, study_sweep
+    from ..study.study import load_study
+    from ..study.sweep import dask_executor, study_sweep
+    from ..study.workers import second_interrupt_exits
+    from .signals import terminate_on_sigterm
 
     study = load_study(args.spec)
     if study.spec.sweep is None:
@@ -135,7 +123,7 @@ def _sweep(args, console: Console, err: Console, json_safe) -> int:
 
 
 def _sweep_output(args, study, result, console: Console, err: Console, json_safe) -> int:
-    from .signals import one_line
+    from ..errors import one_line
 
     top = study.spec.sweep.top
     feasible = int(np.isfinite(result.log_volume).sum())
@@ -189,8 +177,8 @@ def _close(ex) -> None:
 
 def tables(result) -> list[Table]:
     """Rich tables of an analysis, synthesis or validation."""
-    from .cli_statistical import statistical_tables
-    from .workflow import Analysis, Synthesis
+    from ..study.workflow import Analysis, Synthesis
+    from .statistical import statistical_tables
 
     if isinstance(result, Analysis):
         return _analysis_tables(result)
@@ -224,7 +212,7 @@ def _analysis_tables(a) -> list[Table]:
                                              f"rad/{'rad' if angle else 'm'}"]  # fmt: skip
         imp.add_row(_e(n), f"{v:.4g}", "m/rad" if angle else "m/m", *rot)
     if a.no_effect:
-        from .workflow import exclusion_advice
+        from ..study.workflow import exclusion_advice
 
         none = _e(", ".join(a.no_effect))
         imp.caption = (f"no effect at any pose (below 1e-9 of the largest): {none}; "
@@ -233,7 +221,7 @@ def _analysis_tables(a) -> list[Table]:
 
 
 def _synthesis_tables(r) -> list[Table]:
-    from .workflow import _method_row
+    from ..study.workflow import _method_row
 
     st, b, v = r.study, r.box, r.validation
     t = Table(title=f"{_e(st.name)}: tolerances ({b.method}, {b.status}), "
@@ -283,23 +271,6 @@ def _synthesis_tables(r) -> list[Table]:
                      "no method gave a table")  # fmt: skip
         out.append(c)
     return out
-
-
-def comparison_cells(row: dict) -> tuple[str, str, str, str]:
-    """Worst linear / C, worst full model / C, rejects and note of a compared method's row
-    (``workflow._method_row``); a failed method says so, with its reason in full."""
-    if row["failed"]:
-        return "—", "—", "—", f"failed: {row['note']}"
-    return (f"{row['worst_linear_over_C']:.4f}", f"{row['worst_nonlinear_over_C']:.4f}",
-            "yes" if row["rejects"] else "no", row["note"])  # fmt: skip
-
-
-def linear_text(st, v) -> str:
-    """The linear worst error and where: one pose, or each requirement's own."""
-    lin = v.linear
-    if st.blocks:
-        return f"{st.error_text(lin.worst, lin.block_errors, lin.poses)} (linear)"
-    return f"{st.error_text(lin.worst)} (linear, binding at {lin.worst_pose})"
 
 
 def _by_contribution(contrib) -> list[int]:

@@ -7,16 +7,9 @@ import numpy as np
 from rich.table import Table
 
 from .safety import escape_rich as _e
+from .texts import rate_text
 
 __all__ = ["rate_text", "statistical_tables"]
-
-
-def rate_text(rate: float) -> str:
-    """A reject rate as a shop reads it: ppm below 1 %, else percent."""
-    if rate >= 1e-2:
-        return f"{rate:.3%}"
-    ppm = rate * 1e6
-    return f"{ppm:,.0f} ppm" if ppm >= 100 else f"{ppm:.3g} ppm"
 
 
 def _mc_text(mc) -> str:

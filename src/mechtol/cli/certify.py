@@ -21,7 +21,7 @@ def region_of_study(study):
     """The study's region as a :class:`~mechtol.certification.Region`, or a refusal in
     study-file terms (no region; requirements certify cannot bound yet)."""
     from ..certification import Region
-    from .spec import SpecError, locate
+    from ..study.spec import SpecError, locate
 
     if study.region is None:
         raise SpecError(f"{study.path}: poses.region: certify needs a region of poses; add "
@@ -41,11 +41,11 @@ def region_of_study(study):
 
 def _executor(args):
     if args.scheduler:
-        from .sweep import dask_executor
+        from ..study.sweep import dask_executor
 
         return dask_executor(args.scheduler), False
     if args.workers:
-        from .signals import local_executor
+        from ..study.workers import local_executor
 
         return local_executor(args.workers), True
     return None, False
@@ -53,9 +53,9 @@ def _executor(args):
 
 def run_certify(args: argparse.Namespace, console: Console, json_safe) -> int:
     """``mechtol certify``: the verdict, exit 0 certified, 4 violated, 5 undecided."""
-    from .certify import certify_study
-    from .study import load_study
-    from .workflow import read_tolerances
+    from ..study.certify import certify_study
+    from ..study.study import load_study
+    from ..study.workflow import read_tolerances
 
     study = load_study(args.spec)
     region = region_of_study(study)
@@ -82,7 +82,7 @@ def exit_code(verdict: str) -> int:
 
 def certificate_table(study, c, title: str | None = None) -> Table:
     """The certificate as a table: verdict, bound, sampled worst, counterexample, work."""
-    from .certify import _pose_out
+    from ..study.certify import _pose_out
 
     t = Table(title=title or f"{_e(study.name)}: over the region, {study.requirement_text()}")
     t.add_column("quantity")
@@ -116,8 +116,8 @@ class _Issued:
 def run_synthesize_certified(args: argparse.Namespace, console: Console, json_safe) -> int:
     """``synthesize --certify``: synthesise on the study's poses, certify the issued table
     over the region, add the counterexamples, repeat; exit as ``certify``."""
-    from .certify import synthesize_certified_study
-    from .study import load_study
+    from ..study.certify import synthesize_certified_study
+    from ..study.study import load_study
 
     study = load_study(args.spec)
     region = region_of_study(study)

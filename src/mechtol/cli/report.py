@@ -18,10 +18,10 @@ import numpy as np
 from .._files import is_input
 from ..errors import MechtolError
 from ..units import format_percent
-from .cli import comparison_cells, linear_text, reject_text
 from .safety import REPORT_MARK, check_report_dir
 from .safety import escape_markdown as _md
 from .safety import escape_tex as _tex
+from .texts import comparison_cells, linear_text, reject_text
 
 __all__ = ["write_report"]
 
@@ -115,7 +115,7 @@ def _figures(result, tolerances: np.ndarray, mc, out: Path) -> list[tuple[str, P
 def _statistical_parts(result) -> list[tuple[str, tuple[str, str]]]:
     """With ``[synthesis.statistical]``: the statistical table beside the worst-case one
     (gain per tolerance) and the certified reject rate per pose (20 largest)."""
-    from .cli_statistical import rate_text
+    from .texts import rate_text
 
     stat, st = getattr(result, "statistical", None), result.study
     if stat is None:
@@ -174,7 +174,7 @@ def _err_cells(st, errors, blocks, i: int) -> list[str]:
 
 
 def _contributions(result):
-    from .workflow import Synthesis
+    from ..study.workflow import Synthesis
 
     if isinstance(result, Synthesis) and result.box.influence is not None:
         return np.asarray(result.box.influence.contributions, dtype=float)
@@ -265,7 +265,7 @@ def write_report(result, out_dir: str | Path, *, force: bool = False) -> list[Pa
 
 
 def _write_report(result, out: Path) -> list[Path]:
-    from .workflow import Synthesis
+    from ..study.workflow import Synthesis
 
     st = result.study
     synth = isinstance(result, Synthesis)
@@ -328,7 +328,7 @@ def _write_report(result, out: Path) -> list[Path]:
             )
         )
     if synth and result.comparison:
-        from .workflow import _method_row
+        from ..study.workflow import _method_row
 
         rows_c = [_method_row(r, i) for r, i in zip(result.comparison, result.issued_comparison)]
         parts.append(

@@ -14,14 +14,12 @@ from __future__ import annotations
 import html
 import os
 import re
-import stat
 from pathlib import Path
 
-from .._files import check_target, note_input
+from .._files import check_target
 from ..errors import InputError
 
 __all__ = [
-    "MAX_INPUT_BYTES",
     "REPORT_MARK",
     "check_output_file",
     "check_report_dir",
@@ -29,10 +27,8 @@ __all__ = [
     "escape_markdown",
     "escape_rich",
     "escape_tex",
-    "read_text",
 ]
 
-MAX_INPUT_BYTES = 8_000_000  # a study, URDF or tolerance file larger than this is refused
 REPORT_MARK = ".mechtol-report"  # written into every report folder: mechtol may overwrite it
 
 
@@ -69,39 +65,6 @@ def escape_tex(text: object) -> str:
     '\\\\$\\\\\\\\alpha\\\\$ 10%'
     """
     return str(text).replace("\\", "\\\\").replace("$", r"\$")
-
-
-def read_text(path: str | Path, what: str) -> str:
-    """The UTF-8 text of an input file (``what``: "study", "URDF", "tolerance"), capped at
-    :data:`MAX_INPUT_BYTES`.
-
-    Raises
-    ------
-    InputError
-        One line naming the file: unreadable, not a regular file, too large, not UTF-8.
-    """
-    p = Path(path)
-    try:
-        if p.is_dir():
-            raise InputError(f"{p}: the {what} file is a folder")
-        if p.exists() and not stat.S_ISREG(os.stat(p).st_mode):
-            # a FIFO without a writer blocks the read forever; a device never ends
-            raise InputError(f"{p}: the {what} file is not a regular file (a FIFO, socket or "
-                             "device); give the file itself")  # fmt: skip
-        with open(p, "rb") as fh:
-            data = fh.read(MAX_INPUT_BYTES + 1)
-        note_input(p)  # no output of this run may replace it
-    except OSError as exc:
-        raise InputError(f"{p}: cannot read the {what} file ({exc.strerror or exc})") from None
-    if len(data) > MAX_INPUT_BYTES:
-        raise InputError(f"{p}: the {what} file is larger than {MAX_INPUT_BYTES // 1_000_000} MB; "
-                         "mechtol reads files up to that size")  # fmt: skip
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
-        raise InputError(f"{p}:{line}: the {what} file is not UTF-8 text (byte "
-                         f"0x{data[exc.start]:02x} at offset {exc.start})") from None  # fmt: skip
 
 
 def _writable_folder(folder: Path, option: str) -> None:

@@ -1,9 +1,9 @@
-"""Signals, processes and one-line messages of the command line.
+"""Worker processes and Ctrl-C while work runs on them (sweeps, certification sub-boxes).
 
-Local sweeps run on worker processes that ignore Ctrl-C (the main process decides): the first
-Ctrl-C stops the sweep and keeps the finished designs, a second one exits at once, and
-SIGTERM ends the workers with the main process (on Linux the workers also die with their
-parent, whatever kills it).  Warnings are printed as one line, without source paths.
+Local workers ignore Ctrl-C (the main process decides: the first Ctrl-C stops a sweep and
+keeps the finished designs) and end with their parent (on Linux whatever kills it); Ctrl-C
+during the submission of work is raised at its end (:func:`deferred_interrupt`).  The command
+line's own signals (SIGTERM, a second Ctrl-C) are :mod:`mechtol.cli.signals`.
 """
 
 from __future__ import annotations
@@ -18,15 +18,8 @@ from collections.abc import Iterable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 
-from ..errors import one_line
-
-__all__ = ["Terminated", "completed", "deferred_interrupt", "local_executor", "one_line",
-           "one_line_warnings", "second_interrupt_exits", "stop_executor",
-           "terminate_on_sigterm", "worker_count"]  # fmt: skip
-
-
-class Terminated(BaseException):
-    """SIGTERM arrived (raised in the main thread, like KeyboardInterrupt for Ctrl-C)."""
+__all__ = ["completed", "deferred_interrupt", "handling", "local_executor",
+           "second_interrupt_exits", "stop_executor", "worker_count"]  # fmt: skip
 
 
 def worker_count(requested: int | None, tasks: int) -> int:
@@ -81,14 +74,14 @@ def deferred_interrupt() -> Iterator[None]:
         yield  # ignored, or someone else's handler: theirs to run
         return
     got: list[int] = []
-    with _handling(signal.SIGINT, lambda signum, frame: got.append(signum)):
+    with handling(signal.SIGINT, lambda signum, frame: got.append(signum)):
         yield
     if got:
         raise KeyboardInterrupt
 
 
 @contextmanager
-def _handling(signum: int, handler) -> Iterator[None]:
+def handling(signum: int, handler) -> Iterator[None]:
     """``handler`` for ``signum`` while the block runs, the previous one after; outside the
     main thread (where Python takes no handler) signals are left alone."""
     try:
@@ -126,21 +119,9 @@ def stop_executor(ex: Executor) -> None:
 
 
 @contextmanager
-def terminate_on_sigterm() -> Iterator[None]:
-    """Turn SIGTERM into :class:`Terminated` in the main thread while the block runs, so that
-    ``finally`` clauses (ending the workers) run; the previous handler comes back after."""
-    with _handling(signal.SIGTERM, _raise_terminated):
-        yield
-
-
-def _raise_terminated(signum, frame) -> None:
-    raise Terminated()
-
-
-@contextmanager
 def second_interrupt_exits() -> Iterator[None]:
     """After a first Ctrl-C has been handled: a second one exits at once (code 130)."""
-    with _handling(signal.SIGINT, _exit_now):
+    with handling(signal.SIGINT, _exit_now):
         yield
 
 
@@ -148,16 +129,3 @@ def _exit_now(signum, frame) -> None:
     sys.stderr.write("mechtol: interrupted again: exiting\n")
     sys.stderr.flush()
     os._exit(130)
-
-
-@contextmanager
-def one_line_warnings(write) -> Iterator[None]:
-    """Print warnings as ``mechtol: warning: message`` (one line, no source path) through
-    ``write(text)`` while the block runs."""
-
-    def show(message, category, filename, lineno, file=None, line=None) -> None:
-        write(f"mechtol: warning: {one_line(str(message))}")
-
-    with warnings.catch_warnings():
-        warnings.showwarning = show
-        yield

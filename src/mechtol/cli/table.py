@@ -31,7 +31,7 @@ class _Statistical:
     a reject-rate target: that table is the one to issue)."""
 
     def __init__(self, result) -> None:
-        from .cli_statistical import rate_text
+        from .texts import rate_text
 
         stat = result.statistical
         self.study = result.study

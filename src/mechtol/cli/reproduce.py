@@ -1,11 +1,4 @@
-"""Command-line interface: a thin layer over the library.
-
-``mechtol cases`` lists the case studies; ``mechtol reproduce`` runs them and
-prints ``quantity | paper | mechtol | status`` tables (or JSON) and writes the
-figures; ``mechtol analyze | synthesize | validate SPEC`` run a study file
-(``cli_study``).  Errors are reported in one line with a non-zero exit code:
-1 bad input, 2 usage, 3 internal error, 4 a validated table has rejects.
-"""
+"""``mechtol cases`` and ``mechtol reproduce``: the case studies' tables (or JSON) and figures."""
 
 from __future__ import annotations
 
@@ -14,56 +7,26 @@ import json
 import math
 import os
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from . import __version__
-from .errors import MechtolError, UsageError, one_line
-from .study.commands import add_commands
-from .study.options import folder_arg
+from .. import __version__
+from ..errors import MechtolError, UsageError
 
 if TYPE_CHECKING:  # rich, numpy and the library load after the arguments are read
     from rich.console import Console
     from rich.table import Table
 
-EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
+__all__ = ["cases_table", "json_safe", "reproduce"]
+
+EXIT_OK = 0
 _STYLE = {"match": "green", "explained": "blue", "differs": "yellow", "info": "cyan"}
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with its errors as one line (``UsageError``, exit 2) instead of the usage."""
-
-    def error(self, message: str):
-        raise UsageError(f"{self.prog}: {message} (see --help)")
-
-
-def _parser() -> argparse.ArgumentParser:
-    p = _Parser(
-        prog="mechtol",
-        description="Robust design and tolerance synthesis of mechanisms and robot manipulators.",
-    )
-    p.add_argument("--version", action="version", version=f"mechtol {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("cases", help="list the built-in case studies")
-    rep = sub.add_parser("reproduce", help="reproduce the published case studies")
-    rep.add_argument("case", nargs="*", help="case names (default: all); see 'mechtol cases'")
-    rep.add_argument(
-        "--out",
-        type=folder_arg,
-        default=Path("mechtol-output"),
-        help="folder for the figures (default: %(default)s)",
-    )
-    rep.add_argument("--json", action="store_true", help="print the rows as JSON")
-    rep.add_argument("--no-figures", action="store_true", help="do not write figures")
-    add_commands(sub)
-    return p
-
-
-def _cases_table(console: Console) -> None:
+def cases_table(console: Console) -> None:
     from rich.table import Table
 
-    from .cases.catalog import CATALOG
+    from ..cases.catalog import CATALOG
 
     table = Table(title="mechtol case studies")
     table.add_column("name")
@@ -125,13 +88,13 @@ def _comparison_table(report, rows) -> Table:
     return table
 
 
-def _reproduce(args: argparse.Namespace, console: Console) -> int:
+def reproduce(args: argparse.Namespace, console: Console) -> int:
     # the cases run in forked processes, one per core: one BLAS thread each (set before numpy
     # loads; OpenBLAS's waiting threads spin, and two processes' threads slowed both 10x)
     if "numpy" not in sys.modules:
         for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
             os.environ.setdefault(var, "1")
-    from .cases import CASES, get_case
+    from ..cases import CASES, get_case
 
     names = list(dict.fromkeys(n.lower() for n in args.case)) or list(CASES)  # no repeats
     try:
@@ -156,7 +119,7 @@ def _reproduce(args: argparse.Namespace, console: Console) -> int:
         stop()
         raise
     if args.json:
-        doc = _json_safe({"mechtol": __version__, "cases": out})
+        doc = json_safe({"mechtol": __version__, "cases": out})
         print(json.dumps(doc, indent=2, ensure_ascii=False, allow_nan=False))
     return EXIT_OK
 
@@ -169,7 +132,7 @@ def _case_runs(names: list[str], args: argparse.Namespace, style: tuple) -> tupl
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    from .cases.catalog import CATALOG
+    from ..cases.catalog import CATALOG
 
     workers = min(len(names), os.cpu_count() or 1, 2)
     if workers < 2 or "fork" not in mp.get_all_start_methods():
@@ -212,7 +175,7 @@ def _case_output(name: str, args: argparse.Namespace, style: tuple) -> tuple[str
 
     from rich.console import Console
 
-    from .cases import CASES
+    from ..cases import CASES
 
     mod = CASES[name]
     report = mod.reproduce()
@@ -237,14 +200,14 @@ def _case_output(name: str, args: argparse.Namespace, style: tuple) -> tuple[str
     return buf.getvalue(), {}
 
 
-def _json_safe(obj):
+def json_safe(obj):
     """NaN and infinities (a failed method, an infinite axis) become null: valid JSON."""
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
     if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
+        return {k: json_safe(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
+        return [json_safe(v) for v in obj]
     return obj
 
 
@@ -269,90 +232,3 @@ class _null:
 
     def __exit__(self, *exc: object) -> None:
         return None
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 1 bad input, 2 usage, 3 internal error,
-    4 rejects found by ``validate`` (or a violation found by ``certify``), 5 ``certify``
-    undecided within its budget)."""
-    try:
-        args = _parser().parse_args(argv)
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    except UsageError as exc:  # a bad option value: one line, exit 2 (plain: no rich yet)
-        sys.stderr.write(f"mechtol: error: {one_line(str(exc))}\n")
-        return EXIT_USAGE
-    from rich.text import Text
-
-    from ._files import forget_inputs
-    from .study.signals import Terminated, one_line_warnings, terminate_on_sigterm
-
-    console, err = _consoles()
-    forget_inputs()  # this run's inputs are the files it reads
-
-    # warnings are held until the command succeeds: an error is one line on stderr (the
-    # warnings that led to it are its consequences, and the error says what to change)
-    held: list[str] = []
-    try:
-        # SIGTERM as an exception: the clean-ups run (a file being written is removed)
-        with one_line_warnings(held.append), terminate_on_sigterm():
-            code = _command(args, console, err)
-        for text in dict.fromkeys(held):
-            err.print(Text(text), soft_wrap=True)
-        return code
-    except MechtolError as exc:
-        _error(err, "error", str(exc))
-        usage = isinstance(exc, UsageError) or "unknown case" in str(exc)
-        return EXIT_USAGE if usage else EXIT_ERROR
-    except OSError as exc:  # e.g. the disk filled up while writing a figure
-        _error(err, "error", str(exc))
-        return EXIT_ERROR
-    except KeyboardInterrupt:
-        _error(err, "interrupted", "")
-        return 130
-    except Terminated:
-        _error(err, "terminated", "")
-        return 143
-    except RecursionError:  # deeply nested input (TOML, XML) that the parsers recurse into
-        _error(err, "error", "the input is nested too deeply to read")
-        return EXIT_ERROR
-    except Exception as exc:  # a bug: one line, not a traceback; MECHTOL_DEBUG=1 re-raises
-        if os.environ.get("MECHTOL_DEBUG"):
-            raise
-        _error(err, "internal error", f"{type(exc).__name__}: {exc} "
-               "(please report it; MECHTOL_DEBUG=1 shows the traceback)")  # fmt: skip
-        return EXIT_INTERNAL
-
-
-def _command(args: argparse.Namespace, console: Console, err: Console) -> int:
-    if args.command == "cases":
-        _cases_table(console)
-        return EXIT_OK
-    if args.command in ("analyze", "synthesize", "validate", "sweep", "certify"):
-        from .study.cli import run as run_study  # numpy and the library load here
-
-        return run_study(args, console, err, _json_safe)
-    return _reproduce(args, console)
-
-
-def _consoles() -> tuple[Console, Console]:
-    """stdout and stderr: wide tables when piped to a file or CI log, the terminal's width
-    otherwise."""
-    from rich.console import Console
-
-    return (Console(width=None if sys.stdout.isatty() else 180),
-            Console(stderr=True, width=None if sys.stderr.isatty() else 180))  # fmt: skip
-
-
-def _error(err: Console, kind: str, message: str) -> None:
-    """One line on stderr: the message printed literally (no markup, no wrapping)."""
-    from rich.text import Text
-
-    text = Text(f"mechtol: {kind}" + (":" if message else ""), style="red")
-    if message:
-        text.append(" " + one_line(message))
-    err.print(text, soft_wrap=True, highlight=False)
-
-
-if __name__ == "__main__":
-    sys.exit(main())
