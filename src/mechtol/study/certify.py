@@ -155,7 +155,8 @@ def synthesize_certified_study(
     ``seed``), certify the issued table, add the poses above C, repeat
     (:func:`~mechtol.certification.synthesize_certified`).  The study's minimum, maximum,
     groups, fixed tolerances and cost apply; the method is the exact one."""
-    from .workflow import issue, study_terms
+    from .messages import study_terms
+    from .workflow import issue
 
     with study_terms(study):
         t = synthesize_certified(

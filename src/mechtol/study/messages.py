@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 
+from ..errors import SolverError
 from ..tolerancing.box import InfeasibleToleranceError
 from ..units import ANGLE_UNITS, LENGTH_UNITS
+from .spec import SpecError, locate
 
-__all__ = ["budget_message", "display_units"]
+__all__ = ["budget_message", "display_units", "study_terms"]
 
 # a unit of display: (text, SI per unit)
 Unit = tuple[str, float]
@@ -58,3 +61,25 @@ def budget_message(exc: InfeasibleToleranceError, units: Mapping[str, Unit], whe
             + (f"; and {more} more" if more > 0 else "")
             + f"; these minima allow a bound of {_q(exc.smallest_bound, err, up=True)} or "
             "more")  # fmt: skip
+
+
+@contextmanager
+def study_terms(study) -> Iterator[None]:
+    """Infeasible minima said in the study's terms (:func:`.messages.budget_message`)."""
+    from ..tolerancing.statistical.synthesis import InfeasibleRateError
+
+    where = locate(study.spec_text, study.path, "tolerances", "minimum")
+    try:
+        yield
+    except InfeasibleToleranceError as exc:
+        raise SpecError(budget_message(exc, display_units(study), where)) from None
+    except InfeasibleRateError as exc:
+        raise SpecError(f"{where}: tolerances.minimum: {exc}") from None
+    except SolverError as exc:
+        key = "cost" if study.cost is not None else "method"
+        raise SpecError(f"{locate(study.spec_text, study.path, 'synthesis', key)}: the convex "
+                        f"solver ended with status {exc.status!r} (a badly scaled or infeasible "
+                        "program): try fewer poses or tolerances, a tolerances.maximum on the "
+                        "parameters of negligible effect, minima and maxima of one order of "
+                        "magnitude, a milder synthesis.cost, or synthesis.method = "
+                        "\"sufficient\"") from None

@@ -1,22 +1,111 @@
 """Study-file sections beyond the worst-case table: the region of poses to certify
-(``[poses] region``) and the statistical target (``[synthesis.statistical]``), read into SI
-values with ``file:line: key`` errors."""
+(``[poses] region``) and the statistical target (``[synthesis.statistical]``, as
+:class:`StatisticalSettings`), read into SI values with ``file:line: key`` errors."""
 
 from __future__ import annotations
 
+import fnmatch
 import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InputError
+from ..tolerancing.statistical.distributions import DISTRIBUTIONS, ErrorDistribution
 from .spec import SpecError, StudySpec, locate
 
-__all__ = ["K_RANGE", "MIN_RATE", "region_of", "statistical_of"]
+__all__ = ["K_RANGE", "MIN_RATE", "StatisticalSettings", "parse_reject_rate", "region_of",
+           "statistical_of"]
 
 K_RANGE = (0.1, 20.0)  # Δ = k σ: below 0.1 σ a tolerance is no longer a tolerance
 MIN_RATE = 1e-11  # 0.01 ppb: the rate's series is certified to ~1e-13 absolute (its atol)
 _RATE_UNIT = re.compile(r"(ppm|ppb|%)\s*$")
+
+
+_RATE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(ppm|%|ppb)?\s*$")
+
+
+def parse_reject_rate(value: str | float) -> float:
+    """A reject rate as a fraction: ``"1000 ppm"``, ``"0.27 %"``, ``"3.4 ppm"`` or a number.
+
+    Examples
+    --------
+    >>> parse_reject_rate("1000 ppm"), parse_reject_rate("0.27 %"), parse_reject_rate(1e-6)
+    (0.001, 0.0027, 1e-06)
+    """
+    if isinstance(value, bool):
+        raise InputError(f"reject rate {value!r}: write it as '1000 ppm', '0.27 %' or a fraction")
+    if isinstance(value, int | float):
+        rate = float(value)
+    else:
+        m = _RATE.match(str(value))
+        if not m:
+            raise InputError(f"reject rate {value!r}: write it as '1000 ppm', '0.27 %' or a "
+                             "fraction")  # fmt: skip
+        unit = {None: 1.0, "%": 1e-2, "ppm": 1e-6, "ppb": 1e-9}[m.group(2)]
+        rate = float(m.group(1)) * unit
+    if not 0.0 < rate < 1.0:
+        raise InputError(f"reject rate {value!r} must lie strictly between 0 and 1 (100 %)")
+    return float(f"{rate:.12g}")  # "0.27 %" is 0.0027, not 0.0027000000000000001
+
+
+@dataclass(frozen=True)
+class StatisticalSettings:
+    """What ``[synthesis.statistical]`` of a study file says.
+
+    Parameters
+    ----------
+    reject_rate : float or str
+        The target per pose: a fraction or ``"1000 ppm"``, ``"0.27 %"`` (not needed to
+        validate a given table).
+    distribution : {"normal", "uniform", "truncnormal"}
+        The errors' distribution.
+    k : float or mapping of str to float
+        ``Δ = k σ``: one value, or by pattern of variable names (``{"*" = 3, "*.roll" = 2}``;
+        a later pattern overrides an earlier one).
+    method : {"target", "rss"}
+        The reject-rate target, or the classical RSS stack-up.
+    """
+
+    reject_rate: float | str | None = None
+    distribution: str = "normal"
+    k: float | Mapping[str, float] = 3.0
+    method: str = "target"
+
+    def __post_init__(self) -> None:
+        if self.reject_rate is not None:
+            object.__setattr__(self, "reject_rate", parse_reject_rate(self.reject_rate))
+        if self.distribution not in DISTRIBUTIONS:
+            raise InputError(f"distribution {self.distribution!r}; use one of "
+                             f"{', '.join(DISTRIBUTIONS)}")  # fmt: skip
+        if self.method not in ("target", "rss"):
+            raise InputError(f"statistical method {self.method!r}; use 'target' or 'rss'")
+        if isinstance(self.k, Mapping):
+            object.__setattr__(self, "k", dict(self.k))
+
+    def __hash__(self) -> int:
+        k = tuple(self.k.items()) if isinstance(self.k, dict) else self.k
+        return hash((self.reject_rate, self.distribution, k, self.method))
+
+    def distribution_for(self, names: Sequence[str]) -> ErrorDistribution:
+        """The :class:`ErrorDistribution` with ``k`` resolved over the variable ``names``."""
+        if not isinstance(self.k, dict):
+            return ErrorDistribution(self.distribution, self.k)  # type: ignore[arg-type]
+        chosen: dict[str, float] = {}
+        for pattern, v in self.k.items():
+            hits = fnmatch.filter(names, pattern)
+            if not hits:
+                raise InputError(f"k: {pattern!r} matches no varying parameter")
+            chosen.update(dict.fromkeys(hits, v))
+        return ErrorDistribution(self.distribution, chosen)
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-JSON form."""
+        return {"reject_rate": self.reject_rate, "distribution": self.distribution,
+                "k": self.k, "method": self.method}  # fmt: skip
 
 
 def statistical_of(spec: StudySpec, names, path: Path, text: str):
@@ -26,8 +115,6 @@ def statistical_of(spec: StudySpec, names, path: Path, text: str):
     sec = spec.synthesis.statistical
     if sec is None:
         return None
-    from ..errors import InputError
-    from .statistical import StatisticalSettings
 
     where = locate(text, path, "synthesis", "statistical", "reject_rate")
     rate = sec.reject_rate

@@ -32,7 +32,7 @@ from .sections import region_of, statistical_of
 from .spec import SpecError, StudySpec, locate, read_spec
 
 if TYPE_CHECKING:
-    from .statistical import StatisticalSettings
+    from .sections import StatisticalSettings
 
 __all__ = ["Study", "load_study"]
 

@@ -7,8 +7,7 @@ prints them and the report renders them.  ``progress(step)`` is called before ea
 from __future__ import annotations
 
 import tomllib
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -16,15 +15,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..design.sensitivity import Sensitivity, sensitivity
-from ..errors import InputError, SolverError
-from ..tolerancing.box import InfeasibleToleranceError, ToleranceBox
+from ..errors import InputError
+from ..tolerancing.box import ToleranceBox
 from ..tolerancing.comparison import MethodResult, compare_methods
 from ..tolerancing.problem import ToleranceProblem
 from ..tolerancing.rounding import IssuedTable, issue_table
 from ..tolerancing.synthesis import synthesize_tolerances
 from ..tolerancing.validation import BoxValidation, MonteCarlo, monte_carlo, validate_box
 from ..units import parse_quantity, parse_with_unit
-from .messages import budget_message, display_units
+from .messages import study_terms
 from .spec import SpecError, locate
 from .study import Study
 
@@ -222,28 +221,6 @@ def issue(study: Study, problem: ToleranceProblem, tolerances: NDArray) -> Issue
     except InputError as exc:
         raise SpecError(f"{locate(study.spec_text, study.path, 'tolerances', 'step')}: "
                         f"tolerances.step: {exc}") from None  # fmt: skip
-
-
-@contextmanager
-def study_terms(study: Study) -> Iterator[None]:
-    """Infeasible minima said in the study's terms (:func:`.messages.budget_message`)."""
-    from ..tolerancing.statistical.synthesis import InfeasibleRateError
-
-    where = locate(study.spec_text, study.path, "tolerances", "minimum")
-    try:
-        yield
-    except InfeasibleToleranceError as exc:
-        raise SpecError(budget_message(exc, display_units(study), where)) from None
-    except InfeasibleRateError as exc:
-        raise SpecError(f"{where}: tolerances.minimum: {exc}") from None
-    except SolverError as exc:
-        key = "cost" if study.cost is not None else "method"
-        raise SpecError(f"{locate(study.spec_text, study.path, 'synthesis', key)}: the convex "
-                        f"solver ended with status {exc.status!r} (a badly scaled or infeasible "
-                        "program): try fewer poses or tolerances, a tolerances.maximum on the "
-                        "parameters of negligible effect, minima and maxima of one order of "
-                        "magnitude, a milder synthesis.cost, or synthesis.method = "
-                        "\"sufficient\"") from None
 
 
 def _check_terms(study: Study, problem: ToleranceProblem, m: str) -> None:
