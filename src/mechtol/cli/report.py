@@ -328,16 +328,13 @@ def _write_report(result, out: Path) -> list[Path]:
             )
         )
     if synth and result.comparison:
-        from ..study.workflow import _method_row
-
-        rows_c = [_method_row(r, i) for r, i in zip(result.comparison, result.issued_comparison)]
         parts.append(
             (
                 "Comparison of methods (each method's table rounded onto the study's steps, "
                 "validated as the headline's)",
                 _table(
                     ["method", "worst linear / C", "worst full model / C", "rejects", "note"],
-                    [[r["method"], *comparison_cells(r)] for r in rows_c],
+                    [[r.method, *comparison_cells(r)] for r in result.comparison],
                 ),
             )
         )

@@ -20,7 +20,7 @@ from rich.text import Text
 from ..errors import InputError
 from ..units import format_percent
 from .safety import escape_rich as _e
-from .texts import comparison_cells, linear_text, reject_text
+from .texts import comparison_cells, linear_text, reject_text, volume_ratios
 
 EXIT_REJECTS = 4
 
@@ -221,8 +221,6 @@ def _analysis_tables(a) -> list[Table]:
 
 
 def _synthesis_tables(r) -> list[Table]:
-    from ..study.workflow import _method_row
-
     st, b, v = r.study, r.box, r.validation
     t = Table(title=f"{_e(st.name)}: tolerances ({b.method}, {b.status}), "
               f"{st.requirement_text()}")  # fmt: skip
@@ -258,17 +256,13 @@ def _synthesis_tables(r) -> list[Table]:
             "note",
         ):
             c.add_column(col)
-        rows = [_method_row(m, i) for m, i in zip(r.comparison, r.issued_comparison)]
-        ref = next((row["volume_m^l"] for row in rows if row["volume_m^l"]), None)
-        for row in rows:
-            vol = "—" if row["volume_m^l"] is None or ref is None else (
-                f"{row['volume_m^l'] / ref:.4g}")  # fmt: skip
-            c.add_row(row["method"], vol, *(_e(x) for x in comparison_cells(row)))
+        ratios, ref = volume_ratios(r.comparison)
+        for row, vol in zip(r.comparison, ratios):
+            c.add_row(row.method, vol, *(_e(x) for x in comparison_cells(row)))
         c.caption = ("each method's table rounded onto the study's steps and validated as the "
-                     "headline's (worst linear and full-model error / C); volumes relative to "
-                     f"{next(row['method'] for row in rows if row['volume_m^l'])}'s; the "
-                     "tables themselves: --json or --report" if ref is not None else
-                     "no method gave a table")  # fmt: skip
+                     f"headline's (worst linear and full-model error / C); volumes relative to "
+                     f"{ref}'s; the tables themselves: --json or --report" if ref is not None
+                     else "no method gave a table")  # fmt: skip
         out.append(c)
     return out
 

@@ -3,7 +3,7 @@ worst errors and comparison rows as a user reads them."""
 
 from __future__ import annotations
 
-__all__ = ["comparison_cells", "linear_text", "rate_text", "reject_text"]
+__all__ = ["comparison_cells", "linear_text", "rate_text", "reject_text", "volume_ratios"]
 
 
 def rate_text(rate: float) -> str:
@@ -27,13 +27,23 @@ def reject_text(mc) -> str:
     return f"{mc.reject_rate:.4%} [{lo:.3%}, {hi:.3%}]"
 
 
-def comparison_cells(row: dict) -> tuple[str, str, str, str]:
-    """Worst linear / C, worst full model / C, rejects and note of a compared method's row
-    (``workflow._method_row``); a failed method says so, with its reason in full."""
-    if row["failed"]:
-        return "—", "—", "—", f"failed: {row['note']}"
-    return (f"{row['worst_linear_over_C']:.4f}", f"{row['worst_nonlinear_over_C']:.4f}",
-            "yes" if row["rejects"] else "no", row["note"])  # fmt: skip
+def comparison_cells(row) -> tuple[str, str, str, str]:
+    """Worst linear / C, worst full model / C, rejects and note of a compared method's
+    :class:`~mechtol.study.workflow.ComparisonRow`; a failed method says so, with its reason
+    in full."""
+    if row.failed:
+        return "—", "—", "—", f"failed: {row.note}"
+    return (f"{row.worst_linear:.4f}", f"{row.worst_nonlinear:.4f}",
+            "yes" if row.rejects else "no", row.note)  # fmt: skip
+
+
+def volume_ratios(rows) -> tuple[list[str], str | None]:
+    """Each row's issued volume relative to the first row that has one ("—" for a failed
+    row), and that row's method (None when every method failed)."""
+    ref = next((r for r in rows if r.volume), None)
+    if ref is None:
+        return ["—"] * len(rows), None
+    return ["—" if r.volume is None else f"{r.volume / ref.volume:.4g}" for r in rows], ref.method
 
 
 def linear_text(st, v) -> str:

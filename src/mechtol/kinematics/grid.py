@@ -60,7 +60,7 @@ def forward_grid(
     q = np.asarray(q, dtype=float)
     m = len(next(iter(designs.values()))) if designs else 1
     chain._check_names(list(designs))
-    if not _coordinate_axes(chain):
+    if not coordinate_axes(chain):
         return _general(chain, q, designs, m, rotation)
     k = len(q)
     step = max(1, 16_384 // max(k, 1))  # designs per slice: m·k ≈ 16k stays in cache
@@ -82,7 +82,8 @@ def forward_grid(
     return P, R
 
 
-def _coordinate_axes(chain) -> bool:
+def coordinate_axes(chain) -> bool:
+    """Every joint and parameter axis of ``chain`` is a coordinate axis (the fast paths)."""
     return all(tuple(map(float, t.axis)) in _COORD for t in chain.transforms)
 
 
@@ -127,7 +128,7 @@ def position_blocks(
     """
     q = np.asarray(q, dtype=float)
     chain._check_names(list(designs))
-    if not _coordinate_axes(chain):
+    if not coordinate_axes(chain):
         raise ValueError(f"{chain.name}: position_blocks needs coordinate axes")
     m = len(next(iter(designs.values()))) if designs else 1
     k = len(q)

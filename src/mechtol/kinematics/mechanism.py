@@ -141,6 +141,19 @@ class ChainMechanism:
         return np.concatenate([P[:, :, self._rows], self.orientation_scale * w.reshape(
             len(X), len(poses), 3)], axis=2)  # fmt: skip
 
+    def stream_positions(self, X: NDArray, poses: NDArray, consume) -> bool:
+        """The tool positions of designs ``X`` (m, l) at ``poses``, handed to ``consume(a, b,
+        c0, c1, P)`` slice by slice (:func:`~mechtol.kinematics.grid.position_blocks`; ``P``
+        is scratch of shape ``(b - a, c1 - c0, 3)``); False, and nothing handed over, when the
+        chain has no such path (orientation rows, an axis off the coordinate axes)."""
+        from .grid import coordinate_axes, position_blocks
+
+        if self.orientation_scale is not None or not coordinate_axes(self.chain):
+            return False
+        designs = {key: X[:, j] for j, key in enumerate(self.variables_map.values())}
+        position_blocks(self.chain, np.asarray(poses, float), designs, consume)
+        return True
+
     def jacobian(self, x: NDArray, p: NDArray, poses: NDArray, wrt: str) -> NDArray | None:
         """Analytic ``∂E/∂x`` (the chain has no design parameters)."""
         names = list(self.variables_map.values())

@@ -15,9 +15,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..design.sensitivity import Sensitivity, sensitivity
-from ..errors import InputError
+from ..errors import InputError, MechtolError
 from ..tolerancing.box import ToleranceBox
-from ..tolerancing.comparison import MethodResult, compare_methods
 from ..tolerancing.problem import ToleranceProblem
 from ..tolerancing.rounding import IssuedTable, issue_table
 from ..tolerancing.synthesis import synthesize_tolerances
@@ -27,8 +26,8 @@ from .messages import study_terms
 from .spec import SpecError, locate
 from .study import Study
 
-__all__ = ["Analysis", "StudyValidation", "Synthesis", "analyze", "read_tolerances",
-           "synthesize", "validate"]  # fmt: skip
+__all__ = ["Analysis", "ComparisonRow", "StudyValidation", "Synthesis", "analyze",
+           "read_tolerances", "synthesize", "validate"]  # fmt: skip
 
 Progress = Callable[[str], None]
 
@@ -134,8 +133,7 @@ class Synthesis:
     sensitivity: Sensitivity
     box: ToleranceBox
     issued: IssuedTable
-    comparison: tuple[MethodResult, ...]
-    issued_comparison: tuple[IssuedTable | None, ...] = ()
+    comparison: tuple[ComparisonRow, ...]
     monte_carlo: MonteCarlo | None = None
     statistical: object | None = None  # StatisticalSynthesis, with [synthesis.statistical]
     statistical_texts: tuple[str, ...] = ()  # its printed (and certified) values
@@ -178,28 +176,82 @@ class Synthesis:
             "contributions_percent": None
             if inf is None
             else dict(zip(st.variables, inf.contributions.tolist())),
-            "comparison": [_method_row(r, i) for r, i in
-                           zip(self.comparison, self.issued_comparison)],
+            "comparison": [row.to_dict() for row in self.comparison],
             "statistical": None if self.statistical is None else {
                 **self.statistical.to_dict(),
                 "texts": dict(zip(st.variables, self.statistical_texts))},
         }
 
 
-def _method_row(r: MethodResult, issued: IssuedTable | None) -> dict[str, object]:
-    """A compared method's issued table, validated as the headline's (linear and full model
-    of the rounded, printed table)."""
-    v = issued.validation if issued is not None else None
-    failed = r.box is None
-    return {
-        "method": r.method,
-        "failed": failed,
-        "volume_m^l": None if issued is None else float(np.prod(2 * issued.tolerances)),
-        "worst_linear_over_C": r.worst_linear if v is None else v.linear.worst,
-        "worst_nonlinear_over_C": r.worst_nonlinear if v is None else v.worst_nonlinear,
-        "rejects": None if failed else (r.rejects if v is None else not v.passed),
-        "note": r.note,
-    }
+@dataclass(frozen=True, repr=False)
+class ComparisonRow:
+    """One compared method: its box, the table issued from it (rounded onto the study's steps)
+    and that table's validation, as the headline's; ``failed`` with the reason in ``note``
+    when the method gave no box or its box could not be issued.
+
+    Attributes
+    ----------
+    method : str
+        The method.
+    box : ToleranceBox or None
+        Its box (None when it failed).
+    issued : IssuedTable or None
+        The table issued from the box (None when it failed).
+    time : float
+        Synthesis time (s).
+    note : str
+        What the method assumes, or why it failed.
+    """
+
+    method: str
+    box: ToleranceBox | None
+    issued: IssuedTable | None
+    time: float
+    note: str = ""
+
+    @property
+    def failed(self) -> bool:
+        """No issued table: the method failed, or its box could not be issued."""
+        return self.issued is None
+
+    @property
+    def volume(self) -> float | None:
+        """``Π 2Δ_j`` of the issued table (m^l, rad for angles), None when failed."""
+        return None if self.issued is None else float(np.prod(2 * self.issued.tolerances))
+
+    @property
+    def worst_linear(self) -> float | None:
+        """The issued table's worst linear error / C (exact oracle), None when failed."""
+        return None if self.issued is None else self.issued.validation.linear.worst
+
+    @property
+    def worst_nonlinear(self) -> float | None:
+        """The issued table's worst full-model error / C at the corners, None when failed."""
+        return None if self.issued is None else self.issued.validation.worst_nonlinear
+
+    @property
+    def rejects(self) -> bool | None:
+        """The issued table breaks C under either model; None when failed."""
+        return None if self.issued is None else not self.issued.validation.passed
+
+    def __repr__(self) -> str:
+        if self.failed:
+            return f"ComparisonRow({self.method}: failed: {self.note})"
+        return (f"ComparisonRow({self.method}: worst {self.worst_linear:.6f} linear, "
+                f"{self.worst_nonlinear:.6f} full model (×C))")  # fmt: skip
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-JSON form (docs/spec.md)."""
+        return {
+            "method": self.method,
+            "failed": self.failed,
+            "volume_m^l": self.volume,
+            "worst_linear_over_C": self.worst_linear,
+            "worst_nonlinear_over_C": self.worst_nonlinear,
+            "rejects": self.rejects,
+            "note": self.note,
+            "texts": None if self.issued is None else list(self.issued.texts),
+        }
 
 
 def _problem(study: Study, progress: Progress) -> tuple[ToleranceProblem, Sensitivity]:
@@ -305,19 +357,13 @@ def synthesize(
         box = synthesize_tolerances(problem, method=m, **opts)
     progress("rounding and validation (exact worst case and full model)")
     issued = issue(study, problem, box.tolerances)
-    comparison: tuple[MethodResult, ...] = ()
-    issued_comparison: tuple[IssuedTable | None, ...] = ()
+    comparison: tuple[ComparisonRow, ...] = ()
     if compare:
         progress("comparison of methods")
         methods = study.compare or ("exact", "caro-modified", "zhu", "sufficient")
-        comparison = compare_methods(
-            problem, methods=methods,
-            minimum=study.minimum, maximum=study.maximum,
-            **({"groups": study.groups} if study.groups else {}),
-            **({"fixed": study.fixed} if study.fixed else {}),
-            options={"brahmia": {"reduce": list(study.reduce)}} if study.reduce else None,
-        )  # fmt: skip
-        issued_comparison = tuple(_issue_or_none(study, problem, r) for r in comparison)
+        headline = ComparisonRow(m, box, issued, box.solve_time, box.note)
+        comparison = tuple(headline if c == m else _compared(study, problem, c)
+                           for c in dict.fromkeys(methods))  # fmt: skip
     mc = None
     if samples:
         progress(f"Monte Carlo, linear model ({samples} samples)")
@@ -325,8 +371,8 @@ def synthesize(
     stat, texts = _statistical(study, problem, issued, progress) if study.statistical else (
         None, ())  # fmt: skip
     stat_mc = _statistical_mc(problem, stat, samples) if stat is not None and samples else None
-    return Synthesis(study, problem, s, box, issued, comparison, issued_comparison, mc, stat,
-                     texts, stat_mc)  # fmt: skip
+    return Synthesis(study, problem, s, box, issued, comparison, mc, stat, texts,
+                     stat_mc)  # fmt: skip
 
 
 def _statistical_mc(problem: ToleranceProblem, stat, samples: int) -> MonteCarlo | None:
@@ -378,13 +424,29 @@ def _floor_text(study: Study, name: str, value: float) -> str:
     return floor_text(value, study.unit_of(name), step, study.mechanism.variables[i].nominal)
 
 
-def _issue_or_none(study: Study, problem: ToleranceProblem, r: MethodResult):
-    if r.box is None:
-        return None
+def _compared(study: Study, problem: ToleranceProblem, method: str) -> ComparisonRow:
+    """One method of the comparison, on the study's problem: synthesised with the study's
+    bounds (and groups, fixed values, Brahmia's reduced tolerances), issued and validated once
+    (:func:`issue`); a method that fails, or whose box cannot be issued, is a failed row."""
+    import time
+
+    opts: dict[str, object] = {"minimum": study.minimum, "maximum": study.maximum}
+    if study.groups:
+        opts["groups"] = study.groups
+    if study.fixed:
+        opts["fixed"] = study.fixed
+    if method == "brahmia" and study.reduce:
+        opts["options"] = {"reduce": tuple(study.reduce)}
+    t0 = time.perf_counter()
     try:
-        return issue(study, problem, r.box.tolerances)
-    except InputError:
-        return None
+        box = synthesize_tolerances(problem, method=method, **opts)
+    except MechtolError as exc:
+        return ComparisonRow(method, None, None, time.perf_counter() - t0, str(exc))
+    try:
+        issued = issue(study, problem, box.tolerances)
+    except InputError as exc:
+        return ComparisonRow(method, box, None, box.solve_time, f"its box cannot be issued: {exc}")
+    return ComparisonRow(method, box, issued, box.solve_time, box.note)
 
 
 def _flatten(table: dict, prefix: str = "") -> dict:

@@ -10,8 +10,9 @@ all take it, so a study builds it once and every verb reuses its corners.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, replace
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -22,6 +23,8 @@ from ..errors import InputError
 from ..model import Mechanism, Poses
 from .accuracy import Accuracy
 from .corners import Sweep, all_corners, candidate_corners, candidate_corners_batch, zonotope_bound
+
+T = TypeVar("T")
 
 __all__ = ["BRUTE_FORCE_UP_TO", "SWEEP_FROM", "ToleranceProblem"]
 
@@ -227,6 +230,13 @@ class ToleranceProblem:
         return new
 
     # ------------------------------------------------------------------ derived data
+    def memo(self, key: str, make: Callable[[], T]) -> T:
+        """``make()`` computed once per problem and kept under ``key``: the arrays a verb
+        derives from the problem (the validation's nominal state, its transposed rows)."""
+        if key not in self._cache:
+            self._cache[key] = make()
+        return self._cache[key]
+
     @property
     def shape(self) -> tuple[int, int, int]:
         """``(poses, outputs, variables)``."""

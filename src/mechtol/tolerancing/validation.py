@@ -295,8 +295,8 @@ def _paired_errors(problem: ToleranceProblem, S: NDArray, d: NDArray, block: int
 def _nominal(problem: ToleranceProblem) -> tuple:
     """Nominal variables and parameters, poses, relative-variation masks, nominal performance
     of the problem's mechanism (computed once per problem)."""
-    cache = problem._cache
-    if "nominal_state" not in cache:
+
+    def make() -> tuple:
         mech = problem.require_mechanism("the full model")
         variables = tuple(mech.variables)
         x0 = np.array([v.nominal for v in variables])
@@ -305,8 +305,9 @@ def _nominal(problem: ToleranceProblem) -> tuple:
         rel_x = np.array([v.variation == "relative" for v in variables])
         rel_f = np.array([o.variation == "relative" for o in mech.outputs])
         f0 = np.asarray(mech.performance(x0, p0, q), dtype=float)
-        cache["nominal_state"] = (x0, p0, q, rel_x, rel_f, f0)
-    return cache["nominal_state"]
+        return x0, p0, q, rel_x, rel_f, f0
+
+    return problem.memo("nominal_state", make)
 
 
 def _deviation(F: NDArray, f0: NDArray, rel_f: NDArray) -> NDArray:
@@ -666,15 +667,16 @@ def _rows_t(problem: ToleranceProblem) -> NDArray:
     """The normalised Jacobians as ``(r, blocks, l, k)``, each ``(l, k)`` contiguous: output
     component ``c`` of block ``j`` at every pose, transposed (per-axis bounds: one block per
     output row, one component)."""
-    if "rows_t" not in problem._cache:
+
+    def make() -> NDArray:
         if problem.accuracy.per_axis:  # each output row is its own requirement |·| ≤ 1
-            N = problem.normalized  # (k, n, l)
-            V = N[:, :, None, :]
+            V = problem.normalized[:, :, None, :]  # (k, n, 1, l)
         else:  # (k · blocks, r, l), pose-major
             V = problem.virtual
             V = V.reshape(len(problem.jacobians), -1, *V.shape[1:])
-        problem._cache["rows_t"] = np.ascontiguousarray(V.transpose(2, 1, 3, 0))
-    return problem._cache["rows_t"]
+        return np.ascontiguousarray(V.transpose(2, 1, 3, 0))
+
+    return problem.memo("rows_t", make)
 
 
 def _nonlinear_batch(
@@ -707,20 +709,14 @@ def _nonlinear_batch(
 
 
 def _chain_errors(mech, X, q, f0, rel_f, acc: Accuracy, norm, E: NDArray) -> bool:
-    """The errors of a chain's tool position, computed slice by slice as the positions come
-    (:func:`~mechtol.kinematics.grid.position_blocks`): the ``(m, k, 3)`` positions and
+    """The errors of the tool position, computed slice by slice as the mechanism streams the
+    positions (``stream_positions``, a chain's fast path: the ``(m, k, 3)`` positions and
     their deviations are never stored whole, and the Euclidean norm runs in place on each
-    cache-sized slice.  False (E untouched) for other mechanisms, or with orientation rows."""
-    from ..kinematics.grid import _coordinate_axes, position_blocks
-    from ..kinematics.mechanism import ChainMechanism
-
-    if not isinstance(mech, ChainMechanism) or mech.orientation_scale is not None:
-        return False
-    chain = mech.chain
-    if not _coordinate_axes(chain):
+    cache-sized slice).  False (E untouched) for a mechanism without that path."""
+    stream = getattr(mech, "stream_positions", None)
+    if stream is None:
         return False
     rows = ["xyz".index(a) for a in mech.axes]
-    designs = {key: X[:, j] for j, key in enumerate(mech.variables_map.values())}
     plain = acc.blocks is None and acc.weights is None and not acc.per_axis and not rel_f.any()
     bound = float(acc.bound) if plain else 1.0
 
@@ -743,5 +739,4 @@ def _chain_errors(mech, X, q, f0, rel_f, acc: Accuracy, norm, E: NDArray) -> boo
         np.sqrt(out, out=out)  # ‖δp‖ / C, as Accuracy.norms: the sum in the same order
         np.divide(out, bound, out=out)
 
-    position_blocks(chain, q, designs, consume)
-    return True
+    return bool(stream(X, q, consume))
