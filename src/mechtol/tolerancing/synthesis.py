@@ -39,7 +39,6 @@ from .box import InfeasibleToleranceError, Influence, ToleranceBox, check_bounde
 from .cost import CostModel
 from .exact import exact_box
 from .options import METHODS, Method, MethodOptions, options_for
-from .paper import paper_box
 
 __all__ = [
     "METHODS",
@@ -122,6 +121,8 @@ def synthesize_tolerances(
     check_bounded(st, cost, method)
     if method == "exact":
         return exact_box(st, cost, opts.max_rounds, t0)
+    from .paper import paper_box  # scipy.optimize loads for the paper methods only
+
     return paper_box(st, method, opts, t0)
 
 
