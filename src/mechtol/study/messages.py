@@ -7,7 +7,7 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 
 from ..errors import SolverError
-from ..tolerancing.box import InfeasibleToleranceError
+from ..tolerancing.box import InfeasibleRateError, InfeasibleToleranceError
 from ..units import ANGLE_UNITS, LENGTH_UNITS
 from .spec import SpecError, locate
 
@@ -66,8 +66,6 @@ def budget_message(exc: InfeasibleToleranceError, units: Mapping[str, Unit], whe
 @contextmanager
 def study_terms(study) -> Iterator[None]:
     """Infeasible minima said in the study's terms (:func:`.messages.budget_message`)."""
-    from ..tolerancing.statistical.synthesis import InfeasibleRateError
-
     where = locate(study.spec_text, study.path, "tolerances", "minimum")
     try:
         yield

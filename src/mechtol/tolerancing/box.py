@@ -16,7 +16,7 @@ from .cost import CostModel
 from .options import Status
 from .problem import ToleranceProblem
 
-__all__ = ["InfeasibleToleranceError", "Influence", "Setup", "ToleranceBox"]
+__all__ = ["InfeasibleRateError", "InfeasibleToleranceError", "Influence", "Setup", "ToleranceBox"]
 
 FEAS = 1e-7  # relative slack accepted on the normalised constraint ‖M z‖ ≤ 1
 
@@ -66,6 +66,16 @@ class InfeasibleToleranceError(InputError):
         """The same, found on a bound that a certification lowered from ``requirement``."""
         return InfeasibleToleranceError(self.smallest_bound, self.pose, self.bound, self.which,
                                         self.shares, requirement, rounds)  # fmt: skip
+
+
+class InfeasibleRateError(InputError):
+    """The minimum (and fixed) tolerances alone exceed the reject-rate target at a pose."""
+
+    def __init__(self, rate: float, pose: str, target: float):
+        self.rate, self.pose, self.target = rate, pose, target
+        super().__init__(f"the minimum (and fixed) tolerances alone have a reject rate of "
+                         f"{rate * 1e6:.4g} ppm at pose {pose}, above the target "
+                         f"{target * 1e6:.4g} ppm")  # fmt: skip
 
 
 def budget_shares(st: Setup, d: NDArray, row: int) -> tuple[tuple[str, float, float], ...]:

@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..._blas import one_blas_thread
 from ...errors import InputError
-from ..box import check_bounded, setup
+from ..box import InfeasibleRateError, check_bounded, setup
 from ..cost import CostModel
 from ..options import Status
 from .distributions import ErrorDistribution
@@ -561,16 +561,6 @@ def _check_minimum(st, prog, dist, target) -> None:
     if up.max() > target:
         k = int(np.argmax(up))
         raise InfeasibleRateError(float(up[k]), st.problem.poses.labels[k], target)
-
-
-class InfeasibleRateError(InputError):
-    """The minimum (and fixed) tolerances alone exceed the reject-rate target at a pose."""
-
-    def __init__(self, rate: float, pose: str, target: float):
-        self.rate, self.pose, self.target = rate, pose, target
-        super().__init__(f"the minimum (and fixed) tolerances alone have a reject rate of "
-                         f"{rate * 1e6:.4g} ppm at pose {pose}, above the target "
-                         f"{target * 1e6:.4g} ppm")  # fmt: skip
 
 
 def _free(st) -> NDArray:
