@@ -53,8 +53,12 @@ def test_water_filling_equals_an_independent_convex_model(seed, use_lo, use_hi, 
     ref = _reference(c, np.maximum(lo, 1e-12), hi, [[0, 1]] if grouped else [],
                      {3: fixed["x4"]} if fix else {})  # fmt: skip
     assert c @ box.tolerances <= 1 + 1e-12  # the sufficient condition holds
+    # the closed form is exact; the reference solver stops near 1e-8 (it reports its 1e-12
+    # request as inaccurate at some seeds, e.g. 1860): no better objective, the same box to
+    # the reference's accuracy
+    assert np.sum(np.log(box.tolerances)) >= np.sum(np.log(ref)) - 1e-7
     assert np.sum(np.log(box.tolerances)) == pytest.approx(np.sum(np.log(ref)), abs=1e-6)
-    np.testing.assert_allclose(box.tolerances, ref, rtol=1e-5)
+    np.testing.assert_allclose(box.tolerances, ref, rtol=1e-4)
 
 
 def test_equal_costs_share_the_budget_equally_and_a_costless_variable_needs_a_maximum():

@@ -42,8 +42,12 @@ def test_validate_builds_the_problem_once(monkeypatch):
     monkeypatch.setattr(  # counts the poses whose corners are enumerated
         problem_module, "candidate_corners_batch", lambda J: calls.extend([1] * len(J)) or real(J)
     )
-    study = load_study(Path(__file__).resolve().parents[1] / "examples" / "ur5_urdf.toml")
+    path = Path(__file__).resolve().parents[1] / "examples" / "ur5_urdf.toml"
+    study = load_study(path)
     table = synthesize(study).tolerances
     calls.clear()
-    v = validate(study, table, samples=200)
-    assert len(calls) == len(study.mechanism.poses) and v.passed
+    v = validate(study, table, samples=200)  # the study's problem (Study.problem): built once
+    assert len(calls) == 0 and v.passed
+    fresh = load_study(path)
+    v = validate(fresh, table, samples=200)
+    assert len(calls) == len(fresh.mechanism.poses) and v.passed

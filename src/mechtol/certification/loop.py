@@ -3,9 +3,10 @@ counterexample poses, repeat until certified (issue 13, point 4)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
+from typing import Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -17,7 +18,7 @@ from ..kinematics.mechanism import ChainMechanism
 from ..model import Poses
 from ..tolerancing.accuracy import Accuracy
 from ..tolerancing.box import InfeasibleToleranceError, ToleranceBox
-from ..tolerancing.cost import CostModel
+from ..tolerancing.constraints import ConstraintKeywords, Constraints
 from ..tolerancing.problem import ToleranceProblem
 from ..tolerancing.synthesis import synthesize_tolerances
 from .certify import Certificate, certify
@@ -70,24 +71,26 @@ class CertifiedTable:
                 f"{len(self.poses)} poses: bound {self.certificate.bound:.6g} m)")  # fmt: skip
 
 
+class CertifiedKeywords(ConstraintKeywords, total=False):
+    """:func:`synthesize_certified`'s keywords: the constraints, the rounds and the budget."""
+
+    samples: int
+    rng: np.random.Generator | int | None
+    max_rounds: int
+    max_boxes: int
+    time_budget: float
+    executor: Executor | None
+
+
 def synthesize_certified(
     mechanism: ChainMechanism | LoopMechanism,
     bound: float | Accuracy,
     region: Region,
     *,
     poses: ArrayLike | None = None,
-    samples: int = 40,
-    rng: np.random.Generator | int | None = 0,
-    max_rounds: int = 10,
-    minimum: ArrayLike | Mapping[str, float] | None = None,
-    maximum: ArrayLike | Mapping[str, float] | None = None,
-    groups: Sequence[Sequence[str]] = (),
-    fixed: Mapping[str, float] | None = None,
-    cost: CostModel | None = None,
+    constraints: Constraints | None = None,
     issue: Issue | None = None,
-    max_boxes: int = 200_000,
-    time_budget: float = 120.0,
-    executor: Executor | None = None,
+    **given: Unpack[CertifiedKeywords],
 ) -> CertifiedTable:
     """The exact tolerance box of ``mechanism`` for ``bound``, certified over ``region``.
 
@@ -108,19 +111,21 @@ def synthesize_certified(
         The joint box (SI).
     poses : array_like, shape (k, dof), optional
         The first round's poses (SI); by default ``samples`` poses drawn in the region.
-    samples : int
-        Poses drawn at the start when ``poses`` is not given.
-    rng : numpy.random.Generator, int or None
-        Seed of the samples.
-    max_rounds : int
-        Rounds at most.
-    minimum, maximum, groups, fixed, cost
-        As in :func:`~mechtol.synthesize_tolerances` (exact method).
+    constraints : Constraints, optional
+        The bounds, groups, fixed values and cost of every round's synthesis (exact method).
     issue : callable, optional
         ``issue(problem, tolerances)`` → the table to certify (an array, or an object with
         ``tolerances``, e.g. a rounded ``IssuedTable``); the box itself when omitted.
-    max_boxes, time_budget, executor
-        As in :func:`certify`, per round.
+    **given
+        ``minimum``, ``maximum``, ``groups``, ``fixed``, ``cost`` over ``constraints``, as in
+        :func:`~mechtol.synthesize_tolerances`; and
+
+        ``samples`` (int, default 40), ``rng`` (default 0)
+            Poses drawn at the start when ``poses`` is not given, and their seed.
+        ``max_rounds`` (int, default 10)
+            Rounds at most.
+        ``max_boxes``, ``time_budget``, ``executor``
+            As in :func:`certify`, per round.
 
     Examples
     --------
@@ -133,6 +138,10 @@ def synthesize_certified(
     >>> table.certified, bool(table.certificate.bound <= 10e-6)
     (True, True)
     """
+    samples, rng = given.pop("samples", 40), given.pop("rng", 0)
+    max_rounds = given.pop("max_rounds", 10)
+    budget = {k: given.pop(k) for k in ("max_boxes", "time_budget", "executor") if k in given}
+    cons = Constraints.of(constraints, **given)
     if isinstance(max_rounds, bool) or int(max_rounds) != max_rounds or max_rounds < 1:
         raise InputError(f"max_rounds must be a positive integer, got {max_rounds!r}")
     if isinstance(samples, bool) or int(samples) != samples or samples < 1:
@@ -144,21 +153,18 @@ def synthesize_certified(
     C = float(acc.bound)
     Q = _first_poses(poses, samples, rng, region)
     Cs, rounds = C, []
-    opts = {"minimum": minimum, "maximum": maximum, "groups": groups, "fixed": fixed,
-            "cost": cost}  # fmt: skip
     for _ in range(int(max_rounds)):
         problem = ToleranceProblem.of(mechanism.with_poses(Poses(Q)),
-                                      Accuracy(Cs, weights=acc.weights))  # fmt: skip
+                                      Accuracy(Cs, weights=acc.weights)).with_constraints(cons)
         try:
-            box = synthesize_tolerances(problem, **opts)
+            box = synthesize_tolerances(problem)
         except InfeasibleToleranceError as exc:
             if not rounds:
                 raise
             raise exc.lowered_from(C, len(rounds)) from None
         issued = None if issue is None else issue(problem, box.tolerances)
         tol = box.tolerances if issued is None else getattr(issued, "tolerances", issued)
-        cert = certify(mechanism, tol, region, acc, max_boxes=max_boxes,
-                       time_budget=time_budget, executor=executor)  # fmt: skip
+        cert = certify(mechanism, tol, region, acc, **budget)
         rounds.append(cert)
         if cert.certified:
             break

@@ -160,10 +160,9 @@ def synthesize_certified_study(
 
     with study_terms(study):
         t = synthesize_certified(
-            study.mechanism, study.requirement, region, poses=poses, samples=samples, rng=seed,
-            max_rounds=max_rounds, minimum=study.minimum, maximum=study.maximum,
-            groups=study.groups, fixed=study.fixed or None, cost=study.cost,
-            issue=lambda problem, tol: issue(study, problem, tol), max_boxes=max_boxes,
+            study.mechanism, study.requirement, region, poses=poses,
+            constraints=study.constraints, issue=lambda problem, tol: issue(study, problem, tol),
+            samples=samples, rng=seed, max_rounds=max_rounds, max_boxes=max_boxes,
             time_budget=time_budget, executor=executor,
         )  # fmt: skip
     return StudyCertifiedSynthesis(study, t)

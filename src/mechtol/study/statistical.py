@@ -181,8 +181,7 @@ class StatisticalSynthesis:
 
 def _problem(study: Study, progress: Progress) -> ToleranceProblem:
     progress("sensitivity")
-    s = sensitivity(study.mechanism)
-    return ToleranceProblem.of(s, study.requirement, mechanism=study.mechanism)
+    return study.problem
 
 
 def statistical_synthesis(
@@ -216,21 +215,19 @@ def statistical_synthesis(
     """
     if settings.method == "target" and settings.reject_rate is None:
         raise InputError("synthesis.statistical.reject_rate is needed (e.g. '1000 ppm')")
-    problem = problem or _problem(study, progress)  # the study's problem, when it has one
+    problem = problem or _problem(study, progress)  # the study's problem, with its constraints
     dist = settings.distribution_for(study.variables)
-    opts: dict[str, object] = {"minimum": study.minimum, "maximum": study.maximum,
-                               "groups": study.groups, "fixed": study.fixed or None}  # fmt: skip
     from .messages import study_terms
 
     progress(f"statistical synthesis ({settings.method}, {dist.describe()})")
     with study_terms(study):
         table = statistical_tolerances(problem, settings.reject_rate, dist,
-                                       method=settings.method, cost=study.cost, **opts)
+                                       method=settings.method)  # fmt: skip
     box = gains = None
     if worst_case:
         progress("worst-case synthesis (exact)")
         with study_terms(study):
-            box = synthesize_tolerances(problem, cost=study.cost, **opts)
+            box = synthesize_tolerances(problem)
         gains = np.asarray(table.tolerances) / np.asarray(box.tolerances)
     mc = None
     if samples:

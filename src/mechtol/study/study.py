@@ -11,6 +11,7 @@ from __future__ import annotations
 import fnmatch
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -25,6 +26,7 @@ from ..kinematics.robots import robot
 from ..kinematics.urdf import read_urdf
 from ..model import Poses
 from ..tolerancing.accuracy import Accuracy
+from ..tolerancing.constraints import Constraints
 from ..tolerancing.cost import CostModel
 from ..tolerancing.rounding import Step
 from ..units import ANGLE_UNITS, LENGTH_UNITS, parse_with_unit
@@ -32,6 +34,8 @@ from .sections import region_of, statistical_of
 from .spec import SpecError, StudySpec, locate, read_spec
 
 if TYPE_CHECKING:
+    from ..design.sensitivity import Sensitivity
+    from ..tolerancing.problem import ToleranceProblem
     from .sections import StatisticalSettings
 
 __all__ = ["Study", "load_study"]
@@ -106,6 +110,29 @@ class Study:
     spec_text: str = field(default="", repr=False)
     region: NDArray[np.float64] | None = None
     statistical: StatisticalSettings | None = None  # [synthesis.statistical]
+
+    @property
+    def constraints(self) -> Constraints:
+        """The study's constraints beside the accuracy: bounds, groups, fixed values (and how
+        they are written), cost and drawing steps."""
+        return Constraints(self.minimum, self.maximum, self.groups, self.fixed or None, None,
+                           self.cost, self.steps or None, self.fixed_text or None)  # fmt: skip
+
+    @cached_property
+    def sensitivity(self) -> Sensitivity:
+        """The sensitivity at the study's poses, computed once."""
+        from ..design.sensitivity import sensitivity
+
+        return sensitivity(self.mechanism)
+
+    @cached_property
+    def problem(self) -> ToleranceProblem:
+        """The tolerance problem every verb of the study takes, built once: the sensitivity,
+        the requirement and the constraints (:attr:`constraints`)."""
+        from ..tolerancing.problem import ToleranceProblem
+
+        return ToleranceProblem.of(self.sensitivity, self.requirement,
+                                   mechanism=self.mechanism).with_constraints(self.constraints)
 
     @property
     def requirement(self) -> float | Accuracy:

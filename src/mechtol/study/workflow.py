@@ -255,21 +255,17 @@ class ComparisonRow:
 
 
 def _problem(study: Study, progress: Progress) -> tuple[ToleranceProblem, Sensitivity]:
-    """The study's sensitivity and tolerance problem, computed once for every later step."""
+    """The study's tolerance problem and sensitivity (:attr:`Study.problem`, built once)."""
     progress("sensitivity")
-    s = sensitivity(study.mechanism)
-    return ToleranceProblem.of(s, study.requirement, mechanism=study.mechanism), s
+    return study.problem, study.sensitivity
 
 
 def issue(study: Study, problem: ToleranceProblem, tolerances: NDArray) -> IssuedTable:
-    """The study's issued table of a box: its steps, units, bounds and fixed values."""
+    """The study's issued table of a box: its steps, bounds, fixed texts and groups (the
+    problem's constraints), in the study's units."""
     units = [study.unit_of(n) for n in study.variables]
     try:
-        return issue_table(
-            problem, tolerances, steps=study.steps or None, units=units,
-            minimum=study.minimum, maximum=study.maximum, fixed=study.fixed_text,
-            groups=study.groups,
-        )  # fmt: skip
+        return issue_table(problem, tolerances, units=units)
     except InputError as exc:
         raise SpecError(f"{locate(study.spec_text, study.path, 'tolerances', 'step')}: "
                         f"tolerances.step: {exc}") from None  # fmt: skip
@@ -344,17 +340,9 @@ def synthesize(
     _check_size(study, m)
     problem, s = _problem(study, progress)
     _check_terms(study, problem, m)
-    opts: dict[str, object] = {"minimum": study.minimum, "maximum": study.maximum}
-    if m in ("exact", "sufficient"):
-        opts["groups"] = study.groups
-        opts["fixed"] = study.fixed or None
-    if m == "exact" and study.cost is not None:
-        opts["cost"] = study.cost
-    if m == "brahmia":
-        opts["options"] = {"reduce": tuple(study.reduce)}
     progress(f"synthesis ({m})")
-    with study_terms(study):
-        box = synthesize_tolerances(problem, method=m, **opts)
+    with study_terms(study):  # the problem carries the constraints (_check_terms: supported)
+        box = synthesize_tolerances(problem, method=m, options=_options(study, m))
     progress("rounding and validation (exact worst case and full model)")
     issued = issue(study, problem, box.tolerances)
     comparison: tuple[ComparisonRow, ...] = ()
@@ -424,22 +412,20 @@ def _floor_text(study: Study, name: str, value: float) -> str:
     return floor_text(value, study.unit_of(name), step, study.mechanism.variables[i].nominal)
 
 
+def _options(study: Study, method: str) -> dict[str, object] | None:
+    """The method's own options from the study file (Brahmia-TB's reduced tolerances)."""
+    return {"reduce": tuple(study.reduce)} if method == "brahmia" and study.reduce else None
+
+
 def _compared(study: Study, problem: ToleranceProblem, method: str) -> ComparisonRow:
     """One method of the comparison, on the study's problem: synthesised with the study's
     bounds (and groups, fixed values, Brahmia's reduced tolerances), issued and validated once
     (:func:`issue`); a method that fails, or whose box cannot be issued, is a failed row."""
     import time
 
-    opts: dict[str, object] = {"minimum": study.minimum, "maximum": study.maximum}
-    if study.groups:
-        opts["groups"] = study.groups
-    if study.fixed:
-        opts["fixed"] = study.fixed
-    if method == "brahmia" and study.reduce:
-        opts["options"] = {"reduce": tuple(study.reduce)}
     t0 = time.perf_counter()
     try:
-        box = synthesize_tolerances(problem, method=method, **opts)
+        box = synthesize_tolerances(problem, method=method, options=_options(study, method))
     except MechtolError as exc:
         return ComparisonRow(method, None, None, time.perf_counter() - t0, str(exc))
     try:

@@ -247,7 +247,7 @@ class Setup:
     fixed: dict[int, float]
 
 
-def _per_variable(value, names: Sequence[str], what: str, default: float) -> NDArray:
+def per_variable(value, names: Sequence[str], what: str, default: float) -> NDArray:
     l = len(names)
     if value is None:
         return np.full(l, default)
@@ -270,13 +270,17 @@ def _per_variable(value, names: Sequence[str], what: str, default: float) -> NDA
     return out
 
 
-def setup(source, bound, minimum, maximum, groups, fixed, weights) -> Setup:
-    data = ToleranceProblem.of(source, bound)
+def setup(problem: ToleranceProblem) -> Setup:
+    """The problem's constraints (:attr:`ToleranceProblem.constraints`) resolved over its
+    variables and checked: the bounds, weights, groups and fixed values every method reads."""
+    data = problem
+    c = problem.constraints
+    minimum, maximum, groups, fixed, weights = c.minimum, c.maximum, c.groups, c.fixed, c.weights
     acc = data.accuracy
     M = data.virtual  # one Euclidean requirement per (pose, block)
     names = data.names
-    lo = _per_variable(minimum, names, "minimum tolerances", 0.0)
-    hi = _per_variable(maximum, names, "maximum tolerances", np.inf)
+    lo = per_variable(minimum, names, "minimum tolerances", 0.0)
+    hi = per_variable(maximum, names, "maximum tolerances", np.inf)
     if np.any(lo < 0) or np.any(np.isinf(lo)):
         raise InputError(f"minimum tolerances must be finite and >= 0, got {lo.tolist()}")
     if np.any(hi <= 0):
@@ -288,7 +292,7 @@ def setup(source, bound, minimum, maximum, groups, fixed, weights) -> Setup:
     if bad.size:
         i = bad[0]
         raise InputError(f"{names[i]}: minimum tolerance {lo[i]:g} > maximum {hi[i]:g}")
-    w = _per_variable(weights, names, "volume weights", 1.0)
+    w = per_variable(weights, names, "volume weights", 1.0)
     if np.any(w < 0) or not np.any(w > 0):
         raise InputError(f"volume weights must be >= 0 with one at least > 0, got {w.tolist()}")
     idx_groups = []

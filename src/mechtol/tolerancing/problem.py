@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, replace
-from typing import TypeVar
+from typing import TypeVar, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -22,6 +22,7 @@ from ..design.sensitivity import Sensitivity, checked_jacobians
 from ..errors import InputError
 from ..model import Mechanism, Poses
 from .accuracy import Accuracy
+from .constraints import ConstraintKeywords, Constraints
 from .corners import Sweep, all_corners, candidate_corners, candidate_corners_batch, zonotope_bound
 
 T = TypeVar("T")
@@ -107,6 +108,7 @@ class ToleranceProblem:
     poses: Poses
     accuracy: Accuracy
     mechanism: Mechanism | None = None
+    constraints: Constraints = field(default_factory=Constraints, repr=False)
     _cache: dict = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -227,6 +229,24 @@ class ToleranceProblem:
         new = replace(self, accuracy=acc)
         if acc.same_directions(self.accuracy) and "corners" in self._cache:
             new._cache["corners"] = self._cache["corners"]
+        return new
+
+    def with_constraints(
+        self, constraints: Constraints | None = None, **given: Unpack[ConstraintKeywords]
+    ) -> ToleranceProblem:
+        """The same problem with ``constraints`` (or those keywords) as its requirement
+        beside the accuracy; everything derived from the Jacobians is shared, not recomputed.
+
+        >>> import numpy as np
+        >>> p = ToleranceProblem.of(np.eye(2), 1e-3).with_constraints(minimum=[1e-5, 0])
+        >>> p.constraints.given
+        ('minimum',)
+        """
+        c = Constraints.of(constraints, **given)
+        if c is self.constraints:
+            return self
+        new = replace(self, constraints=c)
+        object.__setattr__(new, "_cache", self._cache)  # the constraints derive nothing
         return new
 
     # ------------------------------------------------------------------ derived data

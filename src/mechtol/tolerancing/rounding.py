@@ -31,6 +31,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal, localcontext
+from typing import TypedDict, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InputError
 from ..units import _RE as _QUANTITY
 from ..units import ANGLE_UNITS, LENGTH_UNITS
+from .constraints import Constraints
 from .problem import ToleranceProblem
 from .validation import BoxValidation, validate_box
 
@@ -334,18 +336,25 @@ def _failing_rows(problem, val, k: int, full: bool) -> list[int]:
     return list(acc.blocks[int(np.argmax(errs[k]))])
 
 
+class IssueKeywords(TypedDict, total=False):
+    """:func:`issue_table`'s keywords beside ``constraints`` (over its fields)."""
+
+    steps: Sequence[Step | None] | None
+    minimum: ArrayLike | None
+    maximum: ArrayLike | None
+    fixed: Mapping[str, str] | None
+    groups: Sequence[Sequence[str]]
+
+
 def issue_table(
     problem: ToleranceProblem,
     tolerances: ArrayLike,
     *,
-    steps: Sequence[Step | None] | None = None,
     step: str | Mapping[str, str] | None = None,
     units: Sequence[str] | None = None,
-    minimum: ArrayLike | None = None,
-    maximum: ArrayLike | None = None,
-    fixed: Mapping[str, str] | None = None,
-    groups: Sequence[Sequence[str]] = (),
     max_steps: int | None = None,
+    constraints: Constraints | None = None,
+    **given: Unpack[IssueKeywords],
 ) -> IssuedTable:
     """Round a box down onto its drawing steps and verify what is printed (module docstring).
 
@@ -355,23 +364,23 @@ def issue_table(
         The problem built from the mechanism (the full model checks the table).
     tolerances : array_like or ToleranceBox
         The box (SI).
-    steps : sequence of (Step or None), optional
-        Per variable; None (or omitted) rounds down to 3 significant digits.
     step : str or mapping of pattern to str, optional
         The same by name, as a study file's ``[tolerances] step``: ``"0.1 um"`` for every
         variable, or ``{"*": "0.1 um", "alpha*": "0.5 arcsec", "a*": "IT"}`` (glob patterns,
         a later one overriding an earlier one); not with ``steps``.
     units : sequence of str, optional
         Display unit of each tolerance (``"um"``, ``"arcsec"``); the SI unit by default.
-    minimum, maximum : array_like, optional
-        Bounds every issued value keeps (SI).
-    fixed : mapping of name to text, optional
-        Tolerances issued exactly as given (``{"a2": "5 um"}``), never stepped.
-    groups : sequence of sequences of str, optional
-        Variables issued with one tolerance (one text; stepped down together; a fixed member
-        gives every member its text).  Members need the same unit and step.
     max_steps : int, optional
         Limit of the step-down rounds (default ``20 × variables``).
+    constraints : Constraints, optional
+        What the issued values keep; by default the problem's own: its ``minimum`` and
+        ``maximum`` (SI), ``fixed_text`` (tolerances issued exactly as written, never
+        stepped), ``groups`` (one text for all members, stepped down together; a fixed member
+        gives every member its text; members need the same unit and step) and ``steps`` (per
+        variable; None rounds down to 3 significant digits).
+    **given
+        The same by keyword: ``steps``, ``minimum``, ``maximum``, ``groups``, and ``fixed``
+        (a mapping of name to text, ``{"a2": "5 um"}``: the constraints' ``fixed_text``).
 
     Raises
     ------
@@ -391,16 +400,21 @@ def issue_table(
     """
     d = problem.check_tolerances(tolerances)
     names, l = problem.names, d.size
+    if "fixed" in given:  # issue_table's fixed values are texts
+        given["fixed_text"] = given.pop("fixed")  # type: ignore[typeddict-unknown-key]
+    c = Constraints.of(problem.constraints if constraints is None else constraints, **given)
     units = list(units) if units is not None else [_default_unit(u) for u in problem.units]
+    steps = c.steps
     if step is not None:
         if steps is not None:
             raise InputError("give steps (one per variable) or step (by name), not both")
         steps = _by_pattern(step, names)
     steps = list(steps) if steps is not None else [None] * l
-    lo = np.zeros(l) if minimum is None else np.broadcast_to(np.asarray(minimum, float), (l,))
-    hi = np.full(l, np.inf) if maximum is None else np.asarray(maximum, float)
-    hi = np.broadcast_to(hi, (l,))
-    fixed = dict(fixed or {})
+    from .box import per_variable
+
+    lo = per_variable(c.minimum, names, "minimum tolerances", 0.0)
+    hi = per_variable(c.maximum, names, "maximum tolerances", np.inf)
+    fixed, groups = dict(c.fixed_text or {}), c.groups
     cells = _cells(groups, names, units, steps, fixed)
     ladders: list[_Ladder] = [None] * l  # type: ignore[list-item]
     values: list[Decimal | None] = [None] * l

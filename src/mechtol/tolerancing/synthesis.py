@@ -29,16 +29,17 @@ Methods
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
-
-from numpy.typing import ArrayLike
+from collections.abc import Mapping
+from typing import Unpack
 
 from ..errors import InputError
 from .accuracy import Accuracy
 from .box import InfeasibleToleranceError, Influence, ToleranceBox, check_bounded, setup
+from .constraints import ConstraintKeywords, Constraints
 from .cost import CostModel
 from .exact import exact_box
 from .options import METHODS, Method, MethodOptions, options_for
+from .problem import ToleranceProblem
 
 __all__ = [
     "METHODS",
@@ -56,12 +57,8 @@ def synthesize_tolerances(
     *,
     method: Method = "exact",
     options: MethodOptions | Mapping[str, object] | None = None,
-    minimum: ArrayLike | Mapping[str, float] | None = None,
-    maximum: ArrayLike | Mapping[str, float] | None = None,
-    groups: Sequence[Sequence[str]] = (),
-    fixed: Mapping[str, float] | None = None,
-    weights: ArrayLike | Mapping[str, float] | None = None,
-    cost: CostModel | None = None,
+    constraints: Constraints | None = None,
+    **given: Unpack[ConstraintKeywords],
 ) -> ToleranceBox:
     """Synthesise the tolerance box of ``source`` for the accuracy ``bound``.
 
@@ -80,16 +77,23 @@ def synthesize_tolerances(
         mapping, optional
         The method's own options (:mod:`mechtol.tolerancing.options`), or a mapping of their
         names; the method's defaults when omitted.
-    minimum, maximum : array_like or mapping, optional
-        Per-variable bounds on the tolerances (SI); by name or in order.
-    groups : sequence of sequences of str
-        Variables whose tolerances must be equal (identical links).
-    fixed : mapping, optional
-        Tolerances that are given (exact and sufficient methods).
-    weights : array_like or mapping, optional
-        Weights ``w_i`` of ``Σ w_i ln Δ_i`` (weighted volume; exact method).
-    cost : CostModel, optional
-        Minimise a manufacturing cost instead of maximising the volume (exact method).
+    constraints : Constraints, optional
+        The bounds, groups, fixed values, weights and cost (:class:`Constraints`); by default
+        the problem's own (``problem.constraints``).
+    **given
+        The same by keyword, over ``constraints``:
+
+        ``minimum``, ``maximum`` (array_like or mapping)
+            Per-variable bounds on the tolerances (SI); by name or in order.
+        ``groups`` (sequence of sequences of str)
+            Variables whose tolerances must be equal (identical links).
+        ``fixed`` (mapping)
+            Tolerances that are given (exact and sufficient methods).
+        ``weights`` (array_like or mapping)
+            Weights ``w_i`` of ``Σ w_i ln Δ_i`` (weighted volume; exact method).
+        ``cost`` (CostModel)
+            Minimise a manufacturing cost instead of maximising the volume (exact method).
+
     Returns
     -------
     ToleranceBox
@@ -116,27 +120,27 @@ def synthesize_tolerances(
     """
     t0 = time.perf_counter()
     opts = options_for(method, options)
-    _check_options(method, groups, fixed, weights, cost, minimum, maximum)
-    st = setup(source, bound, minimum, maximum, groups, fixed, weights)
-    check_bounded(st, cost, method)
+    problem = ToleranceProblem.of(source, bound)
+    problem = problem.with_constraints(Constraints.of(
+        problem.constraints if constraints is None else constraints, **given))  # fmt: skip
+    c = problem.constraints
+    _check_options(method, c)
+    st = setup(problem)
+    check_bounded(st, c.cost, method)
     if method == "exact":
-        return exact_box(st, cost, opts.max_rounds, t0)
+        return exact_box(st, c.cost, opts.max_rounds, t0)
     from .paper import paper_box  # scipy.optimize loads for the paper methods only
 
     return paper_box(st, method, opts, t0)
 
 
-def _check_options(method, groups, fixed, weights, cost, minimum, maximum) -> None:
-    """Refuse the options a method cannot honour instead of silently dropping them."""
-    given = {
-        "groups": bool(groups),
-        "fixed": bool(fixed),
-        "weights": weights is not None,
-        "cost": cost is not None,
-    }
+def _check_options(method: str, c: Constraints) -> None:
+    """Refuse the constraints a method cannot honour instead of silently dropping them."""
+    given = {"groups": bool(c.groups), "fixed": bool(c.fixed), "weights": c.weights is not None,
+             "cost": c.cost is not None}  # fmt: skip
     supported = {"exact": set(given), "sufficient": {"groups", "fixed"}}
     bad = [k for k, v in given.items() if v and k not in supported.get(method, set())]
-    if method == "zhu" and (minimum is not None or maximum is not None):
+    if method == "zhu" and (c.minimum is not None or c.maximum is not None):
         bad += ["minimum/maximum"]
     if bad:
         raise InputError(f"method {method!r} does not support {', '.join(bad)}; use method='exact'")

@@ -21,9 +21,8 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Literal, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,8 +30,9 @@ from numpy.typing import ArrayLike, NDArray
 from ..._blas import one_blas_thread
 from ...errors import InputError
 from ..box import InfeasibleRateError, check_bounded, setup
-from ..cost import CostModel
+from ..constraints import ConstraintKeywords, Constraints
 from ..options import Status
+from ..problem import ToleranceProblem
 from .distributions import ErrorDistribution
 from .rate import Blocks, RejectRate, block_rates, block_rows, eigenvalues, reject_rate
 
@@ -145,6 +145,14 @@ def _target(value) -> float:
     return float(value)
 
 
+class StatisticalKeywords(ConstraintKeywords, total=False):
+    """:func:`statistical_tolerances`'s keywords: the constraints, and the fixed point's."""
+
+    max_rounds: int
+    digits: int
+    refine: bool
+
+
 def statistical_tolerances(
     source,
     target: float | None = None,
@@ -152,16 +160,9 @@ def statistical_tolerances(
     *,
     bound=None,
     method: StatMethod = "target",
-    minimum: ArrayLike | Mapping[str, float] | None = None,
-    maximum: ArrayLike | Mapping[str, float] | None = None,
-    groups: Sequence[Sequence[str]] = (),
-    fixed: Mapping[str, float] | None = None,
-    weights: ArrayLike | Mapping[str, float] | None = None,
-    cost: CostModel | None = None,
+    constraints: Constraints | None = None,
     blocks: Blocks = None,
-    max_rounds: int = 30,
-    digits: int = 3,
-    refine: bool = True,
+    **given: Unpack[StatisticalKeywords],
 ) -> StatisticalTable:
     """The largest table whose reject rate is at most ``target`` at every pose.
 
@@ -178,17 +179,21 @@ def statistical_tolerances(
         The requirement, when ``source`` is not a problem.
     method : {"target", "rss"}
         The reject-rate target (module docstring), or the classical RSS stack-up.
-    minimum, maximum, groups, fixed, weights, cost
-        As for :func:`~mechtol.synthesize_tolerances`.
+    constraints : Constraints, optional
+        The bounds, groups, fixed values, weights and cost; by default the problem's own.
     blocks : sequence of sequences of int, optional
         Row blocks with separate norm bounds; each gets ``target / blocks`` (union bound).
-    max_rounds : int
-        Most convex solves of the fixed point.
-    digits : int
-        Significant digits of the issued table (rounded down, then certified).
-    refine : bool
-        After the fixed point, a local optimisation (SLSQP in ln Δ) with the rate itself as
-        the constraint at the most loaded poses (volume objective, no groups).
+    **given
+        ``minimum``, ``maximum``, ``groups``, ``fixed``, ``weights``, ``cost`` over
+        ``constraints``, as for :func:`~mechtol.synthesize_tolerances`; and
+
+        ``max_rounds`` (int, default 30)
+            Most convex solves of the fixed point.
+        ``digits`` (int, default 3)
+            Significant digits of the issued table (rounded down, then certified).
+        ``refine`` (bool, default True)
+            After the fixed point, a local optimisation (SLSQP in ln Δ) with the rate itself
+            as the constraint at the most loaded poses (volume objective, no groups).
 
     Examples
     --------
@@ -204,23 +209,43 @@ def statistical_tolerances(
         ErrorDistribution(distribution))  # fmt: skip
     if method not in ("target", "rss"):
         raise InputError(f"statistical method {method!r}; use 'target' or 'rss'")
+    max_rounds = given.pop("max_rounds", 30)
+    digits = given.pop("digits", 3)
+    refine = given.pop("refine", True)
     if isinstance(max_rounds, bool) or not isinstance(max_rounds, int) or max_rounds < 1:
         raise InputError(f"max_rounds must be an integer >= 1, got {max_rounds!r}")
     if isinstance(digits, bool) or not isinstance(digits, int) or not 1 <= digits <= 15:
         raise InputError(f"digits must be an integer in 1..15, got {digits!r}")
-    st = setup(source, bound, minimum, maximum, groups, fixed, weights)
+    problem = ToleranceProblem.of(source, bound)
+    problem = problem.with_constraints(Constraints.of(
+        problem.constraints if constraints is None else constraints, **given))  # fmt: skip
+    st = setup(problem)
     # the rates take each block's rows of a pose (block_rows), not the worst-case methods'
     # one Euclidean requirement per (pose, block): the per-pose normalised Jacobians
     st = replace(st, M=st.problem.normalized)
+    cost = problem.constraints.cost
     check_bounded(st, cost, "exact")
     rows = block_rows(st.problem, blocks)
-    g = dist.proxy_factor(st.problem.names)
-    prog = _Program(st, rows, g, cost)
+    prog = _Program(st, rows, dist.proxy_factor(st.problem.names), cost)
     if method == "rss":
-        return _rss(st, prog, dist, digits, t0)
+        return _rss(_Run(st, prog, dist, None, digits, max_rounds, refine, t0))
     if target is None:
         raise InputError("give the reject-rate target (a fraction: 1e-6 for 1 ppm)")
-    return _target_table(st, prog, dist, _target(target), max_rounds, digits, refine, t0)
+    return _target_table(_Run(st, prog, dist, _target(target), digits, max_rounds, refine, t0))
+
+
+@dataclass(frozen=True)
+class _Run:
+    """One statistical synthesis: its set-up, program, distribution, target and settings."""
+
+    st: object
+    prog: _Program
+    dist: ErrorDistribution
+    target: float | None
+    digits: int
+    max_rounds: int
+    refine: bool
+    t0: float
 
 
 class _Program:
@@ -403,7 +428,8 @@ def _initial(prog: _Program, taus: list[float]) -> dict[tuple[int, int], float]:
     return {(int(p), b): taus[b] for p in sorted(chosen) for b in range(len(prog.rows))}
 
 
-def _target_table(st, prog: _Program, dist, target, max_rounds, digits, refine, t0):
+def _target_table(run: _Run) -> StatisticalTable:
+    st, prog, dist, target = run.st, run.prog, run.dist, run.target
     kind, B = dist.kind, len(prog.rows)
     share = target / B  # union bound: each block gets its share
     inner = [_tau_shape(len(r), kind, share, single=False) for r in prog.rows]
@@ -412,7 +438,7 @@ def _target_table(st, prog: _Program, dist, target, max_rounds, digits, refine, 
     active = _initial(prog, inner)
     rounds, settled, built, params, d = 0, False, None, {}, None
     best, stall = None, 0
-    while rounds < max_rounds:
+    while rounds < run.max_rounds:
         rounds += 1
         if built is None:
             params = {}
@@ -442,7 +468,7 @@ def _target_table(st, prog: _Program, dist, target, max_rounds, digits, refine, 
             settled = True
             break
     d = best[1] if best is not None else _scale_free(st, prog, d, dist, target)
-    if refine:
+    if run.refine:
         # the local step's table is scaled to the target over every pose, and kept only
         # when that scaled table meets the target and is better
         r = _refine(st, prog, d, kind, share)
@@ -450,21 +476,19 @@ def _target_table(st, prog: _Program, dist, target, max_rounds, digits, refine, 
             r = _scale_free(st, prog, r, dist, target)
             if prog.merit(r) > prog.merit(d) and _pose_upper(st, prog, r, dist).max() <= target:
                 d = r
-    d = _issue(st, prog, d, dist, target, digits)
+    d = _issue(st, prog, d, dist, target, run.digits)
     rate = reject_rate(st.problem, d, dist, blocks=[r.tolist() for r in prog.rows])
     upper = prog.value(prog.tolerances(prog.solve(prog.lmi({key: outer[key[1]]
                                                              for key in active}))))  # fmt: skip
-    value = prog.value(d)
     gap, note = None, ""
     if prog.cost is None:
-        gap = max(upper - value, 0.0) / float(st.weights.sum())
+        gap = max(upper - prog.value(d), 0.0) / float(st.weights.sum())
     if kind != "normal" and rate.worst_rate == 0.0:
         # bounded errors: the worst corner passes, a feasible set the relaxation ignores
         gap, note = None, "the worst-case box binds (no reject at any pose)"
     status: Status = "not converged" if not settled else (
         "optimal" if gap is not None and gap <= 1e-6 else "optimal (inaccurate)")  # fmt: skip
-    return _table("target", st, prog, d, dist, target, rate, value, status, gap, rounds, t0,
-                  note)
+    return _table(run, "target", d, rate, status, gap, rounds, note)
 
 
 REFINE_POSES = 30  # most loaded (pose, block) pairs kept as constraints of the local step
@@ -628,20 +652,22 @@ def _issue(st, prog, d, dist, target, digits) -> NDArray:
     raise InputError("the rounded table could not be certified; give more digits")
 
 
-def _table(method, st, prog, d, dist, target, rate, value, status, gap, rounds, t0, note=""):
+def _table(run: _Run, method, d, rate, status, gap, rounds, note="") -> StatisticalTable:
+    st, prog, target = run.st, run.prog, run.target
     aim = target if target is not None else rate.worst_rate
     bind = tuple(p for p, r in zip(rate.poses, rate.rates) if r >= 0.99 * aim and r > 0)
     if rate.blocks > 1:
         note = "; ".join(filter(None, [note, f"union bound over {rate.blocks} blocks"]))
     return StatisticalTable(
-        method, st.problem.names, st.problem.units, _frozen(d), dist, target, rate,
-        prog.objective_text(), float(value), status, gap, rounds, time.perf_counter() - t0,
-        bind, note,
+        method, st.problem.names, st.problem.units, _frozen(d), run.dist, target, rate,
+        prog.objective_text(), float(prog.value(d)), status, gap, rounds,
+        time.perf_counter() - run.t0, bind, note,
     )  # fmt: skip
 
 
-def _rss(st, prog: _Program, dist, digits, t0) -> StatisticalTable:
+def _rss(run: _Run) -> StatisticalTable:
     """The classical stack-up: ``Σ_j ‖M_k e_j‖² Δ_j² ≤ 1`` at every pose (and block)."""
+    st, prog, dist = run.st, run.prog, run.dist
     norms = np.concatenate([np.linalg.norm(st.M[:, r, :], axis=1) for r in prog.rows])  # (kB, l)
     # in y = g c² Δ²: Σ_j (‖m_j‖² / (g_j c_j²)) y_j ≤ 1, linear in y
     A = norms**2 / prog.scale
@@ -651,9 +677,9 @@ def _rss(st, prog: _Program, dist, digits, t0) -> StatisticalTable:
 
     d = prog.tolerances(prog.solve(cons))
     d = d / max(1.0, float(np.sqrt((norms**2 @ d**2).max())) * (1 + 1e-12))
-    d = _issue(st, prog, d, dist, None, digits)
+    d = _issue(st, prog, d, dist, None, run.digits)
     rate = reject_rate(st.problem, d, dist, blocks=[r.tolist() for r in prog.rows])
-    return _table("rss", st, prog, d, dist, None, rate, prog.value(d), "heuristic", None, 1, t0)
+    return _table(run, "rss", d, rate, "heuristic", None, 1)
 
 
 def _frozen(a) -> NDArray:
