@@ -176,8 +176,8 @@ def _err_cells(st, errors, blocks, i: int) -> list[str]:
 def _contributions(result):
     from ..study.workflow import Synthesis
 
-    if isinstance(result, Synthesis) and result.box.influence is not None:
-        return np.asarray(result.box.influence.contributions, dtype=float)
+    if isinstance(result, Synthesis):  # of the issued table, as the printed one
+        return np.asarray(result.issued.contributions, dtype=float)
     return None
 
 

@@ -228,13 +228,11 @@ def _synthesis_tables(r) -> list[Table]:
     for col in ("parameter", "nominal", "± tolerance", "grade", "contribution %"):
         if col != "grade" or grades:
             t.add_column(col, justify="left" if col in ("parameter", "grade") else "right")
-    contrib = (
-        b.influence.contributions if b.influence is not None else [float("nan")] * len(st.variables)
-    )
+    contrib = r.issued.contributions  # of the printed table, at its worst pose and corner
     for i in _by_contribution(contrib):
         n, c = st.variables[i], contrib[i]
         nominal = st.nominal_text(n)
-        share = format_percent(c) if c == c else "—"  # heuristics report no contributions
+        share = format_percent(c)
         grade = [r.issued.grades[i] or "—"] if grades else []
         t.add_row(_e(n), nominal, _e(r.issued.texts[i]), *grade, share)
     down = r.issued.stepped_down

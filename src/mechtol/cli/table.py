@@ -71,8 +71,8 @@ def table_toml(result) -> str:
 def _rows(result) -> list[list[str]]:
     result = _view(result)
     st, t = result.study, result.issued
-    inf = result.box.influence
-    contrib = inf.contributions if inf is not None else np.full(len(t.names), np.nan)
+    contrib = getattr(t, "contributions", None)  # the issued table's (none for a statistical)
+    contrib = np.full(len(t.names), np.nan) if contrib is None else contrib
     rows = []
     for i, (name, text) in enumerate(zip(t.names, t.texts)):
         value, _, unit = text.partition(" ")

@@ -154,7 +154,6 @@ class Synthesis:
 
     def to_dict(self) -> dict[str, object]:
         st, b, v = self.study, self.box, self.validation
-        inf = b.influence
         return {
             "study": st.name,
             "method": b.method,
@@ -173,9 +172,7 @@ class Synthesis:
             "worst_nonlinear_m": v.worst_nonlinear * st.bound,
             **_block_fields(st, v, per_pose=True),
             "passed": v.passed,
-            "contributions_percent": None
-            if inf is None
-            else dict(zip(st.variables, inf.contributions.tolist())),
+            "contributions_percent": dict(zip(st.variables, self.issued.contributions.tolist())),
             "comparison": [row.to_dict() for row in self.comparison],
             "statistical": None if self.statistical is None else {
                 **self.statistical.to_dict(),

@@ -48,6 +48,7 @@ __all__ = [
     "ISO286_SIZES",
     "IssuedTable",
     "Step",
+    "contributions",
     "floor_text",
     "iso286_factor",
     "iso286_tolerance",
@@ -291,6 +292,11 @@ class IssuedTable:
     stepped_down : tuple of str
         The tolerances stepped down one value after rounding, in order, so that the full
         model passes.
+    contributions : ndarray
+        Percent contribution of each issued tolerance to the table's worst linear error (at
+        its worst pose and corner: the projections of each tolerance's part on the error
+        vector, summing to 100; the worst row with per-axis bounds, the worst block with
+        separate ones) — of the printed table, not of the box it came from.
     """
 
     names: tuple[str, ...]
@@ -300,6 +306,7 @@ class IssuedTable:
     steps: tuple[str, ...]
     validation: BoxValidation
     stepped_down: tuple[str, ...]
+    contributions: NDArray[np.float64] | None = None
 
     @property
     def passed(self) -> bool:
@@ -319,6 +326,8 @@ class IssuedTable:
             "steps": list(self.steps),
             "passed": self.passed,
             "stepped_down": list(self.stepped_down),
+            "contributions_percent": None if self.contributions is None else (
+                self.contributions.tolist()),
         }
 
 
@@ -483,7 +492,26 @@ def issue_table(
                 for i in range(l))  # fmt: skip
     out = si.copy()
     out.setflags(write=False)
-    return IssuedTable(names, tuple(texts), out, grades, how, val, tuple(down))
+    return IssuedTable(names, tuple(texts), out, grades, how, val, tuple(down),
+                       contributions(problem, val, out))  # fmt: skip
+
+
+def contributions(problem: ToleranceProblem, val: BoxValidation, d: NDArray) -> NDArray:
+    """Percent contribution of each tolerance of ``d`` to its worst linear error (``val``'s
+    worst pose and corner): ``100 (a_j s_j Δ_j)·e / e·e``, ``e`` the error vector of the
+    failing rows (:func:`_failing_rows`; the worst coordinate's row with per-axis bounds).
+    At the worst corner no share is negative (flipping that sign would raise ‖e‖)."""
+    lin = val.linear
+    k = int(np.argmax(lin.errors))
+    rows = _failing_rows(problem, val, k, full=False)
+    parts = problem.normalized[k][rows] * (lin.corners[k] * d)
+    if problem.accuracy.per_axis:
+        parts = parts[[int(np.argmax(np.abs(parts.sum(axis=1))))]]
+    e = parts.sum(axis=1)
+    ee = float(e @ e)
+    out = np.maximum(100.0 * (parts.T @ e) / ee, 0.0) if ee > 0 else np.zeros(len(d))
+    out.setflags(write=False)
+    return out
 
 
 def _cells(groups, names, units, steps, fixed) -> list[list[int]]:
