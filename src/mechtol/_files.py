@@ -29,8 +29,11 @@ MAX_INPUT_BYTES = 8_000_000  # a study, URDF or tolerance file larger than this 
 
 # the first bytes of the text files mechtol writes (tolerance tables as TOML and CSV)
 OWN_HEADERS = (b"# issued tolerance table of ", b"name,nominal,tolerance,unit,grade,")
-MARK = b"mechtol"  # in the metadata of every figure mechtol writes (plots.METADATA)
+MARK = "mechtol (matplotlib)"  # the creator in every figure mechtol writes (plots._write)
 FIGURES = (".png", ".svg", ".pdf")
+FIGURE_MARKS = {".png": b"tEXtSoftware\x00" + MARK.encode(),
+                ".pdf": b"/Creator (" + MARK.replace("(", "\\(").replace(")", "\\)").encode(),
+                ".svg": b"<dc:title>" + MARK.encode()}  # fmt: skip
 _SCAN = 64 << 20  # bytes of a figure searched for the mark (a PDF keeps it at its end)
 
 _INPUTS: dict[tuple[int, int], str] = {}
@@ -99,11 +102,13 @@ def read_text(path: str | Path, what: str) -> str:
 
 
 def written_by_mechtol(path: str | Path) -> bool:
-    """The file starts with one of mechtol's headers, or is a figure with mechtol's mark."""
+    """The file starts with one of mechtol's headers, or is a figure with mechtol's mark in
+    its metadata field (PNG ``Software``, PDF and SVG creator), not anywhere in its bytes."""
+    suffix = Path(path).suffix.lower()
     try:
         with open(path, "rb") as fh:
-            if Path(path).suffix.lower() in FIGURES:
-                return MARK in fh.read(_SCAN)
+            if suffix in FIGURES:
+                return FIGURE_MARKS[suffix] in fh.read(_SCAN)
             head = fh.read(256)
     except OSError:
         return False

@@ -58,13 +58,13 @@ def _write(ax: Axes, path: Path, option: str, *, force: bool = False, hint: str)
     file), then write it with :func:`~mechtol._files.write_atomic`."""
     import io
 
-    from ._files import write_atomic
+    from ._files import MARK, write_atomic
 
     fmt = path.suffix.lower().lstrip(".") or "png"
     key = "Software" if fmt == "png" else "Creator"
     buf = io.BytesIO()
     try:
-        ax.figure.savefig(buf, dpi=130, format=fmt, metadata={key: "mechtol (matplotlib)"})
+        ax.figure.savefig(buf, dpi=130, format=fmt, metadata={key: MARK})
     finally:
         plt.close(ax.figure)
     return write_atomic(path, buf.getvalue(), option, force=force, hint=hint)

@@ -59,7 +59,15 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 ok, 1 bad input, 2 usage, 3 internal error,
     4 rejects found by ``validate`` (or a violation found by ``certify``), 5 ``certify``
-    undecided within its budget)."""
+    undecided within its budget, 130 interrupted, 143 terminated)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # before the command's own handling (reading the options)
+        sys.stderr.write("mechtol: interrupted\n")
+        return 130
+
+
+def _main(argv: Sequence[str] | None) -> int:
     try:
         args = _parser().parse_args(argv)
     except SystemExit as exc:

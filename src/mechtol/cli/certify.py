@@ -82,7 +82,7 @@ def exit_code(verdict: str) -> int:
 
 def certificate_table(study, c, title: str | None = None) -> Table:
     """The certificate as a table: verdict, bound, sampled worst, counterexample, work."""
-    from ..study.certify import _pose_out
+    from ..study.certify import pose_text
 
     t = Table(title=title or f"{_e(study.name)}: over the region, {study.requirement_text()}")
     t.add_column("quantity")
@@ -93,9 +93,7 @@ def certificate_table(study, c, title: str | None = None) -> Table:
     t.add_row("worst error found (sub-box samples, re-evaluated)",
               f"{c.sampled_worst * 1e6:.4f} µm")  # fmt: skip
     if c.counterexample is not None:
-        unit = study.spec.mechanism.angle_unit
-        pose = ", ".join(f"{v + 0.0:.4g}" for v in _pose_out(study, c.pose))  # never -0
-        t.add_row("counterexample pose", f"({pose}) {unit}")
+        t.add_row("counterexample pose", pose_text(study, c.pose))
         t.add_row("counterexample corner", " ".join("+" if s > 0 else "−" for s in c.corner))
     t.add_row("sub-boxes", f"{c.boxes:,}")
     t.add_row("time", f"{c.time:.2f} s")
@@ -117,10 +115,18 @@ def run_synthesize_certified(args: argparse.Namespace, console: Console, json_sa
     """``synthesize --certify``: synthesise on the study's poses, certify the issued table
     over the region, add the counterexamples, repeat; exit as ``certify``."""
     from ..study.certify import synthesize_certified_study
+    from ..study.spec import SpecError, locate
     from ..study.study import load_study
 
     study = load_study(args.spec)
     region = region_of_study(study)
+    for key, ignored in (("method", study.method != "exact"),
+                         ("statistical", study.statistical is not None)):  # fmt: skip
+        if ignored:
+            raise SpecError(f"{locate(study.spec_text, study.path, 'synthesis', key)}: "
+                            f"synthesis.{key} has no effect with --certify (it certifies the "
+                            "exact worst-case table); remove it or run without "
+                            "--certify")  # fmt: skip
     ex, own = _executor(args)
     try:
         result = synthesize_certified_study(

@@ -183,13 +183,9 @@ def _contributions(result):
 
 def _joints(st, k: int) -> str:
     """Joint values of pose k in the study's angle unit (m for prismatic joints)."""
-    deg = st.spec.mechanism.angle_unit == "deg"
-    q = st.mechanism.poses.values[k]
-    parts = []
-    for v, t in zip(q, st.chain.joint_types):
-        parts.append(f"{np.degrees(v) if deg and t == 'revolute' else v:.4g}")
-    unit = "deg" if deg else "rad"
-    return f"({', '.join(parts)}) {unit}"
+    from ..study.certify import pose_text
+
+    return pose_text(st, st.mechanism.poses.values[k])
 
 
 def _inputs(st) -> list[list[str]]:

@@ -212,18 +212,26 @@ def json_safe(obj):
 
 
 def _check_out_dir(out: Path) -> None:
-    """Fail before computing anything if the figures cannot be written."""
+    """Fail before computing anything if the figures cannot be written: a link, a file, a
+    folder that cannot be made or written, or one holding a figure mechtol did not write (it
+    would be replaced)."""
+    from .._files import FIGURES, written_by_mechtol
+
     if out.is_symlink():
         raise MechtolError(f"--out {out}: is a symbolic link; mechtol does not follow it")
     if out.exists() and not out.is_dir():
         raise MechtolError(f"--out {out} exists and is not a folder")
     try:
         out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".mechtol-write-test"
-        probe.write_text("")
-        probe.unlink()
     except OSError as exc:
         raise MechtolError(f"cannot write figures to --out {out}: {exc.strerror or exc}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise MechtolError(f"cannot write figures to --out {out}: the folder is not writable")
+    foreign = sorted(p.name for p in out.iterdir() if p.suffix.lower() in FIGURES
+                     and (p.is_symlink() or not p.is_file() or not written_by_mechtol(p)))
+    if foreign:
+        raise MechtolError(f"--out {out}: holds {foreign[0]}, a figure mechtol did not write "
+                           "(or a link); choose another folder")  # fmt: skip
 
 
 class _null:

@@ -69,15 +69,15 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
             tol = read_tolerances(study, args.tolerances)
             result = validate(study, tol, samples=args.samples, seed=args.seed, progress=step)
         paths = []
-        if getattr(args, "output", None):
-            from .table import write_table
-
-            paths.append(write_table(result, args.output, force=args.force))
-        if getattr(args, "report", None):
+        if getattr(args, "report", None):  # the long write first: the table is one rename
             from .report import write_report
 
             step("report")
             paths += write_report(result, args.report, force=args.force)
+        if getattr(args, "output", None):
+            from .table import write_table
+
+            paths.insert(0, write_table(result, args.output, force=args.force))
     if args.json:
         doc = {"command": args.command, **result.to_dict()}
         if paths:
@@ -288,5 +288,11 @@ def _validation_tables(r) -> list[Table]:
                   f"{mc.max_error * 100:.2f} % of the requirement" if st.blocks
                   else f"{mc.max_error * st.bound * 1e6:.4f}",
                   reject_text(mc), f"{mc.yield_:.4%}")  # fmt: skip
-    t.caption = "passed: no rejects" if r.passed else "REJECTS: the table lets parts exceed C"
+    stat = getattr(r.statistical, "passed", None)
+    if stat is not None:  # judged by its reject-rate target, not by the worst case
+        t.caption = ("within the reject-rate target at every pose (the worst case above has "
+                     "rejects by design: a statistical table)" if stat else
+                     "ABOVE the reject-rate target at a pose")  # fmt: skip
+    else:
+        t.caption = "passed: no rejects" if r.passed else "REJECTS: the table lets parts exceed C"
     return [t]

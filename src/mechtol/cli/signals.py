@@ -3,6 +3,7 @@ as one line without source paths."""
 
 from __future__ import annotations
 
+import os
 import signal
 import warnings
 from collections.abc import Iterator
@@ -22,11 +23,19 @@ class Terminated(BaseException):
 def terminate_on_sigterm() -> Iterator[None]:
     """Turn SIGTERM into :class:`Terminated` in the main thread while the block runs, so that
     ``finally`` clauses (ending the workers) run; the previous handler comes back after."""
+    _OWNER[0] = os.getpid()
     with handling(signal.SIGTERM, _raise_terminated):
         yield
 
 
+_OWNER = [0]  # the process that turned SIGTERM into Terminated (its forks inherit the handler)
+
+
 def _raise_terminated(signum, frame) -> None:
+    if os.getpid() != _OWNER[0]:  # a forked worker: end as SIGTERM ends a process
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        os.kill(os.getpid(), signal.SIGTERM)
+        return
     raise Terminated()
 
 

@@ -21,9 +21,14 @@ __all__ = ["table_csv", "table_toml", "write_table"]
 
 
 def _key(name: str) -> str:
-    """A TOML key: bare when it may be, else a quoted (JSON-escaped) string."""
+    """A TOML key: bare when it may be, else a quoted string."""
     bare = name.replace("_", "").replace("-", "").isalnum() and name.isascii()
-    return name if bare else json.dumps(name, ensure_ascii=False)
+    return name if bare else _string(name)
+
+
+def _string(text: str) -> str:
+    """A TOML basic string: JSON's escapes, and DEL (which TOML refuses raw) as ``\u007f``."""
+    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
 
 
 class _Statistical:
@@ -60,11 +65,11 @@ def table_toml(result) -> str:
     st, t = result.study, result.issued
     what = getattr(t, "header", None) or (f"({result.box.method}); "
                                           f"{'verified: no rejects' if t.passed else 'REJECTS'}")
-    lines = [f"# issued tolerance table of {json.dumps(st.name, ensure_ascii=False)} {what}",
+    lines = [f"# issued tolerance table of {_string(st.name)} {what}",
              "[tolerances]"]  # fmt: skip
     for name, text, grade in zip(t.names, t.texts, t.grades):
         comment = f"  # {grade}" if grade else ""
-        lines.append(f"{_key(name)} = {json.dumps(text, ensure_ascii=False)}{comment}")
+        lines.append(f"{_key(name)} = {_string(text)}{comment}")
     return "\n".join(lines) + "\n"
 
 
@@ -89,7 +94,7 @@ def table_csv(result) -> str:
     import io
 
     buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
+    w = csv.writer(buf, lineterminator="\r\n")  # RFC 4180: a CR or LF in a name is quoted
     w.writerow(["name", "nominal", "tolerance", "unit", "grade", "contribution_percent"])
     w.writerows(_rows(result))
     return buf.getvalue()

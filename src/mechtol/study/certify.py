@@ -48,18 +48,28 @@ def study_region(study: Study, ranges: ArrayLike | None = None) -> Region:
     return Region.of(ranges, angle_unit=unit, joint_types=study.chain.joint_types)
 
 
-def _pose_out(study: Study, q: NDArray) -> list[float]:
-    """Joint values in the study's angle unit (m for prismatic joints)."""
+def pose_in_study_units(study: Study, q: NDArray) -> list[float]:
+    """Joint values in the study's angle unit (m for prismatic joints); never -0."""
     k = 180 / np.pi if study.spec.mechanism.angle_unit == "deg" else 1.0
     rev = np.array([t == "revolute" for t in study.chain.joint_types])
-    return np.where(rev, q * k, q).tolist()
+    return (np.where(rev, q * k, q) + 0.0).tolist()
+
+
+def pose_text(study: Study, q: NDArray) -> str:
+    """``(0, 45, 0.1 m, …) deg``: each joint in its unit (the angle unit, m when prismatic)."""
+    unit = study.spec.mechanism.angle_unit
+    vals = pose_in_study_units(study, q)
+    cells = [f"{v:.4g}" + (" m" if t == "prismatic" else "")
+             for v, t in zip(vals, study.chain.joint_types)]  # fmt: skip
+    return f"({', '.join(cells)}) {unit}" if "revolute" in study.chain.joint_types else (
+        f"({', '.join(cells)})")  # fmt: skip
 
 
 def _certificate_dict(study: Study, c: Certificate) -> dict[str, object]:
     doc = c.to_dict()
     if doc["counterexample"] is not None:
-        doc["counterexample"]["pose"] = _pose_out(study, c.pose)
-    lo, hi = _pose_out(study, c.region.lo), _pose_out(study, c.region.hi)
+        doc["counterexample"]["pose"] = pose_in_study_units(study, c.pose)
+    lo, hi = pose_in_study_units(study, c.region.lo), pose_in_study_units(study, c.region.hi)
     doc.update({"requirement_m": c.requirement, "angle_unit": study.spec.mechanism.angle_unit,
                 "region": [list(r) for r in zip(lo, hi)]})  # fmt: skip
     return doc

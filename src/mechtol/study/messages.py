@@ -55,9 +55,11 @@ def budget_message(exc: InfeasibleToleranceError, units: Mapping[str, Unit], whe
         f" (the certification lowered the synthesis bound from C = {_q(exc.requirement, err)} "
         f"after {exc.rounds} round(s): its margin for the error between the poses and of the "
         "full model over the region)")  # fmt: skip
+    at = "over all poses (Σ_j Δ_j max_k ‖J_k e_j‖, the sufficient method's condition)" if (
+        exc.pose == "all poses") else f"at pose {exc.pose}"  # fmt: skip
     return (f"{where}: tolerances.minimum: the minimum (and fixed) tolerances alone give "
-            f"{_q(exc.smallest_bound, err)} at pose {exc.pose}, above the {which}bound "
-            f"{_q(exc.bound, err)}{lowered}: " + "; ".join(parts)
+            f"{_q(exc.smallest_bound, err)} {at}, above the {which}bound "
+            f"{_q(exc.bound, err)}{lowered}" + (": " if parts else "") + "; ".join(parts)
             + (f"; and {more} more" if more > 0 else "")
             + f"; these minima allow a bound of {_q(exc.smallest_bound, err, up=True)} or "
             "more")  # fmt: skip

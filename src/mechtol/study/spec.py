@@ -109,6 +109,8 @@ class MechanismSpec(_Strict):
                 "give exactly one of robot, dh, mdh, urdf"
                 + (f" (got {', '.join(given)})" if given else "")
             )
+        if self.tip is not None and self.urdf is None:
+            raise ValueError(f"tip (a URDF link) has no effect with {given[0]}: remove it")
         return self
 
 
@@ -175,6 +177,9 @@ class PosesSpec(_Strict):
     @model_validator(mode="after")
     def _one_source(self) -> PosesSpec:
         given = [k for k in ("joints", "targets", "sample") if getattr(self, k) is not None]
+        if self.targets is None and "posture" in self.model_fields_set:
+            raise ValueError("posture (which inverse-kinematics solution of a target) has no "
+                             "effect without targets: remove it")  # fmt: skip
         if not given and self.region is not None:
             return self  # the region's own samples
         if len(given) != 1:

@@ -40,6 +40,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Study", "load_study"]
 
+SMALLEST_BOUND = 1e-9  # m (or rad): an accuracy below it is a typo, and prints as 0
 LARGE_POSES = 100_000  # from this many poses a study warns with an estimate of its cost
 
 
@@ -524,11 +525,15 @@ def _postures(sol, mode: str, mech_for) -> NDArray:
         return np.vstack(sol.postures)
     if mode == "first":
         return np.array([s[0] for s in sol.postures])
+    import warnings
+
     from ..design.sensitivity import sensitivity
 
     out = []
     for s in sol.postures:  # the posture with the largest RI2 (most sensitive) per target
-        ri2 = sensitivity(mech_for(s)).ri2
+        with warnings.catch_warnings():  # candidates' warnings name poses the study lacks;
+            warnings.simplefilter("ignore")  # the chosen ones warn in the study's sensitivity
+            ri2 = sensitivity(mech_for(s)).ri2
         out.append(s[int(np.argmax(ri2))])
     return np.array(out)
 
@@ -553,6 +558,9 @@ def _accuracy_quantity(spec: StudySpec, key: str, kind: str, p: Path, text: str)
         raise SpecError(f"{where}: accuracy.{key}: {exc}") from None
     if not value > 0:
         raise SpecError(f"{where}: accuracy.{key} must be > 0, got {q!r}")
+    if key == "orientation_bound" and value < SMALLEST_BOUND:
+        raise SpecError(f"{where}: accuracy.{key}: {q!r} is below 1 nrad (0.0002 arcsec), the "
+                        "smallest bound mechtol takes")  # fmt: skip
     return value
 
 
@@ -580,6 +588,11 @@ def load_study(path: str | Path) -> Study:
         raise SpecError(f"{locate(text, p, 'accuracy', key)}: accuracy.{key}: {exc}") from None
     if not all(b > 0 for b in bounds) or not bounds:
         raise SpecError(f"{locate(text, p, 'accuracy', key)}: accuracy.{key} must be > 0")
+    if min(bounds) < SMALLEST_BOUND:
+        raise SpecError(f"{locate(text, p, 'accuracy', key)}: accuracy.{key}: "
+                        f"{min(bounds) * 1e6:g} µm is below 1 nm, the smallest bound mechtol "
+                        "takes (no mechanism is specified to less, and the errors would print "
+                        "as 0)")  # fmt: skip
     bound = min(bounds)
     scale = _orientation_length(spec, p, text)
     accuracy = None

@@ -292,14 +292,19 @@ def _check_terms(study: Study, problem: ToleranceProblem, m: str) -> None:
     if study.blocks:
         unsupported["accuracy.orientation_bound"] = m not in ("exact", "sufficient")
     bad = [k for k, v in unsupported.items() if v]
+    # the method came from the study file, or from --method (then no line of the file)
+    given = (f"{locate(study.spec_text, study.path, 'synthesis', 'method')}: synthesis.method "
+             f"= {m!r}" if m == study.method else f"--method {m}")  # fmt: skip
     if bad:
-        raise SpecError(f"{locate(study.spec_text, study.path, 'synthesis', 'method')}: "
-                        f"synthesis.method = {m!r} cannot honour {', '.join(bad)}; use "
-                        "method = \"exact\"")  # fmt: skip
+        raise SpecError(f"{given} cannot honour {', '.join(bad)}; use method = "
+                        "\"exact\"")  # fmt: skip
     if m == "brahmia" and not study.reduce:
-        raise SpecError(f"{locate(study.spec_text, study.path, 'synthesis', 'method')}: "
-                        "synthesis.method = 'brahmia' needs synthesis.reduce (the tolerances "
+        raise SpecError(f"{given} needs synthesis.reduce (the tolerances "
                         "to reduce)")  # fmt: skip
+    if study.reduce and "brahmia" not in (m, *study.compare):
+        raise SpecError(f"{locate(study.spec_text, study.path, 'synthesis', 'reduce')}: "
+                        "synthesis.reduce has no effect: it is Brahmia-TB's, and neither the "
+                        "method nor synthesis.compare is \"brahmia\"")  # fmt: skip
     if set(study.reduce) >= set(study.variables) and ("brahmia" in (m, *study.compare)):
         raise SpecError(f"{locate(study.spec_text, study.path, 'synthesis', 'reduce')}: "
                         "synthesis.reduce lists every varying parameter; Brahmia-TB enlarges "
@@ -414,6 +419,18 @@ def _options(study: Study, method: str) -> dict[str, object] | None:
     return {"reduce": tuple(study.reduce)} if method == "brahmia" and study.reduce else None
 
 
+def _in_study_terms(exc: Exception) -> str:
+    """A compared method's failure with the study file's keys instead of Python's."""
+    text = str(exc)
+    for python, study_key in (
+        ("use method='exact'", 'use synthesis.method = "exact"'),
+        ("BrahmiaOptions(reduce=('Lb1', ...))", "synthesis.reduce = [names]"),
+        ("minimum/maximum", "tolerances.minimum and tolerances.maximum"),
+    ):
+        text = text.replace(python, study_key)
+    return text
+
+
 def _compared(study: Study, problem: ToleranceProblem, method: str) -> ComparisonRow:
     """One method of the comparison, on the study's problem: synthesised with the study's
     bounds (and groups, fixed values, Brahmia's reduced tolerances), issued and validated once
@@ -424,7 +441,7 @@ def _compared(study: Study, problem: ToleranceProblem, method: str) -> Compariso
     try:
         box = synthesize_tolerances(problem, method=method, options=_options(study, method))
     except MechtolError as exc:
-        return ComparisonRow(method, None, None, time.perf_counter() - t0, str(exc))
+        return ComparisonRow(method, None, None, time.perf_counter() - t0, _in_study_terms(exc))
     try:
         issued = issue(study, problem, box.tolerances)
     except InputError as exc:
@@ -514,8 +531,9 @@ def _toml_table(text: str, p: Path) -> tuple[dict, Callable[[str], str]]:
 def _csv_table(text: str, p: Path) -> tuple[dict, Callable[[str], str]]:
     """``name, tolerance, unit`` rows (the header names the columns) as ``name: "v unit"``."""
     import csv
+    import io
 
-    rows = list(csv.reader(text.splitlines()))
+    rows = list(csv.reader(io.StringIO(text, newline="")))  # quoted fields may hold newlines
     head = [h.strip() for h in rows[0]] if rows else []
     need = [c for c in ("name", "tolerance", "unit") if c not in head]
     if need:
@@ -523,7 +541,7 @@ def _csv_table(text: str, p: Path) -> tuple[dict, Callable[[str], str]]:
                         f"(missing {', '.join(need)})")  # fmt: skip
     col = {c: head.index(c) for c in ("name", "tolerance", "unit")}
     table, lines = {}, {}
-    for n, row in enumerate(rows[1:], start=2):
+    for n, row in enumerate(rows[1:], start=2):  # n: the row (a quoted newline spans lines)
         if not any(cell.strip() for cell in row):
             continue
         if len(row) < len(head):

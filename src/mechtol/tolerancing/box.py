@@ -327,6 +327,8 @@ def setup(problem: ToleranceProblem) -> Setup:
                 f"group {[names[i] for i in g]} cannot have one tolerance: bounds "
                 f"[{gl:g}, {gh:g}], fixed {sorted(fixed_in)}"
             )
+    for cell in shared_units(idx_groups, len(names)):  # one tolerance: the tightest bounds
+        lo[cell], hi[cell] = lo[cell].max(), hi[cell].min()
     return Setup(data, acc, M, lo, hi, w, idx_groups, fix)
 
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal, localcontext
+from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
 from typing import TypedDict, Unpack
 
 import numpy as np
@@ -162,6 +162,7 @@ _SCALES = {**LENGTH_UNITS, **ANGLE_UNITS, "1": 1.0}
 # accuracy, ~1e-10 at a bound, and unit conversions, a few ulps); the printed table is verified
 _SNAP = Decimal("1e-9")
 _ULPS = Decimal("1e-12")  # unit conversions alone (floor_text: no solver between)
+_BOUNDS = 1e-12  # relative: a value written in another unit than its bound equals it
 
 
 def _dec(x: float) -> Decimal:
@@ -179,9 +180,10 @@ class _Ladder:
             number, sunit = (m.group(1), (m.group(2) or "").strip() or unit) if m else ("", "")
             if sunit not in _SCALES:
                 raise InputError(f"step {step.text!r}: write a number and a unit, e.g. '0.1 um'")
-            with localcontext() as ctx:
-                ctx.prec = 12
-                self.q = +(Decimal(number) * _dec(_SCALES[sunit]) / _dec(self.scale))
+            # the values are written in the step's unit: whole multiples of it exactly
+            # (0.5 arcsec in deg is 1/7200 deg, whose multiples no decimal writes)
+            self.unit, self.scale = sunit, _SCALES[sunit]
+            self.q = Decimal(number)
             if not self.q > 0:
                 raise InputError(f"step {step.text!r} must be > 0")
         elif step.kind == "IT":
@@ -470,7 +472,7 @@ def issue_table(
             if not movable[cell[0]]:
                 continue
             c = ladders[j].below(values[j])
-            if c is None or ladders[j].si(c) < lo[cell].max():
+            if c is None or ladders[j].si(c) < lo[cell].max() * (1 - _BOUNDS):
                 continue
             for m in cell:
                 values[m], texts[m], si[m] = c, ladders[m].text(c), ladders[m].si(c)
@@ -566,6 +568,7 @@ def _place(lad: _Ladder, value: float, low: float, high: float, name: str) -> De
     # a value on a drawable one, found a hair below it (a maximum of 300 arcsec solved to
     # 1e-11 and converted), is issued on it: the table is verified as printed afterwards
     c = lad.floor(v * (1 + _SNAP))
+    high, low = high * (1 + _BOUNDS), low * (1 - _BOUNDS)  # "5000 nm" is the "5 um" maximum
     while c is not None and lad.si(c) > high:
         c = lad.below(c)
     if c is None and lad.step.kind == "IT":

@@ -641,10 +641,17 @@ def _round_down(d: NDArray, digits: int) -> NDArray:
 def _issue(st, prog, d, dist, target, digits) -> NDArray:
     """Round down to ``digits`` significant digits (not below the minimum; fixed exact), then
     check with the rate: stepping down until it passes (rounding down only lowers rates)."""
+    from ..box import shared_units
+
+    cells = [c for c in shared_units(st.groups, len(d)) if len(c) > 1]
     for _ in range(50):
-        out = np.maximum(_round_down(d, digits), st.lo)
+        # a tolerance at its maximum stays there (rounding its SI value would lower it)
+        at_max = np.isfinite(st.hi) & (d >= st.hi * (1 - 1e-12))
+        out = np.where(at_max, st.hi, np.maximum(_round_down(d, digits), st.lo))
         for i, v in st.fixed.items():
             out[i] = v
+        for cell in cells:  # a group is one tolerance: its smallest rounded value
+            out[cell] = out[cell].min()
         out = np.minimum(out, st.hi)
         if target is None or _pose_upper(st, prog, out, dist).max() <= target:
             return out
