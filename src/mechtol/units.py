@@ -11,8 +11,8 @@ import re
 
 from .errors import InputError
 
-__all__ = ["ANGLE_UNITS", "LENGTH_UNITS", "format_percent", "format_quantity", "parse_quantity",
-           "parse_with_unit"]
+__all__ = ["ANGLE_UNITS", "LENGTH_UNITS", "format_percent", "format_plain", "format_quantity",
+           "parse_quantity", "parse_with_unit"]
 
 LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "micron": 1e-6, "nm": 1e-9,
                 "in": 0.0254, "mil": 2.54e-5}  # fmt: skip
@@ -101,3 +101,17 @@ def format_percent(value: float, digits: int = 1) -> str:
     """
     text = f"{value:.{digits}f}"
     return f"{0.0:.{digits}f}" if float(text) == 0 else text
+
+
+def format_plain(value: float, digits: int = 4) -> str:
+    """``value`` with ``digits`` significant digits, never in exponent form (a message in
+    the study's units reads ``100000 nm``, not ``1e+05 nm``); never ``-0``.
+
+    >>> format_plain(1e5), format_plain(2e-6), format_plain(48481.37)
+    ('100000', '0.000002', '48480')
+    """
+    import numpy as np
+
+    text = np.format_float_positional(float(value) + 0.0, precision=digits, unique=False,
+                                      fractional=False, trim="-")  # fmt: skip
+    return text

@@ -8,7 +8,7 @@ from contextlib import contextmanager
 
 from ..errors import SolverError
 from ..tolerancing.box import InfeasibleRateError, InfeasibleToleranceError
-from ..units import ANGLE_UNITS, LENGTH_UNITS
+from ..units import ANGLE_UNITS, LENGTH_UNITS, format_plain
 from .spec import SpecError, locate
 
 __all__ = ["budget_message", "display_units", "study_terms"]
@@ -34,7 +34,7 @@ def _q(value: float, unit: Unit, up: bool = False) -> str:
     if up and v > 0:
         q = 10.0 ** (math.floor(math.log10(v)) - 3)
         v = math.ceil(v / q * (1 - 1e-12)) * q
-    return f"{v:.4g} {'µm' if unit[0] == 'um' else unit[0]}"
+    return f"{format_plain(v)} {'µm' if unit[0] == 'um' else unit[0]}"
 
 
 def budget_message(exc: InfeasibleToleranceError, units: Mapping[str, Unit], where: str) -> str:
@@ -47,7 +47,7 @@ def budget_message(exc: InfeasibleToleranceError, units: Mapping[str, Unit], whe
         u = units.get(name, ("", 1.0))
         lever = ""  # an angle moves the tool point by its lever arm (m per rad)
         if err[0] == "µm" and u[0] in ANGLE_UNITS and t > 0:
-            lever = f" on a {alone / t:.3g} m lever"
+            lever = f" on a {format_plain(alone / t, 3)} m lever"
         parts.append(f"{name} {_q(t, u)}{lever} gives {_q(alone, err)} alone")
     more = len(exc.shares) - len(parts)
     which = f"{exc.which} " if exc.which else ""

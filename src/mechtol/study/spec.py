@@ -384,6 +384,8 @@ def _message(exc: ValidationError, p: Path, text: str) -> str:
     else:
         msg = errors[0]["msg"]
     msg = msg.replace("Value error, ", "").replace("Input should be ", "expected ")
+    msg = re.sub(r"List should have at least (\d+) items? after validation, not 0",
+                 r"an empty list; give at least \1", msg)
     rest = len(errors) - len(same)
     return f"{where}: {key or 'file'}: {msg}" + (f" (and {rest} more)" if rest else "")
 

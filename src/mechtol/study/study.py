@@ -29,7 +29,7 @@ from ..tolerancing.accuracy import Accuracy
 from ..tolerancing.constraints import Constraints
 from ..tolerancing.cost import CostModel
 from ..tolerancing.rounding import Step
-from ..units import ANGLE_UNITS, LENGTH_UNITS, parse_with_unit
+from ..units import ANGLE_UNITS, LENGTH_UNITS, format_plain, parse_with_unit
 from .sections import region_of, statistical_of
 from .spec import SpecError, StudySpec, locate, read_spec
 
@@ -276,10 +276,12 @@ def _vary(spec: StudySpec, chain: Chain, path: Path, text: str) -> list[str]:
         hits = fnmatch.filter(pool, pattern[1:] if exclude else pattern)
         if not hits:
             what = "no varying parameter to exclude" if exclude else "no parameter"
+            listed = (f"parameters: {', '.join(pool)}" if pool else
+                      "none varies before it: an exclusion removes what the patterns before it "
+                      "matched")  # fmt: skip
             raise SpecError(
                 f"{locate(text, path, 'tolerances', 'vary')}: tolerances.vary: {pattern!r} "
-                f"matches {what} of {chain.name}; parameters: "
-                f"{', '.join(pool if exclude else chain.parameter_names)}"
+                f"matches {what} of {chain.name}; {listed}"
             )
         out = [h for h in out if h not in hits] if exclude else out + [h for h in hits
                                                                        if h not in out]
@@ -438,7 +440,7 @@ def _shown(spec: StudySpec, chain: Chain, name: str, value: float) -> str:
     """A tolerance (SI) in the study's report unit of its kind: ``2 µm``, ``1.5 arcsec``."""
     unit = spec.report.angle_unit if chain.is_angle(name) else spec.report.length_unit
     scale = (ANGLE_UNITS if chain.is_angle(name) else LENGTH_UNITS)[unit]
-    return f"{value / scale:.6g} {'µm' if unit == 'um' else unit}"
+    return f"{format_plain(value / scale, 6)} {'µm' if unit == 'um' else unit}"
 
 
 def _warn_size(k: int, l: int, rows: int) -> None:
@@ -632,6 +634,8 @@ def load_study(path: str | Path) -> Study:
                             f"is not a varying parameter; they are {', '.join(names)}")  # fmt: skip
     try:
         cost = None if syn.cost is None else CostModel(syn.cost.model, syn.cost.a, syn.cost.b)
+        if cost is not None:
+            cost.rescaled(bound)  # what the synthesis takes: it must not overflow
     except InputError as exc:
         raise SpecError(f"{locate(text, p, 'synthesis', 'cost', 'a')}: synthesis.cost: "
                         f"{exc}") from None  # fmt: skip

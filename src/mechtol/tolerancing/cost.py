@@ -76,7 +76,12 @@ class CostModel:
         elif self.model == "exponential":
             a, b = a, b * C
         else:
-            a, b = a * C ** (-b), b
+            with np.errstate(over="ignore"):
+                a, b = a * float(C) ** (-b), b
+        if not np.all(np.isfinite(a)) or not np.all(np.isfinite(b)):
+            raise InputError(f"the {self.model} cost with b = {self.b!r} overflows at the scale "
+                             f"of the tolerances (C = {C:g}): b is an exponent of a few units "
+                             "(a power model) or a rate in 1/m or 1/rad (exponential)")  # fmt: skip
         return CostModel(self.model, tuple(np.atleast_1d(a)), tuple(np.atleast_1d(b)))
 
     def cost(self, tolerances: NDArray) -> float:
