@@ -155,8 +155,11 @@ def _sweep_output(args, study, result, console: Console, err: Console, json_safe
         t.add_column(_e(n), justify="right")
     t.add_column("RI2", justify="right")
     t.add_column("log10 volume", justify="right")
+    # the designs as the [sweep] table gives them: m, and angles in the study's angle unit
+    k = np.where([study.chain.is_angle(n) for n in result.names],
+                 180 / np.pi if study.spec.mechanism.angle_unit == "deg" else 1.0, 1.0)
     for i in result.best(top):
-        t.add_row(*[f"{v:.6g}" for v in result.designs[i]], f"{result.ri2[i]:.4g}",
+        t.add_row(*[f"{v + 0.0:.6g}" for v in result.designs[i] * k], f"{result.ri2[i]:.4g}",
                   f"{result.log_volume[i]:.4f}")  # fmt: skip
     console.print(t)
     if args.plot and feasible:

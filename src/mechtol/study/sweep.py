@@ -67,8 +67,12 @@ class SweepResult:
         if len(self.names) < 2:
             return (0, 0)
         rank = lambda v: np.argsort(np.argsort(v))  # noqa: E731
+        if ok.sum() < 3:  # no correlation to rank by: the first two, as given
+            return (0, 1)
         y = rank(self.log_volume[ok])
-        c = [abs(np.corrcoef(rank(self.designs[ok, j]), y)[0, 1]) for j in range(len(self.names))]
+        with np.errstate(invalid="ignore", divide="ignore"):  # a constant column: no effect
+            c = [abs(np.corrcoef(rank(self.designs[ok, j]), y)[0, 1])
+                 for j in range(len(self.names))]  # fmt: skip
         order = np.argsort(-np.nan_to_num(np.array(c)))
         return int(order[0]), int(order[1])
 
