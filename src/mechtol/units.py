@@ -76,7 +76,7 @@ def parse_with_unit(value: str | float | int, kind: str = "length") -> float:
     si = parse_quantity(value, kind)
     unitless = not isinstance(value, str) or not (_RE.match(value).group(2) or "").strip()
     if unitless and si != 0:
-        shown = repr(value) if isinstance(value, str) else f"{value:g}"
+        shown = repr(value) if isinstance(value, str) else _as_written(value)
         raise InputError(f"{shown} has no unit; write the {kind} with its unit, e.g. "
                          f"{EXAMPLES[kind]}")  # fmt: skip
     if abs(si) > LARGEST:
@@ -115,3 +115,10 @@ def format_plain(value: float, digits: int = 4) -> str:
     text = np.format_float_positional(float(value) + 0.0, precision=digits, unique=False,
                                       fractional=False, trim="-")  # fmt: skip
     return text
+
+
+def _as_written(value: float) -> str:
+    """A number as a user writes it: shortest digits, no exponent (``0.000005``, ``50``)."""
+    import numpy as np
+
+    return np.format_float_positional(float(value), unique=True, trim="-")
