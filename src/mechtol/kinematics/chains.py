@@ -334,9 +334,6 @@ class Chain:
         """Whether the parameter is an angle (the value of a rotation)."""
         return any(t.parameter == name and t.kind == "R" for t in self.transforms)
 
-    def _lookup(self, name: str) -> None:  # the ChainMechanism protocol
-        self._check_names([name])
-
     def _check_names(self, names: Sequence[str]) -> None:
         bad = [n for n in names if n not in self.values]
         if bad:

@@ -352,17 +352,6 @@ def shared_units(groups: Sequence[Sequence[int]], l: int) -> list[list[int]]:
     return list(units.values())
 
 
-def worst_indices(M: NDArray, corners: list[NDArray], d: NDArray) -> tuple[NDArray, NDArray]:
-    """Worst normalised error at each pose and the index of its corner in ``corners[k]``
-    (the candidate sets are ragged, so one small product per pose)."""
-    worst, idx = np.empty(len(M)), np.empty(len(M), dtype=int)
-    for k, S in enumerate(corners):
-        err = np.linalg.norm((S * d) @ M[k].T, axis=1)
-        idx[k] = int(np.argmax(err))
-        worst[k] = err[idx[k]]
-    return worst, idx
-
-
 BOUND_SNAP = 1e-7  # relative: a tolerance solved this close below its maximum is at it
 
 
