@@ -197,3 +197,57 @@ def test_a_statistical_table_of_calibrated_robots_takes_the_noise_sigma(tmp_path
     worst_case_only = write(tmp_path, STUDY.replace('noise = "10 um"', 'noise_sigma = "3 um"'))
     assert main(["analyze", str(worst_case_only), "--quiet"]) == 1
     assert "noise_sigma is a standard deviation" in capsys.readouterr().err
+
+
+def test_the_refusals_of_a_calibrated_study_name_its_calibration(tmp_path, capsys):
+    """A C below the noise floor, a noise that is not positive, a method that cannot keep
+    the instrument's noise: each refused at its [calibration] line, in the study's units."""
+    floor = write(tmp_path, STUDY.replace('bound = "100 um"', 'bound = "30 um"'))
+    assert main(["synthesize", str(floor), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("mechtol: error: ") and "study.toml:26: the noise floor" in err
+    assert " µm at P" in err and "above C = 30 µm" in err and err.count("\n") == 1
+    for bad in ("0 um", "-3 um"):
+        path = write(tmp_path, STUDY.replace('noise = "10 um"', f'noise = "{bad}"'))
+        assert main(["analyze", str(path), "--quiet"]) == 1
+        err = capsys.readouterr().err
+        assert f"study.toml:26: calibration.noise = '{bad}'" in err
+        assert "must be positive" in err
+    caro = write(tmp_path, STUDY + '\n[synthesis]\nmethod = "caro"\n')
+    assert main(["synthesize", str(caro), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "cannot honour calibration.noise" in err and "tolerances.fixed" not in err
+    empty = write(tmp_path, STUDY.replace("poses = { sample = { count = 15, seed = 2 } }",
+                                          "poses = { }"))  # fmt: skip
+    assert main(["analyze", str(empty), "--quiet"]) == 1
+    assert "give exactly one of joints, targets, sample, choose" in capsys.readouterr().err
+
+
+def test_a_sweep_of_a_calibrated_study_compares_the_designs_as_calibrated(tmp_path):
+    """Each design's log-volume is that of its own calibrated study (the same measurement
+    postures, identified parameters and noise), written with the design's a2 in the file."""
+    from mechtol.study.sweep import sweep
+    from mechtol.tolerancing.synthesis import synthesize_tolerances
+
+    few = STUDY.replace("sample = { count = 12, seed = 1 }", "sample = { count = 4, seed = 1 }")
+    study = load_study(write(tmp_path, few))
+    result = sweep(study, {"a2": (0.40, 0.46)}, grid=2, workers=1)
+    for a2, lv in zip(result.designs[:, 0], result.log_volume):
+        own = load_study(write(tmp_path, few.replace("a = 0.4318", f"a = {float(a2)!r}")))
+        box = synthesize_tolerances(own.problem)
+        assert lv == pytest.approx(np.log10(2 * box.tolerances[:24]).sum(), abs=1e-6)
+        plain = synthesize_tolerances(own.uncalibrated_problem)
+        assert lv > np.log10(2 * plain.tolerances).sum() + 24 * np.log10(3)  # ≥ 3× each
+
+
+def test_maxima_whose_second_order_excess_calibration_cannot_remove_are_named(tmp_path, capsys):
+    """Absorbed parameters at 5 mm / 0.6°: their second-order effect alone exceeds C after
+    calibration, whatever the table; refused at tolerances.maximum, naming them, in µm."""
+    text = STUDY.replace("sample = { count = 12, seed = 1 }", "sample = { count = 4, seed = 1 }")
+    old = 'maximum = { "*" = "0.5 mm", "theta*" = "0.05 deg", "alpha*" = "0.05 deg" }'
+    new = 'maximum = { "*" = "5 mm", "theta*" = "0.6 deg", "alpha*" = "0.6 deg" }'
+    text = text.replace(old, new)
+    assert main(["synthesize", str(write(tmp_path, text)), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "study.toml:18: tolerances.maximum: after calibration the full model exceeds C" in err
+    assert "µm for C = 100 µm" in err and "a2, a3" in err and err.count("\n") == 1

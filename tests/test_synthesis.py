@@ -13,6 +13,7 @@ from mechtol import (
     InfeasibleToleranceError,
     InputError,
     MechtolError,
+    ToleranceProblem,
     synthesize_tolerances,
     worst_case,
 )
@@ -433,3 +434,14 @@ def test_per_axis_contributions_are_the_worst_rows_shares():
     assert box.worst_pose == f"P{q + 1}"
     share = 100 * M[q, i] * box.tolerances / e[q, i]
     np.testing.assert_allclose(box.influence.contributions, share, rtol=1e-9)
+def test_a_variable_without_effect_takes_its_maximum_and_leaves_the_others_unchanged():
+    """A column of zeros (a parameter calibration absorbs) with a finite maximum: the exact
+    box gives it that maximum, and the other variables the box of the problem without it."""
+    rng = np.random.default_rng(4)
+    J = rng.normal(size=(6, 3, 4))
+    with_inert = np.concatenate([J[:, :, :2], np.zeros((6, 3, 1)), J[:, :, 2:]], axis=2)
+    hi = [np.inf, np.inf, 3e-3, np.inf, np.inf]
+    box = synthesize_tolerances(ToleranceProblem.of(with_inert, 1e-4), maximum=hi)
+    plain = synthesize_tolerances(ToleranceProblem.of(J, 1e-4))
+    assert box.tolerances[2] == 3e-3
+    assert np.allclose(np.delete(box.tolerances, 2), plain.tolerances, rtol=1e-7)

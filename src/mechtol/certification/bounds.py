@@ -124,7 +124,8 @@ class ChainBounds:
     remainder : float
         ``ρ`` of eq. 2, times ``‖W‖``.
     margin : float
-        Absolute rounding margin (m): ``ROUNDING × ‖W‖ Σ_j Δ_j sup ‖∂f/∂x_j‖``.
+        Absolute rounding margin (m): ``ROUNDING × ‖W‖ Σ_j Δ_j sup ‖∂f/∂x_j‖``, plus 64 ulps
+        of the reach (the rounding of the full model's difference itself).
     joint_ops, param_ops : tuple
         Transform of each joint; transforms of each variable.
     """
@@ -177,8 +178,12 @@ class ChainBounds:
                         for dj, oj in zip(d, pops) for dk, ok in zip(d, pops)
                         for b in oj for c in ok)  # fmt: skip
         first = sum(dj * sum(lever[b] for b in ops) for dj, ops in zip(d, pops))
+        # and the rounding of f(x₀ + δ) − f(x₀) itself: a few ulps of the reach, which a
+        # parameter of (almost) no effect would otherwise leave above the bound
+        reach = float(np.max(lever, initial=1.0))
+        margin = wn * (ROUNDING * first + 64 * np.finfo(float).eps * reach)
         return cls(chain, tuple(names), tuple(rows), d, W, var, lever, F * wn,
-                   down.reshape(len(kinds), len(var)), rho * wn, ROUNDING * wn * first, jops,
+                   down.reshape(len(kinds), len(var)), rho * wn, margin, jops,
                    pops)  # fmt: skip
 
 

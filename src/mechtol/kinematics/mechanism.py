@@ -3,6 +3,7 @@ the tool position (and optionally its small rotation, as a length) is the perfor
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -74,9 +75,10 @@ class ChainMechanism:
         """Name of the chain."""
         return self.chain.name
 
-    @property
+    @functools.cached_property
     def variables(self) -> tuple[Variable, ...]:
-        """Design variables: the selected geometric parameters with their nominal values."""
+        """Design variables: the selected geometric parameters with their nominal values
+        (built once: the full model's inner loops read them)."""
         out = []
         for vname, key in self.variables_map.items():
             unit = "rad" if self.chain.is_angle(key) else self.unit

@@ -225,8 +225,9 @@ class PosesSpec(_Strict):
             raise ValueError(f"targets with rpy fix the whole tool pose: axes = {self.axes!r} "
                              "has no place (remove it)")  # fmt: skip
         if len(given) != 1:
+            known = [k for k in keys if k in type(self).model_fields]
             raise ValueError(
-                "give exactly one of joints, targets, sample"
+                f"give exactly one of {', '.join(known)}"
                 + (f" (got {', '.join(given)})" if given else "")
             )
         return self

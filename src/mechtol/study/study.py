@@ -597,26 +597,35 @@ def _calibration(spec: StudySpec, mech: ChainMechanism, names, hi, mech_for, pat
                         f"{'has' if len(open_) == 1 else 'have'} no tolerances.maximum: give "
                         "the range the calibration can absorb (e.g. \"1 mm\", \"0.1 deg\")")
     key = "noise" if c.noise is not None else "noise_sigma"
-    try:
-        noise = _si(getattr(c, key), "length")
-    except InputError as exc:
-        raise SpecError(f"{locate(text, path, 'calibration', key)}: calibration.{key}: "
-                        f"{exc}") from None
+    noise = _noise(c, key, "length", (path, text))
     k = 1.0
     if key == "noise_sigma":  # the noise as a tolerance Δ = k σ of the statistical table
         k = float(stat.k) if isinstance(stat.k, int | float) else 3.0
     noise *= k
     pose = {}
     if c.measure == "pose":
-        try:
-            pose = {"measure": "pose", "noise_angle": _si(c.noise_angle, "angle") * k}
-        except InputError as exc:
-            raise SpecError(f"{locate(text, path, 'calibration', 'noise_angle')}: "
-                            f"calibration.noise_angle: {exc}") from None
+        pose = {"measure": "pose",
+                "noise_angle": _noise(c, "noise_angle", "angle", (path, text)) * k}
     if c.poses.choose is None:
         Q, note = _poses(spec, mech.chain, mech_for, path, text, ("calibration", "poses"))
         return Calibration(tuple(ident), Q, noise, note=note, **pose)
     return _chosen(c, mech, ident, (noise, pose), locate(text, path, "calibration", "poses"))
+
+
+def _noise(c, key: str, kind: str, where) -> float:
+    """A noise quantity of ``[calibration]`` in SI, positive (file:line:key otherwise)."""
+    path, text = where
+    raw = getattr(c, key)
+    try:
+        v = _si(raw, kind)
+    except InputError as exc:
+        raise SpecError(f"{locate(text, path, 'calibration', key)}: calibration.{key}: "
+                        f"{exc}") from None
+    if not v > 0:
+        raise SpecError(f"{locate(text, path, 'calibration', key)}: calibration.{key} = "
+                        f"{raw!r}: the instrument's noise must be positive (a perfect "
+                        "instrument is a tiny one, e.g. \"0.1 um\")")  # fmt: skip
+    return v
 
 
 def _chosen(c, mech: ChainMechanism, ident, noise, where: str) -> Calibration:

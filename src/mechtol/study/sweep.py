@@ -37,9 +37,12 @@ class SweepResult:
     designs : ndarray, shape (m, len(names))
         Their values (SI).
     ri2 : ndarray, shape (m,)
-        Global RI2 at the study's poses (NaN where the design failed).
+        Global RI2 at the study's poses (NaN where the design failed): of the robot as
+        built, calibrated or not.
     log_volume : ndarray, shape (m,)
-        ``log10 Π 2Δ_i`` of the exact box (SI units; NaN where infeasible).
+        ``log10 Π 2Δ_i`` of the exact box (SI units; NaN where infeasible); with a
+        ``[calibration]``, the box of the design's robots as calibrated (the same
+        measurement postures, identified parameters and noise for every design).
     notes : tuple of str
         Why a design failed ("" otherwise).
     interrupted : bool
@@ -111,7 +114,7 @@ def _evaluate(task: tuple) -> tuple[float, float, str]:
     from ..tolerancing.synthesis import synthesize_tolerances
     from .messages import budget_message
 
-    chain, vmap, Q, axes, scale, bound, lo, hi, names, (units, where), values = task
+    chain, vmap, Q, axes, scale, bound, (lo, hi, cal), names, (units, where), values = task
     vals = dict(chain.values)
     vals.update(zip(names, values))
     c = replace(chain, values=vals)
@@ -125,8 +128,12 @@ def _evaluate(task: tuple) -> tuple[float, float, str]:
             J = s.jacobians[:, list(blocks[0])]
             ri2 = float(np.linalg.norm(J.reshape(-1, J.shape[2]), 2))
         problem = ToleranceProblem.of(s, bound, mechanism=mech)  # the sensitivity once
-        box = synthesize_tolerances(problem, minimum=lo, maximum=hi)
-        return float(ri2), float(np.log10(box.volume)), ""
+        problem = problem.with_constraints(minimum=lo, maximum=hi)
+        if cal is not None:  # the design's robots as calibrated (noise columns fixed)
+            problem = problem.after_calibration(cal)
+        box = synthesize_tolerances(problem)
+        d = box.tolerances[: len(vmap)]  # the design's tolerances, not the instrument's
+        return float(ri2), float(np.sum(np.log10(2 * d))), ""
     except InfeasibleToleranceError as exc:  # said in the study's units
         return float("nan"), float("nan"), budget_message(exc, units, where)
     except MechtolError as exc:  # an infeasible design is a result, not a crash
@@ -226,7 +233,8 @@ def sweep(
     m = study.mechanism
     show = (display_units(study), locate(study.spec_text, study.path, "tolerances", "minimum"))
     base = (chain, dict(m.variables_map), m.poses.values, m.axes, m.orientation_scale,
-            study.requirement, study.minimum, study.maximum, names, show)  # fmt: skip
+            study.requirement, (study.minimum, study.maximum, study.calibration), names,
+            show)  # fmt: skip
     tasks = [(*base, tuple(x)) for x in X]
     from . import workers as sg
 

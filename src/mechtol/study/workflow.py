@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from .._progress import reporting
 from ..design.sensitivity import Sensitivity, sensitivity
 from ..errors import InputError, MechtolError, SolverError
-from ..tolerancing.box import ToleranceBox
+from ..tolerancing.box import InfeasibleToleranceError, ToleranceBox
 from ..tolerancing.methods import METHODS, REGISTRY
 from ..tolerancing.methods import method as registered
 from ..tolerancing.problem import ToleranceProblem
@@ -341,6 +341,33 @@ _STUDY_KEYS = {"minimum": "tolerances.minimum", "maximum": "tolerances.maximum",
                "blocks": "accuracy.orientation_bound"}  # fmt: skip
 
 
+def _study_key(study: Study, feature: str) -> str:
+    """Where ``feature`` is written: a calibrated study's noise is fixed by [calibration]."""
+    if feature != "fixed" or study.calibration is None:
+        return _STUDY_KEYS[feature]
+    noise = "calibration.noise (the instrument's noise, a fixed contributor)"
+    return f"tolerances.fixed and {noise}" if study.fixed else noise
+
+
+def _check_floor(study: Study, problem: ToleranceProblem) -> None:
+    """A calibrated robot cannot do better than its noise floor: refuse a C below it."""
+    if study.calibration is None:
+        return
+    from ..tolerancing.calibration import noise_floor
+
+    floor, pose = noise_floor(problem)
+    if floor <= problem.accuracy.scale:
+        return
+    unit, size = study.error_unit
+    key = "noise" if study.spec.calibration.noise is not None else "noise_sigma"
+    raise SpecError(f"{locate(study.spec_text, study.path, 'calibration', key)}: the noise "
+                    f"floor (the error after calibration of a perfect robot with the worst "
+                    f"measurement noise) is {floor / size:.4g} {unit} at {pose}, above "
+                    f"{study.requirement_text()}: no table can meet it; a finer instrument, "
+                    "more measurement postures, or postures chosen for the task (poses = "
+                    "{ choose = … })")  # fmt: skip
+
+
 def _check_terms(study: Study, problem: ToleranceProblem, m: str) -> None:
     """Refuse, in study-file terms, what the synthesis would refuse in Python terms (the
     registered method's rules)."""
@@ -355,7 +382,7 @@ def _check_terms(study: Study, problem: ToleranceProblem, m: str) -> None:
         raise SpecError(f"{where}: tolerances.vary: {', '.join(free)} "
                         f"{'has' if len(free) == 1 else 'have'} no effect on the tool at any "
                         f"pose, so the tolerance is unbounded; {exclusion_advice(free)}")
-    bad = [_STUDY_KEYS[f] for f in chosen.unsupported(problem)]
+    bad = [_study_key(study, f) for f in chosen.unsupported(problem)]
     # the method came from the study file, or from --method (then no line of the file)
     given = (f"{locate(study.spec_text, study.path, 'synthesis', 'method')}: synthesis.method "
              f"= {m!r}" if m == study.method else f"--method {m}")  # fmt: skip
@@ -397,28 +424,67 @@ def with_noise(study: Study, tolerances: NDArray[np.float64]) -> NDArray[np.floa
     return np.concatenate([np.asarray(tolerances, float), [fixed[n] for n in names]])
 
 
-def _within_full_model(problem: ToleranceProblem, box: ToleranceBox, method: str, options,
-                       rounds: int = 4) -> ToleranceBox:  # fmt: skip
+def _within_full_model(study: Study, problem: ToleranceProblem, box: ToleranceBox, method: str,
+                       options, rounds: int = 6) -> ToleranceBox:  # fmt: skip
     """A calibrated robot's box whose worst robots, calibrated under the full model (measured
     with the full model, identified by Gauss–Newton), stay within C: the synthesis bound is
-    lowered by the excess the full model shows (the nonlinear effect of large identified
-    deviations), a few rounds."""
+    lowered until the full model's worst is a little below C.  The excess is mostly the
+    second-order effect of large identified deviations, which does not shrink with the
+    bound: the worst is ``a + b f`` of the bound's factor ``f``, solved by secant steps."""
     from dataclasses import replace as _replace
 
-    acc = problem.accuracy
+    C = problem.accuracy.bound
+    seen, floor = [(1.0, validate_box(problem, box).worst_nonlinear)], 0.0
     for _ in range(rounds):
-        worst = validate_box(problem, box).worst_nonlinear
+        last, worst = seen[-1]
         if worst <= 1.0:
             return box
-        f = 0.998 / worst  # a little below: one more round rarely needed
-        acc = _replace(acc, bound=tuple(np.atleast_1d(acc.bound) * f)
-                       if isinstance(acc.bound, tuple) else acc.bound * f)  # fmt: skip
-        try:
-            box = synthesize_tolerances(problem.with_accuracy(acc), method=method,
-                                        options=options)  # fmt: skip
-        except SolverError:  # a tight program the solver cannot finish: the last box, whose
-            return box  # small excess the issued table's full-model check steps down
+        f = max(_next_factor(seen, target=0.997), (floor + last) / 2)
+        while True:
+            acc = _replace(problem.accuracy, bound=tuple(np.atleast_1d(C) * f)
+                           if isinstance(C, tuple) else C * f)  # fmt: skip
+            try:
+                box = synthesize_tolerances(problem.with_accuracy(acc), method=method,
+                                            options=options)  # fmt: skip
+                break
+            except (InfeasibleToleranceError, SolverError):  # the minima alone exceed this
+                floor, f = f, (f + last) / 2  # bound, or nearly (the solver stalls there)
+                if last - floor < 0.005 * last:
+                    if worst <= 1.01:  # a small excess: the issued table's check steps it
+                        return box  # down
+                    raise _absorbed_excess(study, problem, worst) from None
+        seen.append((f, validate_box(problem, box).worst_nonlinear))
+    if seen[-1][1] > 1.01:  # stepping the rounded table down cannot remove that much
+        raise _absorbed_excess(study, problem, seen[-1][1])
     return box
+
+
+def _next_factor(seen: list[tuple[float, float]], target: float) -> float:
+    """The bound's next factor: proportional from one point, then the secant of the last
+    two (clamped to shrink, at most fivefold a step)."""
+    f1, w1 = seen[-1]
+    if len(seen) == 1 or seen[-2][1] <= w1:
+        return f1 * target / w1
+    f0, w0 = seen[-2]
+    slope = (w0 - w1) / (f0 - f1)
+    return float(np.clip(f1 + (target - w1) / slope, f1 / 5, f1 * target / w1))
+
+
+def _absorbed_excess(study: Study, problem: ToleranceProblem, worst: float) -> SpecError:
+    """What to say when the full model's excess cannot be synthesised away: the identified
+    parameters' maxima, which calibration absorbs only to first order, leave too much."""
+    unit, size = study.error_unit
+    where = locate(study.spec_text, study.path, "tolerances", "maximum")
+    C = problem.accuracy.scale
+    col = np.linalg.norm(problem.normalized, axis=1).max(axis=0)
+    absorbed = [n for n, c in zip(problem.names, col) if n in study.variables
+                and c <= 1e-12 * col.max()]  # fmt: skip
+    return SpecError(f"{where}: tolerances.maximum: after calibration the full model exceeds "
+                     f"C by {100 * (worst - 1):.3g} % ({worst * C / size:.4g} {unit} for "
+                     f"{study.requirement_text()}), the second-order effect of deviations as "
+                     f"large as the maxima of the parameters calibration absorbs "
+                     f"({', '.join(absorbed)}); no table within tolerances.minimum brings it "
+                     "below C: lower those maxima")  # fmt: skip
 
 
 def _check_size(study: Study, method: str) -> None:
@@ -451,13 +517,14 @@ def synthesize(
     m = method or study.method
     _check_size(study, m)
     problem, s = _problem(study, progress)
+    _check_floor(study, problem)
     _check_terms(study, problem, m)
     progress(f"synthesis ({m})")
     with study_terms(study):  # the problem carries the constraints (_check_terms: supported)
         box = synthesize_tolerances(problem, method=m, options=_options(study, m))
         if study.calibration is not None:
             progress("simulated calibration of the table's worst robots (full model)")
-            box = _within_full_model(problem, box, m, _options(study, m))
+            box = _within_full_model(study, problem, box, m, _options(study, m))
     progress("rounding and validation (exact worst case and full model)")
     issued = issue(study, problem, box.tolerances)
     comparison: tuple[ComparisonRow, ...] = ()

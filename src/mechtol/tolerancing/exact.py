@@ -54,7 +54,21 @@ def top_row(problem, z: NDArray, C: float, first) -> tuple[float, int, NDArray]:
     return float(err[i]), int(rows[i]), S[i]
 
 
+def _inert_at_maximum(st: Setup) -> Setup:
+    """A variable with no effect at any row (to rounding: a parameter calibration absorbs)
+    and a finite maximum takes it in every optimum; fixing it there keeps it out of the
+    interior-point method, whose progress it stalls (seen with 3 mm maxima)."""
+    col = np.linalg.norm(st.M, axis=1).max(axis=0)
+    grouped = {j for g in st.groups for j in g}
+    inert = [j for j in np.flatnonzero(col <= 1e-12 * col.max()) if np.isfinite(st.hi[j])
+             and j not in grouped and j not in st.fixed]  # fmt: skip
+    if not inert:
+        return st
+    return replace(st, fixed={**st.fixed, **{int(j): float(st.hi[j]) for j in inert}})
+
+
 def exact_box(st: Setup, cost: CostModel | None, max_rounds: int, t0: float) -> ToleranceBox:
+    st = _inert_at_maximum(st)
     C = st.acc.scale
     M = st.M * C  # requirement ‖M_k z‖ ≤ 1 with Δ = C z
     k = len(M)

@@ -250,6 +250,27 @@ class ToleranceProblem:
         object.__setattr__(new, "_cache", self._cache)  # the constraints derive nothing
         return new
 
+    def at_poses(self, index: Sequence[int]) -> ToleranceProblem:
+        """The same problem at some of its poses (their Jacobians, labels and, when the
+        mechanism can move to other poses, its full model there); the others dropped.
+
+        >>> import numpy as np
+        >>> p = ToleranceProblem.of(np.array([np.eye(2), 2 * np.eye(2)]), 1e-3)
+        >>> p.at_poses([1]).jacobians[0, 0, 0], p.at_poses([1]).poses.labels
+        (np.float64(2.0), ('P2',))
+        """
+        idx = [int(i) for i in index]
+        if idx == list(range(len(self.poses))):
+            return self
+        poses = self.poses.reordered(idx)
+        mech = self.mechanism
+        if mech is not None:
+            if not hasattr(mech, "with_poses"):
+                raise InputError(f"{type(mech).__name__} cannot move to other poses "
+                                 "(no with_poses): the problem keeps all its poses")  # fmt: skip
+            mech = mech.with_poses(poses)
+        return replace(self, jacobians=self.jacobians[idx], poses=poses, mechanism=mech)
+
     def after_calibration(self, calibration) -> ToleranceProblem:
         """The problem of the robot after ``calibration`` (a
         :class:`~mechtol.tolerancing.calibration.Calibration`): residual Jacobians and the

@@ -434,36 +434,9 @@ def issue_table(
     linear_safe = float(problem.worst_corners(d)[0].max()) <= 1 + 1e-9
     val = validate_box(problem, si)
     down: list[str] = []
-    M = problem.normalized
-    cell_of = {j: cell for cell in cells for j in cell}
-    for _ in range(20 * l if max_steps is None else max_steps):
-        if val.passed or not linear_safe:
-            break  # a method's box with linear rejects is issued as it is (and flagged)
-        lin, non = val.linear.errors, val.nonlinear_errors
-        k = int(np.argmax(np.maximum(lin, non)))
-        full = non[k] >= lin[k]
-        corner = val.nonlinear_corners[k] if full else val.linear.corners[k]
-        rows = _failing_rows(problem, val, k, full)
-        parts = M[k][rows] * (corner * si)  # contribution vectors of each tolerance
-        if problem.accuracy.per_axis:
-            share = np.abs(parts).max(axis=0)
-        else:
-            share = parts.T @ parts.sum(axis=1)
-        share = np.array([share[cell_of[j]].sum() for j in range(l)])  # a group's together
-        for j in np.argsort(-share, kind="stable"):
-            cell = cell_of[int(j)]
-            if not movable[cell[0]]:
-                continue
-            c = ladders[j].below(values[j])
-            if c is None or ladders[j].si(c) < lo[cell].max() * (1 - _BOUNDS):
-                continue
-            for m in cell:
-                values[m], texts[m], si[m] = c, ladders[m].text(c), ladders[m].si(c)
-            down.append(names[cell[0]] if len(cell) == 1 else "+".join(names[m] for m in cell))
-            break
-        else:
-            break  # nothing left to step down: issued with its rejects, and flagged
-        val = validate_box(problem, si)
+    ladder = _Ladders(ladders, values, texts, si, movable, lo, {j: c for c in cells for j in c})
+    if linear_safe:  # a method's box with linear rejects is issued as it is (and flagged)
+        val = _step_down(problem, val, ladder, down, 20 * l if max_steps is None else max_steps)
     if not val.passed and linear_safe and lifted:
         i = lifted[0][0]
         lad = ladders[i]
@@ -569,3 +542,80 @@ def _place(lad: _Ladder, value: float, low: float, high: float, name: str) -> De
             "change its step or its bounds"
         )
     return c
+
+
+@dataclass
+class _Ladders:
+    """The issue's drawable values as they are stepped down (shared, mutated in place)."""
+
+    ladders: list
+    values: list
+    texts: list
+    si: NDArray
+    movable: NDArray
+    lo: NDArray
+    cell_of: dict
+
+    def step(self, problem: ToleranceProblem, val: BoxValidation) -> str | None:
+        """One step down of the tolerance with the largest share at the worst pose of
+        ``val`` (a group's members together); its name, or None when nothing can move."""
+        lin, non = val.linear.errors, val.nonlinear_errors
+        k = int(np.argmax(np.maximum(lin, non)))
+        full = non[k] >= lin[k]
+        corner = val.nonlinear_corners[k] if full else val.linear.corners[k]
+        rows = _failing_rows(problem, val, k, full)
+        parts = problem.normalized[k][rows] * (corner * self.si)  # each tolerance's vector
+        if problem.accuracy.per_axis:
+            share = np.abs(parts).max(axis=0)
+        else:
+            share = parts.T @ parts.sum(axis=1)
+        cell_of, l = self.cell_of, len(self.si)
+        share = np.array([share[cell_of[j]].sum() for j in range(l)])  # a group's together
+        for j in np.argsort(-share, kind="stable"):
+            cell = cell_of[int(j)]
+            if not self.movable[cell[0]]:
+                continue
+            c = self.ladders[j].below(self.values[j])
+            if c is None or self.ladders[j].si(c) < self.lo[cell].max() * (1 - _BOUNDS):
+                continue
+            for m in cell:
+                lad = self.ladders[m]
+                self.values[m], self.texts[m], self.si[m] = c, lad.text(c), lad.si(c)
+            return problem.names[cell[0]] if len(cell) == 1 else "+".join(
+                problem.names[m] for m in cell)  # fmt: skip
+        return None
+
+
+def _failing(val: BoxValidation) -> set[int]:
+    lim = 1.0 - val.margin + 1e-9
+    return set(np.flatnonzero(np.maximum(val.linear.errors, val.nonlinear_errors) > lim).tolist())
+
+
+def _focus(problem: ToleranceProblem, poses: set[int]) -> ToleranceProblem:
+    """The problem at the failing poses only, when its full model can move there."""
+    if problem.mechanism is None or not hasattr(problem.mechanism, "with_poses"):
+        return problem
+    return problem.at_poses(sorted(poses))
+
+
+def _step_down(problem, val: BoxValidation, ladder: _Ladders, down: list, limit: int):
+    """Step down until the table passes: validated at the failing poses only while they
+    fail (stepping down never lifts the linear error elsewhere), then everywhere, the
+    failing poses of that validation joined; the last validation of the whole problem."""
+    poses = _failing(val)
+    while not val.passed and len(down) < limit:
+        sub = _focus(problem, poses)
+        sval = val if sub is problem else validate_box(sub, ladder.si)
+        while not sval.passed and len(down) < limit:
+            name = ladder.step(sub, sval)
+            if name is None:
+                break
+            down.append(name)
+            sval = validate_box(sub, ladder.si)
+        if sub is problem:
+            return sval
+        val = validate_box(problem, ladder.si)
+        if not sval.passed:
+            return val  # nothing left to step down (or out of steps): issued, flagged
+        poses |= _failing(val)
+    return val
