@@ -179,7 +179,7 @@ def test_every_validation_figure_is_the_independent_one(compared, tmp_path, caps
     assert _cells(out, "full model at the corners")[0] == f"{full * C * 1e6:.4f} µm"
     for model in ("linear", "nonlinear"):
         got = doc["monte_carlo"][model]
-        worst, rate, yld = _cells(out, f"Monte Carlo ({model}, {n} samples)")
+        worst, rate, yld = _cells(out, f"Monte Carlo ({model}, {n:,} robots, uniform)")
         assert worst == f"{got['max_error_over_C'] * C * 1e6:.4f} µm"
         if got["rejects"] == 0:
             assert rate == f"0 of {n} (95 % upper bound {_wilson_upper(n):.3%})"

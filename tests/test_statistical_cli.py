@@ -72,6 +72,7 @@ def test_the_report_has_the_statistical_sections(run, capsys):
     assert main(["synthesize", str(spec), "--report", str(d / "r"), "--quiet"]) == 0
     md = (d / "r" / "report.md").read_text()
     assert "Statistical table" in md and "Reject rate per pose" in md
+    assert "Share of robots that fail at one pose or more" in md
     assert (d / "r" / "statistical_histogram.png").exists()  # its error, C marked
 
 
@@ -156,3 +157,47 @@ def test_the_tables_do_not_depend_on_the_blas_thread_count(tmp_path):
         assert out.returncode == 0, out.stderr
         docs.append(_solve_times_dropped(json.loads(out.stdout)))
     assert docs[0] == docs[1]
+
+
+def test_the_share_of_robots_is_said_beside_the_worst_pose_and_validated_as_declared(
+        run, capsys):  # fmt: skip
+    """The printed rate is said to be the worst pose's; the share of robots that fail at one
+    pose or more is given with its interval, and validate samples the declared (normal)
+    errors: its Monte Carlo of robots agrees with that share, and its verdicts are apart."""
+    spec, d = run
+    _, doc = _json(capsys, "synthesize", spec, "--json", "--quiet")
+    robots, rate = doc["statistical"]["robots"], doc["statistical"]["rate"]
+    assert rate["per"] == "pose" and robots["per"] == "robot" and robots["robots"] == 1_000_000
+    lo, hi = robots["interval"]
+    assert robots["certified_lower"] <= hi and lo <= robots["certified_upper"]
+    assert robots["certified_lower"] == pytest.approx(rate["worst_rate"], rel=1e-3)
+    assert robots["estimate"] > rate["worst_rate"]  # 60 poses: more robots than one pose's
+    assert main(["synthesize", str(spec), "--quiet"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "at the worst pose (P" in text and "ppm of robots [" in text
+    table = d / "robots.toml"
+    assert main(["synthesize", str(spec), "--output", str(table), "--quiet"]) == 0
+    capsys.readouterr()
+    lines = tomllib_loads(table)
+    header = table.read_text().splitlines()[0]
+    assert "at the worst pose (P" in header and "ppm of robots [" in header
+    code, val = _json(capsys, "validate", spec, "--tolerances", table, "--samples", "20000",
+                      "--json", "--quiet")  # fmt: skip
+    mc = val["monte_carlo"]["nonlinear"]
+    assert code in (0, 4) and lines
+    for model in ("linear", "nonlinear"):  # normal errors, not uniform ones: about the share
+        m = val["monte_carlo"][model]
+        assert m["reject_interval"][0] < val["statistical"]["robots"]["interval"][1]
+        assert val["statistical"]["robots"]["interval"][0] < m["reject_interval"][1]
+    assert mc["samples"] == 20000
+    assert main(["validate", str(spec), "--tolerances", str(table), "--samples", "2000",
+                 "--quiet"]) in (0, 4)  # fmt: skip
+    out = " ".join(capsys.readouterr().out.split())
+    assert "worst case: exceeds C" in out and "statistical: ≤ " in out and "? " in out
+    assert "passed" not in out
+
+
+def tomllib_loads(path):
+    import tomllib
+
+    return tomllib.loads(path.read_text())["tolerances"]

@@ -129,6 +129,14 @@ def _statistical_parts(result) -> list[tuple[str, tuple[str, str]]]:
         out.append((f"Statistical table ({t.method}, {t.status}; {r.distribution.describe()}) "
                     f"beside the worst-case table: gain {stat.gain:.3g}× (geometric mean)",
                     _table(["parameter", "worst case (issued)", "statistical", "gain"], rows)))
+    robots = getattr(stat, "robots", None)
+    if robots is not None:  # the yield a production manager reads: per robot, not per pose
+        out.append(("Share of robots that fail at one pose or more (linear model)", _table(
+            ["estimate", "95 % interval", "robots sampled", "certified ≥ (worst pose)",
+             "certified ≤ (union of the poses)"],
+            [[rate_text(robots.estimate), f"[{rate_text(robots.interval[0])}, "
+              f"{rate_text(robots.interval[1])}]", f"{robots.robots:,}",
+              rate_text(robots.lower), rate_text(robots.upper)]])))  # fmt: skip
     order = np.argsort(-r.rates)[:20]
     mc = stat.monte_carlo
     checked = {} if mc is None else {p: (mc.rates[i], mc.intervals[i])

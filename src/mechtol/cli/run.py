@@ -321,15 +321,36 @@ def _validation_tables(r) -> list[Table]:
     t.add_row("full model at the corners", st.error_text(b.worst_nonlinear, b.nonlinear_blocks),
               "—", "—")  # fmt: skip
     for mc in (r.linear_mc, r.nonlinear_mc):
-        t.add_row(f"Monte Carlo ({mc.model}, {mc.samples} samples)",
+        t.add_row(f"Monte Carlo ({mc.model}, {mc.samples:,} robots, {mc.distribution})",
                   f"{mc.max_error * 100:.2f} % of the requirement" if st.blocks
                   else st.error_text(mc.max_error),
                   reject_text(mc), f"{mc.yield_:.4%}")  # fmt: skip
     stat = getattr(r.statistical, "passed", None)
-    if stat is not None:  # judged by its reject-rate target, not by the worst case
-        t.caption = ("within the reject-rate target at every pose (the worst case above has "
-                     "rejects by design: a statistical table)" if stat else
-                     "ABOVE the reject-rate target at a pose")  # fmt: skip
+    if stat is not None:  # judged by its reject-rate target; the worst case said apart
+        t.caption = f"{_worst_case_verdict(st, r)}; {_statistical_verdict(r.statistical)}"
     else:
         t.caption = "passed: no rejects" if r.passed else "REJECTS: the table lets parts exceed C"
     return [t]
+
+
+def _worst_case_verdict(st, r) -> str:
+    """The worst-case requirement of a statistical study: met or not, never 'passed'."""
+    b = r.box
+    if b.passed:
+        return "worst case: within C"
+    return (f"worst case: exceeds C ({_e(st.error_text(max(b.linear.worst, b.worst_nonlinear)))}"
+            f"; a statistical table's worst-case rejects are by design)")  # fmt: skip
+
+
+def _statistical_verdict(stat) -> str:
+    """The study's own criterion (the rate at the worst pose against the target) and the
+    share of robots that fail at one pose or more."""
+    from .statistical import rate_text
+
+    r, target = stat.rate, stat.settings.reject_rate
+    ok = "yes" if stat.passed else "NO"
+    robots = "" if stat.robots is None else (
+        f"; {stat.robots.text()} fail at one of the {stat.robots.poses} poses or more (95 %, "
+        f"{stat.robots.robots:,} robots, linear model)")  # fmt: skip
+    return (f"statistical: ≤ {rate_text(r.worst_rate)} at the worst pose "
+            f"({_e(r.worst_pose)}) ≤ target {rate_text(target)}? {ok}{robots}")

@@ -22,6 +22,15 @@ def _mc_text(mc) -> str:
             f"[{rate_text(lo)}, {rate_text(hi)}]")  # fmt: skip
 
 
+def _robots_text(robots) -> str:
+    """The share of robots that fail at one pose or more, as the Monte Carlo found it."""
+    if robots is None:
+        return ""
+    return (f"; {robots.text()} fail at one of the {robots.poses} poses or more (95 %, "
+            f"{robots.robots:,} robots, linear model; certified between "
+            f"{rate_text(robots.lower)} and {rate_text(robots.upper)})")  # fmt: skip
+
+
 def _blocks_text(r) -> str:
     """Each requirement's own certified rate (position and orientation apart)."""
     if r.blocks < 2 or r.block_rates is None:
@@ -59,8 +68,8 @@ def _synthesis_table(result, stat) -> Table:
     r = t.rate
     gap = "" if t.optimality_gap is None else f", optimality gap ≤ {t.optimality_gap:.1%}"
     t_.caption = (f"the printed table, certified: reject rate ≤ {rate_text(r.worst_rate)} at "
-                  f"{_e(r.worst_pose)}{_e(_blocks_text(r))} (linear model, every pose); "
-                  f"gain {stat.gain:.3g}× "
+                  f"the worst pose ({_e(r.worst_pose)}){_e(_blocks_text(r))} (linear model, "
+                  f"each pose alone){_robots_text(stat.robots)}; gain {stat.gain:.3g}× "
                   f"(geometric mean){gap}{_mc_text(stat.monte_carlo)}")  # fmt: skip
     return t_
 
@@ -76,7 +85,8 @@ def _validation_table(result, stat) -> Table:
     for i in np.argsort(-r.rates)[:5]:
         cpk = f"{r.cpk[i]:.3g}" if np.isfinite(r.cpk[i]) else "∞ (no reject)"
         t.add_row(_e(r.poses[i]), rate_text(r.rates[i]), rate_text(r.lower[i]), cpk)
-    verdict = {None: "no target given", True: "within the target at every pose",
-               False: "ABOVE the target"}[stat.passed]  # fmt: skip
-    t.caption = f"the 5 worst poses{_e(_blocks_text(r))}; {verdict}{_mc_text(stat.monte_carlo)}"
+    verdict = {None: "no target given", True: "within the target at each pose alone",
+               False: "ABOVE the target at the worst pose"}[stat.passed]  # fmt: skip
+    t.caption = (f"the 5 worst poses{_e(_blocks_text(r))}; {verdict}"
+                 f"{_robots_text(stat.robots)}{_mc_text(stat.monte_carlo)}")  # fmt: skip
     return t

@@ -44,9 +44,12 @@ class _Statistical:
         self.grades = (None,) * len(self.names)
         r = stat.table.rate
         self.passed = stat.table.target is None or r.worst_rate <= stat.table.target
+        robots = "" if stat.robots is None else (
+            f"; {stat.robots.text()} fail at one pose or more (95 %, linear model)")
         self.header = (f"statistical tolerance table ({stat.table.method}, "
                        f"{r.distribution.describe()}); certified reject rate ≤ "
-                       f"{rate_text(r.worst_rate)} at {r.worst_pose}")  # fmt: skip
+                       f"{rate_text(r.worst_rate)} at the worst pose ({r.worst_pose}), each "
+                       f"pose alone{robots}")  # fmt: skip
         self.issued, self.box = self, _NoBox()
 
 

@@ -24,6 +24,7 @@ from ..tolerancing.statistical import (
     reject_rate,
     statistical_tolerances,
 )
+from ..tolerancing.statistical.robots import ROBOTS, RobotRate, robot_rate
 from ..tolerancing.synthesis import synthesize_tolerances
 from ..tolerancing.validation import monte_carlo
 from .sections import StatisticalSettings, parse_reject_rate
@@ -130,7 +131,9 @@ class StatisticalSynthesis:
     ``table`` is the certified statistical table; ``worst_case`` the exact method's box under
     the same bounds (None when not asked); ``gain`` the geometric mean of the tolerance ratio
     statistical / worst case, ``gains`` per tolerance; ``monte_carlo`` a full-model Monte Carlo
-    at the worst poses of the table (when asked).
+    at the worst poses of the table (when asked); ``robots`` the share of robots that fail at
+    one pose or more (:func:`~mechtol.tolerancing.statistical.robot_rate`; the study's
+    ``synthesize`` gives it for the printed table).
     """
 
     study: Study
@@ -140,6 +143,7 @@ class StatisticalSynthesis:
     worst_case: ToleranceBox | None = None
     monte_carlo: PoseMonteCarlo | None = None
     gains: NDArray[np.float64] | None = field(default=None)
+    robots: RobotRate | None = None
 
     @property
     def gain(self) -> float | None:
@@ -167,7 +171,8 @@ class StatisticalSynthesis:
                 for i, (n, v) in enumerate(zip(st.variables, t.tolerances))
             },
             "gain_geometric_mean": self.gain,
-            "rate": t.rate.to_dict(),
+            "rate": {"per": "pose", **t.rate.to_dict()},
+            "robots": None if self.robots is None else self.robots.to_dict(),
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
             "solve_time": t.solve_time,
         }
@@ -241,6 +246,7 @@ class StatisticalValidation:
     settings: StatisticalSettings
     rate: RejectRate
     monte_carlo: PoseMonteCarlo | None = None
+    robots: RobotRate | None = None
 
     @property
     def passed(self) -> bool | None:
@@ -257,7 +263,8 @@ class StatisticalValidation:
             "study": self.study.name,
             "settings": self.settings.to_dict(),
             "passed": self.passed,
-            "rate": r.to_dict(),
+            "rate": {"per": "pose", **r.to_dict()},
+            "robots": None if self.robots is None else self.robots.to_dict(),
             "worst_cpk": float(r.cpk.min()),
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
         }
@@ -292,6 +299,8 @@ def statistical_validation(
         progress(f"Monte Carlo, full model ({samples} samples at {check_poses} poses)")
         worst = np.argsort(-rate.rates)[:check_poses]
         mc = pose_monte_carlo(problem, tolerances, dist, worst, samples=int(samples), rng=seed)
-    return StatisticalValidation(study, problem, settings, rate, mc)
+    progress(f"share of robots that fail at one pose or more ({ROBOTS:,} robots, linear)")
+    robots = robot_rate(problem, tolerances, dist, seed=seed, rate=rate)
+    return StatisticalValidation(study, problem, settings, rate, mc, robots)
 
 

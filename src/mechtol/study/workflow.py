@@ -564,6 +564,7 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
     from dataclasses import replace as _replace
 
     from ..tolerancing.statistical import reject_rate
+    from ..tolerancing.statistical.robots import ROBOTS, robot_rate
     from .statistical import pose_monte_carlo, statistical_synthesis
 
     stat = statistical_synthesis(study, study.statistical, worst_case=False, problem=problem,
@@ -580,7 +581,9 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
                           samples=STAT_SAMPLES, rng=0)  # the printed table, as the rate
     table = _replace(stat.table, tolerances=values, rate=rate)
     gains = values / np.asarray(issued.tolerances)
-    return _replace(stat, table=table, gains=gains, monte_carlo=mc), texts
+    progress(f"share of robots that fail at one pose or more ({ROBOTS:,} robots, linear)")
+    robots = robot_rate(problem, values, dist, rate=rate)  # of the printed table, as the rate
+    return _replace(stat, table=table, gains=gains, monte_carlo=mc, robots=robots), texts
 
 
 def _floor_text(study: Study, name: str, value: float) -> str:
@@ -830,12 +833,17 @@ def validate(
     problem, s = _problem(study, progress)
     progress("exact worst case and full model at the corners")
     box = validate_box(problem, tolerances)
+    # a statistical study's robots are built with its declared errors; otherwise uniform
+    dist = ("uniform" if study.statistical is None
+            else study.statistical.distribution_for(study.variables))  # fmt: skip
     progress(f"Monte Carlo, linear model ({samples} samples)")
     with reporting(_counting(progress, "Monte Carlo, linear model")):
-        lin = monte_carlo(problem, tolerances, samples=samples, rng=seed, keep=2000)
+        lin = monte_carlo(problem, tolerances, samples=samples, rng=seed, keep=2000,
+                          distribution=dist)  # fmt: skip
     progress(f"Monte Carlo, full model ({samples} samples)")
     with reporting(_counting(progress, "Monte Carlo, full model")):
-        non = monte_carlo(problem, tolerances, samples=samples, rng=seed, model="nonlinear")
+        non = monte_carlo(problem, tolerances, samples=samples, rng=seed, model="nonlinear",
+                          distribution=dist)  # fmt: skip
     stat = None
     if study.statistical is not None:
         from .statistical import statistical_validation

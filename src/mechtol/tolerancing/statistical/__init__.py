@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from .distributions import DISTRIBUTIONS, ErrorDistribution
     from .rate import RejectRate, clopper_pearson, equivalent_cpk, reject_rate
+    from .robots import RobotRate, robot_rate
     from .series import chi2_mixture_stoploss, chi2_mixture_tail
     from .synthesis import StatisticalTable, statistical_tolerances
 
@@ -18,12 +19,14 @@ _LAZY = {
     "DISTRIBUTIONS": ".distributions",
     "ErrorDistribution": ".distributions",
     "RejectRate": ".rate",
+    "RobotRate": ".robots",
     "StatisticalTable": ".synthesis",
     "chi2_mixture_stoploss": ".series",
     "chi2_mixture_tail": ".series",
     "clopper_pearson": ".rate",
     "equivalent_cpk": ".rate",
     "reject_rate": ".rate",
+    "robot_rate": ".robots",
     "statistical_tolerances": ".synthesis",
 }
 
@@ -31,12 +34,14 @@ __all__ = [
     "DISTRIBUTIONS",
     "ErrorDistribution",
     "RejectRate",
+    "RobotRate",
     "StatisticalTable",
     "chi2_mixture_stoploss",
     "chi2_mixture_tail",
     "clopper_pearson",
     "equivalent_cpk",
     "reject_rate",
+    "robot_rate",
     "statistical_tolerances",
 ]
 
