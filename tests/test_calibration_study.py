@@ -185,7 +185,7 @@ def test_a_statistical_table_of_calibrated_robots_takes_the_noise_sigma(tmp_path
     with the table's k); the printed statistical table is certified at its target."""
     text = STUDY.replace('noise = "10 um"', 'noise_sigma = "3 um"').replace(
         "[poses]\nsample = { count = 12, seed = 1 }", "[poses]\nsample = { count = 6, seed = 1 }")
-    text += '\n[synthesis.statistical]\nreject_rate = "1000 ppm"\nk = 3\n'
+    text += '\n[synthesis.statistical]\nreject_rate = "1000 ppm"\nk = 3\nper = "pose"\n'
     path = write(tmp_path, text)
     study = load_study(path)
     noise = [study.problem.constraints.fixed[n] for n in study.problem.names[24:]]

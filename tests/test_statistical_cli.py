@@ -83,7 +83,8 @@ def test_separate_position_and_orientation_bounds_take_a_statistical_target(tmp_
 
     pose = Path(__file__).resolve().parents[1] / "examples" / "puma560_pose.toml"
     text = pose.read_text().replace("count = 100", "count = 20").replace(
-        "[synthesis]", '[synthesis.statistical]\nreject_rate = "1000 ppm"\n\n[synthesis]')
+        "[synthesis]", '[synthesis.statistical]\nreject_rate = "1000 ppm"\nper = "pose"\n\n'
+        '[synthesis]')  # the blocks' rates per pose (the target per robot: elsewhere)
     spec = tmp_path / "s.toml"
     spec.write_text(text)
     code, doc = _json(capsys, "synthesize", spec, "--json", "--quiet")
@@ -172,6 +173,7 @@ def test_the_share_of_robots_is_said_beside_the_worst_pose_and_validated_as_decl
     assert robots["certified_lower"] <= hi and lo <= robots["certified_upper"]
     assert robots["certified_lower"] == pytest.approx(rate["worst_rate"], rel=1e-3)
     assert robots["estimate"] > rate["worst_rate"]  # 60 poses: more robots than one pose's
+    assert robots["interval"][1] <= 1e-3  # the target counts robots (per = "robot")
     assert main(["synthesize", str(spec), "--quiet"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     assert "at the worst pose (P" in text and "ppm of robots [" in text
@@ -193,7 +195,7 @@ def test_the_share_of_robots_is_said_beside_the_worst_pose_and_validated_as_decl
     assert main(["validate", str(spec), "--tolerances", str(table), "--samples", "2000",
                  "--quiet"]) in (0, 4)  # fmt: skip
     out = " ".join(capsys.readouterr().out.split())
-    assert "worst case: exceeds C" in out and "statistical: ≤ " in out and "? " in out
+    assert "worst case: exceeds C" in out and "statistical: " in out and "of robots? " in out
     assert "passed" not in out
 
 

@@ -9,7 +9,7 @@ from rich.table import Table
 from .safety import escape_rich as _e
 from .texts import rate_text
 
-__all__ = ["rate_text", "statistical_tables"]
+__all__ = ["rate_text", "robots_verdict", "statistical_tables"]
 
 
 def _mc_text(mc) -> str:
@@ -67,11 +67,29 @@ def _synthesis_table(result, stat) -> Table:
                    f"{stat.gains[i]:.3g}×")  # fmt: skip
     r = t.rate
     gap = "" if t.optimality_gap is None else f", optimality gap ≤ {t.optimality_gap:.1%}"
-    t_.caption = (f"the printed table, certified: reject rate ≤ {rate_text(r.worst_rate)} at "
-                  f"the worst pose ({_e(r.worst_pose)}){_e(_blocks_text(r))} (linear model, "
-                  f"each pose alone){_robots_text(stat.robots)}; gain {stat.gain:.3g}× "
-                  f"(geometric mean){gap}{_mc_text(stat.monte_carlo)}")  # fmt: skip
+    pose = (f"reject rate ≤ {rate_text(r.worst_rate)} at the worst pose "
+            f"({_e(r.worst_pose)}){_e(_blocks_text(r))} (certified, linear model, each pose "
+            "alone)")  # fmt: skip
+    if stat.settings.per == "robot" and stat.robots is not None and t.method == "target":
+        lead = f"the printed table: {_robots_verdict(stat.robots, stat.settings)}; {pose}"
+    else:
+        lead = f"the printed table: {pose}{_robots_text(stat.robots)}"
+    t_.caption = (f"{lead}; gain {stat.gain:.3g}× (geometric mean){gap}"
+                  f"{_mc_text(stat.monte_carlo)}")  # fmt: skip
     return t_
+
+
+def robots_verdict(robots, settings) -> str:
+    """``728 ppm of robots [676, 783] fail … ≤ target 1,000 ppm? yes (…)``: the share of
+    robots against a per-robot target."""
+    ok = "yes" if robots.estimate <= settings.reject_rate else "NO"
+    return (f"{robots.text()} fail at one of the {robots.poses} poses or more ≤ target "
+            f"{rate_text(settings.reject_rate)} of robots? {ok} (95 %, {robots.robots:,} "
+            f"robots, linear model; certified between {rate_text(robots.lower)} and "
+            f"{rate_text(robots.upper)})")  # fmt: skip
+
+
+_robots_verdict = robots_verdict
 
 
 def _validation_table(result, stat) -> Table:
@@ -85,8 +103,12 @@ def _validation_table(result, stat) -> Table:
     for i in np.argsort(-r.rates)[:5]:
         cpk = f"{r.cpk[i]:.3g}" if np.isfinite(r.cpk[i]) else "∞ (no reject)"
         t.add_row(_e(r.poses[i]), rate_text(r.rates[i]), rate_text(r.lower[i]), cpk)
-    verdict = {None: "no target given", True: "within the target at each pose alone",
-               False: "ABOVE the target at the worst pose"}[stat.passed]  # fmt: skip
+    if stat.settings.per == "robot" and stat.robots is not None and stat.passed is not None:
+        verdict = _robots_verdict(stat.robots, stat.settings)
+    else:
+        verdict = {None: "no target given", True: "within the target at each pose alone",
+                   False: "ABOVE the target at the worst pose"}[stat.passed]  # fmt: skip
+        verdict += _robots_text(stat.robots)
     t.caption = (f"the 5 worst poses{_e(_blocks_text(r))}; {verdict}"
-                 f"{_robots_text(stat.robots)}{_mc_text(stat.monte_carlo)}")  # fmt: skip
+                 f"{_mc_text(stat.monte_carlo)}")  # fmt: skip
     return t

@@ -45,7 +45,9 @@ class _Statistical:
         r = stat.table.rate
         self.passed = stat.table.target is None or r.worst_rate <= stat.table.target
         robots = "" if stat.robots is None else (
-            f"; {stat.robots.text()} fail at one pose or more (95 %, linear model)")
+            f"; {stat.robots.text()} fail at one pose or more (95 %, linear model"
+            + (f"; target {rate_text(stat.settings.reject_rate)} of robots)"
+               if stat.settings.per == "robot" and stat.table.method == "target" else ")"))
         self.header = (f"statistical tolerance table ({stat.table.method}, "
                        f"{r.distribution.describe()}); certified reject rate ≤ "
                        f"{rate_text(r.worst_rate)} at the worst pose ({r.worst_pose}), each "

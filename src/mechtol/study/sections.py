@@ -68,12 +68,16 @@ class StatisticalSettings:
         a later pattern overrides an earlier one).
     method : {"target", "rss"}
         The reject-rate target, or the classical RSS stack-up.
+    per : {"robot", "pose"}
+        What the target counts: the robots that fail at one task pose or more (the
+        default), or the rejects at each pose alone.
     """
 
     reject_rate: float | str | None = None
     distribution: str = "normal"
     k: float | Mapping[str, float] = 3.0
     method: str = "target"
+    per: str = "robot"
 
     def __post_init__(self) -> None:
         if self.reject_rate is not None:
@@ -83,12 +87,14 @@ class StatisticalSettings:
                              f"{', '.join(DISTRIBUTIONS)}")  # fmt: skip
         if self.method not in ("target", "rss"):
             raise InputError(f"statistical method {self.method!r}; use 'target' or 'rss'")
+        if self.per not in ("robot", "pose"):
+            raise InputError(f"per = {self.per!r}; use 'robot' or 'pose'")
         if isinstance(self.k, Mapping):
             object.__setattr__(self, "k", dict(self.k))
 
     def __hash__(self) -> int:
         k = tuple(self.k.items()) if isinstance(self.k, dict) else self.k
-        return hash((self.reject_rate, self.distribution, k, self.method))
+        return hash((self.reject_rate, self.distribution, k, self.method, self.per))
 
     def distribution_for(self, names: Sequence[str]) -> ErrorDistribution:
         """The :class:`ErrorDistribution` with ``k`` resolved over the variable ``names``."""
@@ -101,7 +107,7 @@ class StatisticalSettings:
     def to_dict(self) -> dict[str, object]:
         """Plain-JSON form."""
         return {"reject_rate": self.reject_rate, "distribution": self.distribution,
-                "k": self.k, "method": self.method}  # fmt: skip
+                "k": self.k, "method": self.method, "per": self.per}  # fmt: skip
 
 
 def statistical_of(spec: StudySpec, names, path: Path, text: str):
@@ -120,7 +126,7 @@ def statistical_of(spec: StudySpec, names, path: Path, text: str):
                         "write the rate as '1000 ppm', '10 ppb' or '0.1 %'")  # fmt: skip
     _no_effect(sec, path, text)
     try:
-        settings = StatisticalSettings(rate, sec.distribution, sec.k, sec.method)
+        settings = StatisticalSettings(rate, sec.distribution, sec.k, sec.method, sec.per)
     except InputError as exc:
         raise SpecError(f"{where}: synthesis.statistical: {exc}") from None
     if settings.reject_rate is not None and settings.reject_rate < MIN_RATE:

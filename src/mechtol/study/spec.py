@@ -282,6 +282,7 @@ class StatisticalSpec(_Strict):
     distribution: Literal["normal", "uniform", "truncnormal"] = "normal"
     k: Number | dict[str, Number] = 3.0
     method: Literal["target", "rss"] = "target"
+    per: Literal["robot", "pose"] = "robot"
 
     @model_validator(mode="after")
     def _target(self) -> StatisticalSpec:

@@ -24,7 +24,7 @@ from ..tolerancing.statistical import (
     reject_rate,
     statistical_tolerances,
 )
-from ..tolerancing.statistical.robots import ROBOTS, RobotRate, robot_rate
+from ..tolerancing.statistical.robots import ROBOTS, RobotRate, robot_rate, robot_tolerances
 from ..tolerancing.synthesis import synthesize_tolerances
 from ..tolerancing.validation import monte_carlo
 from .sections import StatisticalSettings, parse_reject_rate
@@ -219,9 +219,15 @@ def statistical_synthesis(
     from .messages import study_terms
 
     progress(f"statistical synthesis ({settings.method}, {dist.describe()})")
+    robots = None
     with study_terms(study):
-        table = statistical_tolerances(problem, settings.reject_rate, dist,
-                                       method=settings.method)  # fmt: skip
+        if settings.method == "target" and settings.per == "robot":
+            progress(f"per-pose target for the share of robots ({ROBOTS:,} robots a step)")
+            found = robot_tolerances(problem, settings.reject_rate, dist, seed=seed)
+            table, robots = found.table, found.robots
+        else:
+            table = statistical_tolerances(problem, settings.reject_rate, dist,
+                                           method=settings.method)  # fmt: skip
     box = gains = None
     if worst_case:
         progress("worst-case synthesis (exact)")
@@ -233,7 +239,7 @@ def statistical_synthesis(
         progress(f"Monte Carlo, full model ({samples} samples at {check_poses} poses)")
         worst = np.argsort(-table.rate.rates)[:check_poses]
         mc = pose_monte_carlo(problem, table.tolerances, dist, worst, samples=samples, rng=seed)
-    return StatisticalSynthesis(study, problem, settings, table, box, mc, gains)
+    return StatisticalSynthesis(study, problem, settings, table, box, mc, gains, robots)
 
 
 @dataclass(frozen=True, repr=False)
@@ -250,9 +256,15 @@ class StatisticalValidation:
 
     @property
     def passed(self) -> bool | None:
-        """The certified rate within the target at every pose (None without a target)."""
+        """The study's criterion (None without a target): the share of robots that fail at
+        one pose or more within the target (``per = "robot"``: the Monte Carlo's estimate),
+        or the certified rate within it at every pose (``per = "pose"``)."""
         t = self.settings.reject_rate
-        return None if t is None else bool(self.rate.worst_rate <= t)
+        if t is None:
+            return None
+        if self.settings.per == "robot" and self.robots is not None:
+            return bool(self.robots.estimate <= t)
+        return bool(self.rate.worst_rate <= t)
 
     def __repr__(self) -> str:
         return f"StatisticalValidation({self.rate!r})"

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 from numpy.typing import ArrayLike
 
 from ...errors import InputError
@@ -134,3 +135,122 @@ def worst_pose_text(rate: RejectRate) -> str:
 
 
 __all__ += ["worst_pose_text"]
+
+
+@dataclass(frozen=True)
+class RobotTable:
+    """The largest table whose share of failing robots meets a target (:func:`robot_tolerances`).
+
+    Attributes
+    ----------
+    table : StatisticalTable
+        The table: the per-pose synthesis at the per-pose target found (``table.target``).
+    robots : RobotRate
+        Its share of robots that fail at one pose or more.
+    target : float
+        The target per robot.
+    evaluations : int
+        Per-pose syntheses (each with its Monte Carlo of robots) of the search.
+    """
+
+    table: object
+    robots: RobotRate
+    target: float
+    evaluations: int
+
+    @property
+    def met(self) -> bool:
+        """The Monte Carlo's 95 % upper bound is within the target."""
+        return self.robots.interval[1] <= self.target
+
+
+def robot_tolerances(
+    problem: ToleranceProblem,
+    target: float,
+    distribution: ErrorDistribution | str = "normal",
+    *,
+    robots: int = ROBOTS,
+    seed: int = 0,
+    evaluations: int = 8,
+) -> RobotTable:
+    """The largest table (the problem's constraints and objective) whose share of robots
+    failing at one pose or more stays within ``target``, the Monte Carlo's 95 % upper bound.
+
+    The per-pose synthesis (:func:`~.synthesis.statistical_tolerances`) at a per-pose
+    target ``τ`` gives the table of largest volume whose every pose meets ``τ``; the share of
+    robots grows with ``τ``, from at most ``K τ`` (``K`` poses, the union bound) to at least
+    ``τ`` (the worst pose, for normal errors). The search is in ``log τ``, from ``τ = target``
+    (above it for bounded errors, whose per-pose rates are upper bounds only), by regula falsi
+    between the largest feasible and the smallest infeasible ``τ``, the same robots every time
+    (seed ``seed``), until the share is within 3 % below the target; the per-pose synthesis's
+    local step (``refine``) only on the table found, kept when the share still meets it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mechtol import ToleranceProblem
+    >>> J = np.random.default_rng(0).normal(size=(8, 3, 3))
+    >>> t = robot_tolerances(ToleranceProblem.of(J, 1.0), 1e-2, robots=100_000)
+    >>> t.met, bool(0.9e-2 < t.robots.interval[1] <= 1e-2), bool(t.table.target < 1e-2)
+    (True, True, True)
+    """
+    from .synthesis import _target, statistical_tolerances
+
+    goal = _target(target)
+    dist = distribution if isinstance(distribution, ErrorDistribution) else (
+        ErrorDistribution(distribution))  # fmt: skip
+    seen: dict[float, tuple] = {}
+
+    def at(log_tau: float, refine: bool = False) -> float:
+        t = statistical_tolerances(problem, float(np.exp(log_tau)), dist, refine=refine)
+        r = robot_rate(problem, t.tolerances, dist, robots=robots, seed=seed, rate=t.rate)
+        seen[log_tau] = (t, r)
+        return float(np.log(max(r.interval[1], 1e-300) / goal))  # ≤ 0: feasible
+
+    top = np.log(goal if dist.kind == "normal" else min(0.5, 1e3 * goal))
+    ok, bad = _bracket(at, np.log(goal), top, np.log(goal / len(problem.poses)))
+    while ok is not None and bad is not None and len(seen) < evaluations:
+        (a, fa), (b, fb) = ok, bad
+        if fa > np.log(0.97):
+            break  # within 3 % below the target
+        x = a + (b - a) * fa / (fa - fb) if fb > fa else (a + b) / 2
+        x = min(max(x, a + 0.05 * (b - a)), b - 0.05 * (b - a))  # a step inside the bracket
+        fx = at(x)
+        ok, bad = ((x, fx), bad) if fx <= 0 else (ok, (x, fx))
+    best = max((k for k, (_, r) in seen.items() if r.interval[1] <= goal), default=None)
+    if best is None:
+        best = min(seen)  # no sampled τ met it: the smallest tried, flagged by .met
+    t, r = seen[best]
+    count = len(seen)
+    if r.interval[1] <= goal:  # the local step the search skipped (3x its time), if it keeps
+        kept = seen.pop(best)
+        if at(best, refine=True) > 0:
+            seen[best] = kept  # the refined table lets more robots fail: the search's one
+        t, r = seen[best]
+        count += 1
+    return RobotTable(t, r, goal, count)
+
+
+def _bracket(at, start: float, top: float, bottom: float):
+    """``(feasible, infeasible)`` points ``(log τ, h)`` around the target's ``τ``: from
+    ``start`` down towards ``bottom`` (the union bound's ``τ``) or up towards ``top``."""
+    f0 = at(start)
+    if f0 <= 0:
+        ok, bad = (start, f0), None
+        x = start
+        while bad is None and x < top - 1e-12:
+            x = min(top, x - f0 + np.log(2.0))  # the share ~ τ: past the target, twice
+            fx = at(x)
+            ok, bad = ((x, fx), None) if fx <= 0 else (ok, (x, fx))
+            f0 = fx
+        return ok, bad
+    bad, x, fx = (start, f0), start, f0
+    while fx > 0 and x > bottom - 2.0:
+        x = max(x - fx - np.log(1.5), bottom - 2.0)  # past the estimate, by a margin
+        fx = at(x)
+        if fx > 0:
+            bad = (x, fx)
+    return ((x, fx) if fx <= 0 else None), bad
+
+
+__all__ += ["RobotTable", "robot_tolerances"]

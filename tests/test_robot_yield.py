@@ -1,0 +1,94 @@
+"""Statistical tables to a target per robot (issue 26): the share of robots that fail at one
+task pose or more, counted by a full-model Monte Carlo written here (own DH forward model,
+each robot's errors the same at every pose), is near the target for normal and uniform
+errors, and the table is much looser than the worst-case one."""
+
+import json
+
+import numpy as np
+import pytest
+from inputs import write
+from test_calibration_study import _fk
+
+from mechtol.cli import main
+from mechtol.study import load_study
+from mechtol.study.workflow import read_tolerances
+
+STUDY = """\
+name = "PUMA 560 per robot"
+
+[mechanism]
+angle_unit = "deg"
+dh = [
+    { theta = 0, d = 0.0,     a = 0.0,    alpha = 90 },
+    { theta = 0, d = 0.0,     a = 0.4318, alpha = 0 },
+    { theta = 0, d = 0.15005, a = 0.0203, alpha = -90 },
+    { theta = 0, d = 0.4318,  a = 0.0,    alpha = 90 },
+    { theta = 0, d = 0.0,     a = 0.0,    alpha = -90 },
+    { theta = 0, d = 0.1,     a = 0.0,    alpha = 0 },
+]
+limits = [[-160, 160], [-45, 225], [-225, 45], [-110, 170], [-100, 100], [-266, 266]]
+
+[tolerances]
+vary = ["d*", "a*", "alpha*"]
+minimum = { "*" = "1 um", "alpha*" = "1 arcsec" }
+maximum = { "*" = "0.5 mm", "alpha*" = "0.05 deg" }
+
+[poses]
+sample = { count = 10, seed = 3 }
+
+[accuracy]
+bound = "50 um"
+
+[synthesis.statistical]
+reject_rate = "1 %"
+distribution = "DIST"
+"""
+
+
+@pytest.mark.parametrize("kind", ["normal", "uniform"])
+def test_the_share_of_robots_that_fail_is_near_the_target(tmp_path, capsys, kind):
+    path = write(tmp_path, STUDY.replace("DIST", kind))
+    table = tmp_path / "table.toml"
+    assert main(["synthesize", str(path), "--output", str(table), "--json", "--quiet"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    study = load_study(path)
+    d = read_tolerances(study, table)
+    rows = np.array([[r.theta, r.d, r.a, r.alpha] for r in study.spec.mechanism.dh], float)
+    rows[:, [0, 3]] *= np.pi / 180
+    names = [f"{p}{i}" for i in range(1, 7) for p in ("theta", "d", "a", "alpha")]
+    idx = [names.index(n) for n in study.variables]
+    Q = study.mechanism.poses.values
+    gen = np.random.default_rng(2024)
+    robots, worst = 20_000, np.zeros(20_000)
+    x = (gen.uniform(-1, 1, (robots, len(d))) * d if kind == "uniform"
+         else gen.normal(size=(robots, len(d))) * d / 3)  # fmt: skip
+    nominal = _fk(rows, Q)  # the nominal tool points, the test's own model
+    for k in range(len(Q)):  # each robot's own deviations, at every pose
+        dev = np.zeros((robots, 24))
+        dev[:, idx] = x
+        worst = np.maximum(worst, _own_errors(rows, dev, Q[k], nominal[k]))
+    share = float(np.mean(worst > study.bound))
+    assert 0.3e-2 <= share <= 1.3e-2, share
+    printed = doc["statistical"]["robots"]
+    assert printed["interval"][1] <= 1e-2 and abs(share - printed["estimate"]) < 0.3e-2
+    gain = doc["statistical"]["gain_geometric_mean"]
+    assert gain >= 1.5, gain
+
+
+def _own_errors(rows, dev, q, tip0):
+    """Tool-point error of robots ``rows + dev`` at joints ``q``: (robots,)."""
+    robots = len(dev)
+    T = np.repeat(np.eye(4)[None], robots, axis=0)
+    built = rows[None] + dev.reshape(robots, 6, 4)
+    for i in range(6):
+        theta, dd, a, alpha = (built[:, i, j] for j in range(4))
+        t = theta + q[i]
+        ct, st, ca, sa = np.cos(t), np.sin(t), np.cos(alpha), np.sin(alpha)
+        A = np.zeros((robots, 4, 4))
+        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, -st * ca, st * sa, a * ct
+        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = st, ct * ca, -ct * sa, a * st
+        A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa, ca, dd
+        A[:, 3, 3] = 1.0
+        T = T @ A
+    return np.linalg.norm(T[:, :3, 3] - tip0, axis=1)
