@@ -174,6 +174,10 @@ def test_the_share_of_robots_is_said_beside_the_worst_pose_and_validated_as_decl
     assert robots["certified_lower"] == pytest.approx(rate["worst_rate"], rel=1e-3)
     assert robots["estimate"] > rate["worst_rate"]  # 60 poses: more robots than one pose's
     assert robots["interval"][1] <= 1e-3  # the target counts robots (per = "robot")
+    full = doc["statistical"]["robots_full_model"]  # the same robots' check, full model
+    assert full["model"] == "nonlinear" and full["robots"] == 200_000
+    assert full["interval"][0] <= robots["interval"][1] and robots["interval"][0] <= full[
+        "interval"][1]  # the linear model is the full one's to first order  # fmt: skip
     assert main(["synthesize", str(spec), "--quiet"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     assert "at the worst pose (P" in text and "ppm of robots [" in text

@@ -74,7 +74,10 @@ def _synthesis_table(result, stat) -> Table:
         lead = f"the printed table: {_robots_verdict(stat.robots, stat.settings)}; {pose}"
     else:
         lead = f"the printed table: {pose}{_robots_text(stat.robots)}"
-    t_.caption = (f"{lead}; gain {stat.gain:.3g}× (geometric mean){gap}"
+    full = getattr(stat, "robots_full", None)
+    full = "" if full is None else (f"; full model: {full.text()} ({full.robots:,} robots, "
+                                    "95 %)")  # fmt: skip
+    t_.caption = (f"{lead}{full}; gain {stat.gain:.3g}× (geometric mean){gap}"
                   f"{_mc_text(stat.monte_carlo)}")  # fmt: skip
     return t_
 

@@ -133,7 +133,7 @@ class StatisticalSynthesis:
     statistical / worst case, ``gains`` per tolerance; ``monte_carlo`` a full-model Monte Carlo
     at the worst poses of the table (when asked); ``robots`` the share of robots that fail at
     one pose or more (:func:`~mechtol.tolerancing.statistical.robot_rate`; the study's
-    ``synthesize`` gives it for the printed table).
+    ``synthesize`` gives it for the printed table, and ``robots_full`` by the full model).
     """
 
     study: Study
@@ -144,6 +144,7 @@ class StatisticalSynthesis:
     monte_carlo: PoseMonteCarlo | None = None
     gains: NDArray[np.float64] | None = field(default=None)
     robots: RobotRate | None = None
+    robots_full: RobotRate | None = None
 
     @property
     def gain(self) -> float | None:
@@ -173,6 +174,8 @@ class StatisticalSynthesis:
             "gain_geometric_mean": self.gain,
             "rate": {"per": "pose", **t.rate.to_dict()},
             "robots": None if self.robots is None else self.robots.to_dict(),
+            "robots_full_model": None if self.robots_full is None
+            else self.robots_full.to_dict(),
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
             "solve_time": t.solve_time,
         }

@@ -555,6 +555,7 @@ def _statistical_mc(problem: ToleranceProblem, stat, samples: int) -> MonteCarlo
 
 
 STAT_SAMPLES = 20_000  # full-model Monte Carlo samples at each of the statistical worst poses
+FULL_ROBOTS = 200_000  # robots of the full-model check of a statistical table: ±15 % at 1,000 ppm
 
 
 def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, progress):
@@ -583,7 +584,12 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
     gains = values / np.asarray(issued.tolerances)
     progress(f"share of robots that fail at one pose or more ({ROBOTS:,} robots, linear)")
     robots = robot_rate(problem, values, dist, rate=rate)  # of the printed table, as the rate
-    return _replace(stat, table=table, gains=gains, monte_carlo=mc, robots=robots), texts
+    full = FULL_ROBOTS // (10 if study.calibration is not None else 1)  # each one calibrated
+    progress(f"the same, full model ({full:,} robots)")
+    robots_full = robot_rate(problem, values, dist, robots=full, seed=1, rate=rate,
+                             model="nonlinear")  # fmt: skip
+    return _replace(stat, table=table, gains=gains, monte_carlo=mc, robots=robots,
+                    robots_full=robots_full), texts  # fmt: skip
 
 
 def _floor_text(study: Study, name: str, value: float) -> str:

@@ -48,6 +48,8 @@ class RobotRate:
         The Monte Carlo's seed.
     distribution : ErrorDistribution
         How the errors were drawn.
+    model : str
+        The Monte Carlo's model: ``linear`` or ``nonlinear`` (the full model).
     """
 
     estimate: float
@@ -59,6 +61,7 @@ class RobotRate:
     poses: int
     seed: int
     distribution: ErrorDistribution
+    model: str = "linear"
 
     def text(self) -> str:
         """``10,818 ppm of robots [10,617, 11,023]`` (95 %, the Monte Carlo's interval)."""
@@ -70,7 +73,7 @@ class RobotRate:
         return {"per": "robot", "estimate": self.estimate, "interval": list(self.interval),
                 "rejects": self.rejects, "robots": self.robots, "certified_lower": self.lower,
                 "certified_upper": self.upper, "poses": self.poses, "seed": self.seed,
-                "model": "linear", "distribution": self.distribution.to_dict()}  # fmt: skip
+                "model": self.model, "distribution": self.distribution.to_dict()}  # fmt: skip
 
     def __repr__(self) -> str:
         return (f"RobotRate({self.text()} of {self.robots:,} sampled at {self.poses} poses; "
@@ -85,6 +88,7 @@ def robot_rate(
     robots: int = ROBOTS,
     seed: int = 0,
     rate: RejectRate | None = None,
+    model: str = "linear",
 ) -> RobotRate:
     """The share of robots built to ``tolerances`` that exceed the requirement at one task
     pose or more: a linear-model Monte Carlo with its exact interval, and certified bounds.
@@ -103,6 +107,9 @@ def robot_rate(
         Seed of the sample.
     rate : RejectRate, optional
         The table's per-pose rates, when already computed.
+    model : {"linear", "nonlinear"}
+        The Monte Carlo's model: the linearised one, or the problem's full model (each
+        robot built and evaluated at every pose; the certified bounds stay linear).
 
     Examples
     --------
@@ -121,12 +128,13 @@ def robot_rate(
         ErrorDistribution(distribution))  # fmt: skip
     rate = rate if rate is not None else reject_rate(problem, tolerances, dist)
     mc = monte_carlo(problem, tolerances, samples=int(robots), distribution=dist,
-                     model="linear", rng=seed)  # fmt: skip
+                     model=model, rng=seed)  # fmt: skip
     rejects = round(mc.reject_rate * mc.samples)
     lower = float(rate.lower.max())
     upper = float(min(1.0, rate.rates.sum()))
     return RobotRate(rejects / mc.samples, clopper_pearson(rejects, mc.samples), rejects,
-                     mc.samples, lower, upper, len(rate.poses), int(seed), dist)  # fmt: skip
+                     mc.samples, lower, upper, len(rate.poses), int(seed), dist,
+                     mc.model)  # fmt: skip
 
 
 def worst_pose_text(rate: RejectRate) -> str:
