@@ -53,3 +53,18 @@ def test_the_estimate_agrees_with_a_monte_carlo_written_here(kind):
     c, e = clopper_pearson(r.rejects, r.robots, 1 - 1e-6)
     assert a <= e and c <= b, (own / n, r.estimate)
     assert r.estimate > 1e-3  # a rate the check can see
+
+
+def test_the_variance_shares_are_each_errors_part_of_the_worst_poses_variance():
+    """Own formula: at the pose of the largest rate, Σ_i (J_ij / C)² σ_j² over the total."""
+    from mechtol.cli.statistical import variance_shares
+    from mechtol.tolerancing.statistical import statistical_tolerances
+
+    J = np.random.default_rng(5).normal(size=(4, 3, 3))
+    p = ToleranceProblem.of(J, 2.0)
+    t = statistical_tolerances(p, 1e-2, "normal")
+    k = int(np.argmax(t.rate.rates))
+    own = (J[k] ** 2).sum(axis=0) * (t.tolerances / 3) ** 2
+    share = variance_shares(p, t)
+    assert share == pytest.approx(100 * own / own.sum(), rel=1e-9)
+    assert share.sum() == pytest.approx(100.0)

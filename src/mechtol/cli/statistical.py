@@ -60,11 +60,13 @@ def _synthesis_table(result, stat) -> Table:
     st, t = result.study, stat.table
     t_ = Table(title=f"{_e(st.name)}: statistical table ({t.method}, {t.status}; "
                      f"{_title(stat.settings, t.distribution)}) beside the worst-case one")
-    for col in ("parameter", "worst case (issued)", "statistical", "gain"):
+    for col in ("parameter", "worst case (issued)", "statistical", "gain",
+                "variance share % (worst pose)"):  # fmt: skip
         t_.add_column(col, justify="left" if col == "parameter" else "right")
+    share = variance_shares(stat.problem, t)
     for i, n in enumerate(st.variables):
         t_.add_row(_e(n), _e(result.issued.texts[i]), _e(result.statistical_texts[i]),
-                   f"{stat.gains[i]:.3g}×")  # fmt: skip
+                   f"{stat.gains[i]:.3g}×", f"{share[i]:.1f}")  # fmt: skip
     r = t.rate
     gap = "" if t.optimality_gap is None else f", optimality gap ≤ {t.optimality_gap:.1%}"
     pose = (f"reject rate ≤ {rate_text(r.worst_rate)} at the worst pose "
@@ -80,6 +82,17 @@ def _synthesis_table(result, stat) -> Table:
     t_.caption = (f"{lead}{full}; gain {stat.gain:.3g}× (geometric mean){gap}"
                   f"{_mc_text(stat.monte_carlo)}")  # fmt: skip
     return t_
+
+
+def variance_shares(problem, table) -> np.ndarray:
+    """Each error's share (%) of the normalised error's variance at the table's worst pose:
+    ``Σ_i M_ij² v_j / Σ_ij M_ij² v_j`` (the statistical counterpart of the worst case's
+    contribution; a calibrated robot's noise counts in the total)."""
+    k = int(np.argmax(table.rate.rates))
+    d = np.asarray(table.rate.tolerances, float)
+    v = table.distribution.variance(d, list(problem.names))
+    part = (problem.normalized[k] ** 2).sum(axis=0) * v
+    return 100.0 * part / part.sum() if part.sum() > 0 else np.zeros_like(part)
 
 
 def robots_verdict(robots, settings) -> str:
