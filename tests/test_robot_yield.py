@@ -8,27 +8,18 @@ import json
 import numpy as np
 import pytest
 from inputs import write
+from test_calibration_study import STUDY as CALIBRATED
 from test_calibration_study import _fk
 
 from mechtol.cli import main
 from mechtol.study import load_study
 from mechtol.study.workflow import read_tolerances
 
+# the PUMA 560 of the calibration study (Corke's standard DH, a 0.1 m tool)
 STUDY = """\
 name = "PUMA 560 per robot"
 
-[mechanism]
-angle_unit = "deg"
-dh = [
-    { theta = 0, d = 0.0,     a = 0.0,    alpha = 90 },
-    { theta = 0, d = 0.0,     a = 0.4318, alpha = 0 },
-    { theta = 0, d = 0.15005, a = 0.0203, alpha = -90 },
-    { theta = 0, d = 0.4318,  a = 0.0,    alpha = 90 },
-    { theta = 0, d = 0.0,     a = 0.0,    alpha = -90 },
-    { theta = 0, d = 0.1,     a = 0.0,    alpha = 0 },
-]
-limits = [[-160, 160], [-45, 225], [-225, 45], [-110, 170], [-100, 100], [-266, 266]]
-
+""" + CALIBRATED[CALIBRATED.index("[mechanism]") : CALIBRATED.index("[tolerances]")] + """\
 [tolerances]
 vary = ["d*", "a*", "alpha*"]
 minimum = { "*" = "1 um", "alpha*" = "1 arcsec" }
@@ -67,7 +58,9 @@ def test_the_share_of_robots_that_fail_is_near_the_target(tmp_path, capsys, kind
     for k in range(len(Q)):  # each robot's own deviations, at every pose
         dev = np.zeros((robots, 24))
         dev[:, idx] = x
-        worst = np.maximum(worst, _own_errors(rows, dev, Q[k], nominal[k]))
+        built = (rows[None] + dev.reshape(robots, 6, 4)).transpose(1, 2, 0)  # per row: (4, m)
+        tips = _fk(built, np.repeat(Q[k : k + 1], robots, axis=0))
+        worst = np.maximum(worst, np.linalg.norm(tips - nominal[k], axis=1))
     share = float(np.mean(worst > study.bound))
     assert 0.3e-2 <= share <= 1.3e-2, share
     printed = doc["statistical"]["robots"]
@@ -75,20 +68,3 @@ def test_the_share_of_robots_that_fail_is_near_the_target(tmp_path, capsys, kind
     gain = doc["statistical"]["gain_geometric_mean"]
     assert gain >= 1.5, gain
 
-
-def _own_errors(rows, dev, q, tip0):
-    """Tool-point error of robots ``rows + dev`` at joints ``q``: (robots,)."""
-    robots = len(dev)
-    T = np.repeat(np.eye(4)[None], robots, axis=0)
-    built = rows[None] + dev.reshape(robots, 6, 4)
-    for i in range(6):
-        theta, dd, a, alpha = (built[:, i, j] for j in range(4))
-        t = theta + q[i]
-        ct, st, ca, sa = np.cos(t), np.sin(t), np.cos(alpha), np.sin(alpha)
-        A = np.zeros((robots, 4, 4))
-        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, -st * ca, st * sa, a * ct
-        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = st, ct * ca, -ct * sa, a * st
-        A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa, ca, dd
-        A[:, 3, 3] = 1.0
-        T = T @ A
-    return np.linalg.norm(T[:, :3, 3] - tip0, axis=1)
