@@ -225,8 +225,10 @@ def test_the_refusals_of_a_calibrated_study_name_its_calibration(tmp_path, capsy
 
 def test_a_sweep_of_a_calibrated_study_compares_the_designs_as_calibrated(tmp_path):
     """Each design's log-volume is that of its own calibrated study (the same measurement
-    postures, identified parameters and noise), written with the design's a2 in the file."""
+    postures, identified parameters and noise), written with the design's a2 in the file,
+    within C under the full model as synthesize issues it."""
     from mechtol.study.sweep import sweep
+    from mechtol.tolerancing.full_model import within_full_model
     from mechtol.tolerancing.synthesis import synthesize_tolerances
 
     few = STUDY.replace("sample = { count = 12, seed = 1 }", "sample = { count = 4, seed = 1 }")
@@ -234,7 +236,7 @@ def test_a_sweep_of_a_calibrated_study_compares_the_designs_as_calibrated(tmp_pa
     result = sweep(study, {"a2": (0.40, 0.46)}, grid=2, workers=1)
     for a2, lv in zip(result.designs[:, 0], result.log_volume):
         own = load_study(write(tmp_path, few.replace("a = 0.4318", f"a = {float(a2)!r}")))
-        box = synthesize_tolerances(own.problem)
+        box = within_full_model(own.problem, synthesize_tolerances(own.problem))
         assert lv == pytest.approx(np.log10(2 * box.tolerances[:24]).sum(), abs=1e-6)
         plain = synthesize_tolerances(own.uncalibrated_problem)
         assert lv > np.log10(2 * plain.tolerances).sum() + 24 * np.log10(3)  # ≥ 3× each

@@ -347,15 +347,21 @@ def _write_report(result, out: Path) -> list[Path]:
         )
     parts += _statistical_parts(result)
     verdict = "no rejects" if val.passed else "REJECTS"
+    stat = getattr(getattr(result, "statistical", None), "passed", None)
+    passed = val.passed
+    if stat is not None:  # a validation judged by its statistical target: that verdict
+        passed = bool(stat)
+        verdict = (f"worst case {'within C' if val.passed else 'exceeds C (by design)'}; "
+                   f"statistical target {'met' if stat else 'NOT met'}")  # fmt: skip
     summary = (
         f"Worst error {linear_text(st, val)}, "
         f"{st.error_text(val.worst_nonlinear, val.nonlinear_blocks, lin.poses)} "
         "(full model); Monte Carlo "
-        f"({mc.model}, {mc.samples} samples): rejects {reject_text(mc)}, yield "
-        f"{mc.yield_:.3%}. Verdict: {verdict}."
+        f"({mc.model}, {mc.samples:,} robots, {mc.distribution}): rejects {reject_text(mc)}, "
+        f"yield {mc.yield_:.3%}. Verdict: {verdict}."
     )
     figs = _figures(result, tol, mc, out)
-    cls = "pass" if val.passed else "fail"
+    cls = "pass" if passed else "fail"
     h = [
         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(st.name)}</title>",
         f"<style>{_CSS}</style></head><body><h1>{html.escape(st.name)}</h1>",

@@ -24,6 +24,12 @@ def display_units(study) -> dict[str, Unit]:
         study.unit_of(n)]) for n in study.variables}  # fmt: skip
     out["position"] = study.error_unit
     out["orientation"] = (study.angle_unit, ANGLE_UNITS[study.angle_unit])
+    cal = getattr(study, "calibration", None)
+    if cal is not None:  # the instrument's noise columns of a calibrated robot's problem
+        length = (study.length_unit, LENGTH_UNITS[study.length_unit])
+        for i in range(len(cal.poses)):
+            for a in cal.coordinates:
+                out[f"noise M{i + 1}.{a}"] = length if a in "xyz" else out["orientation"]
     return out
 
 

@@ -110,6 +110,7 @@ def _evaluate(task: tuple) -> tuple[float, float, str]:
     """One design (a module-level function, so that processes and Dask can run it)."""
     from ..design.sensitivity import sensitivity
     from ..tolerancing.box import InfeasibleToleranceError
+    from ..tolerancing.full_model import within_full_model
     from ..tolerancing.problem import ToleranceProblem
     from ..tolerancing.synthesis import synthesize_tolerances
     from .messages import budget_message
@@ -132,6 +133,8 @@ def _evaluate(task: tuple) -> tuple[float, float, str]:
         if cal is not None:  # the design's robots as calibrated (noise columns fixed)
             problem = problem.after_calibration(cal)
         box = synthesize_tolerances(problem)
+        if cal is not None:  # and within C under the full model, as synthesize issues it
+            box = within_full_model(problem, box)
         d = box.tolerances[: len(vmap)]  # the design's tolerances, not the instrument's
         return float(ri2), float(np.sum(np.log10(2 * d))), ""
     except InfeasibleToleranceError as exc:  # said in the study's units

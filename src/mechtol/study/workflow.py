@@ -16,8 +16,9 @@ from numpy.typing import NDArray
 
 from .._progress import reporting
 from ..design.sensitivity import Sensitivity, sensitivity
-from ..errors import InputError, MechtolError, SolverError
-from ..tolerancing.box import InfeasibleToleranceError, ToleranceBox
+from ..errors import InputError, MechtolError
+from ..tolerancing.box import ToleranceBox
+from ..tolerancing.full_model import FullModelExcess, within_full_model
 from ..tolerancing.methods import METHODS, REGISTRY
 from ..tolerancing.methods import method as registered
 from ..tolerancing.problem import ToleranceProblem
@@ -425,49 +426,12 @@ def with_noise(study: Study, tolerances: NDArray[np.float64]) -> NDArray[np.floa
 
 
 def _within_full_model(study: Study, problem: ToleranceProblem, box: ToleranceBox, method: str,
-                       options, rounds: int = 6) -> ToleranceBox:  # fmt: skip
-    """A calibrated robot's box whose worst robots, calibrated under the full model (measured
-    with the full model, identified by Gauss–Newton), stay within C: the synthesis bound is
-    lowered until the full model's worst is a little below C.  The excess is mostly the
-    second-order effect of large identified deviations, which does not shrink with the
-    bound: the worst is ``a + b f`` of the bound's factor ``f``, solved by secant steps."""
-    from dataclasses import replace as _replace
-
-    C = problem.accuracy.bound
-    seen, floor = [(1.0, validate_box(problem, box).worst_nonlinear)], 0.0
-    for _ in range(rounds):
-        last, worst = seen[-1]
-        if worst <= 1.0:
-            return box
-        f = max(_next_factor(seen, target=0.997), (floor + last) / 2)
-        while True:
-            acc = _replace(problem.accuracy, bound=tuple(np.atleast_1d(C) * f)
-                           if isinstance(C, tuple) else C * f)  # fmt: skip
-            try:
-                box = synthesize_tolerances(problem.with_accuracy(acc), method=method,
-                                            options=options)  # fmt: skip
-                break
-            except (InfeasibleToleranceError, SolverError):  # the minima alone exceed this
-                floor, f = f, (f + last) / 2  # bound, or nearly (the solver stalls there)
-                if last - floor < 0.005 * last:
-                    if worst <= 1.01:  # a small excess: the issued table's check steps it
-                        return box  # down
-                    raise _absorbed_excess(study, problem, worst) from None
-        seen.append((f, validate_box(problem, box).worst_nonlinear))
-    if seen[-1][1] > 1.01:  # stepping the rounded table down cannot remove that much
-        raise _absorbed_excess(study, problem, seen[-1][1])
-    return box
-
-
-def _next_factor(seen: list[tuple[float, float]], target: float) -> float:
-    """The bound's next factor: proportional from one point, then the secant of the last
-    two (clamped to shrink, at most fivefold a step)."""
-    f1, w1 = seen[-1]
-    if len(seen) == 1 or seen[-2][1] <= w1:
-        return f1 * target / w1
-    f0, w0 = seen[-2]
-    slope = (w0 - w1) / (f0 - f1)
-    return float(np.clip(f1 + (target - w1) / slope, f1 / 5, f1 * target / w1))
+                       options) -> ToleranceBox:  # fmt: skip
+    """:func:`~mechtol.tolerancing.full_model.within_full_model`, its refusal in study terms."""
+    try:
+        return within_full_model(problem, box, method, options)
+    except FullModelExcess as exc:
+        raise _absorbed_excess(study, problem, exc.worst) from None
 
 
 def _absorbed_excess(study: Study, problem: ToleranceProblem, worst: float) -> SpecError:
@@ -477,10 +441,11 @@ def _absorbed_excess(study: Study, problem: ToleranceProblem, worst: float) -> S
     where = locate(study.spec_text, study.path, "tolerances", "maximum")
     C = problem.accuracy.scale
     col = np.linalg.norm(problem.normalized, axis=1).max(axis=0)
-    absorbed = [n for n, c in zip(problem.names, col) if n in study.variables
-                and c <= 1e-12 * col.max()]  # fmt: skip
+    raw = np.linalg.norm(study.uncalibrated_problem.normalized, axis=1).max(axis=0)
+    absorbed = [n for n, c, r in zip(problem.names, col, raw) if n in study.variables
+                and c <= 1e-12 * col.max() < r]  # moved the tool before calibration  # fmt: skip
     return SpecError(f"{where}: tolerances.maximum: after calibration the full model exceeds "
-                     f"C by {100 * (worst - 1):.3g} % ({worst * C / size:.4g} {unit} for "
+                     f"C by {100 * (worst - 1):.3g} % ({worst * C / size:.6g} {unit} for "
                      f"{study.requirement_text()}), the second-order effect of deviations as "
                      f"large as the maxima of the parameters calibration absorbs "
                      f"({', '.join(absorbed)}); no table within tolerances.minimum brings it "
@@ -789,6 +754,9 @@ class StudyValidation:
         return {
             "study": st.name,
             "passed": self.passed,
+            "worst_case_passed": bool(self.box.passed),
+            "passed_by": "worst case" if self.statistical is None
+            or self.statistical.passed is None else "statistical target",
             "worst_linear_m": self.box.linear.worst * st.bound,
             "worst_linear_pose": self.box.linear.worst_pose,
             "worst_nonlinear_m": self.box.worst_nonlinear * st.bound,

@@ -425,7 +425,9 @@ def issue_table(
             c = _place(lad, float(d[cell].min()), float(lo[cell].max()), float(hi[cell].min()),
                        label)  # fmt: skip
             text, v = lad.text(c), lad.si(c)
-            movable[i] = True
+            # a value fixed without a text (a calibrated robot's instrument noise) is
+            # drawn as placed, never stepped down: it is not the drawing's to lower
+            movable[i] = not any(names[j] in (problem.constraints.fixed or {}) for j in cell)
         for j in cell:
             ladders[j], values[j], texts[j], si[j] = lad, c, text, v
     # values that the minimum lifted above the box (no drawable value between the two)
@@ -586,6 +588,10 @@ class _Ladders:
         return None
 
 
+def _worst(val: BoxValidation) -> float:
+    return max(val.linear.worst, val.worst_nonlinear)
+
+
 def _failing(val: BoxValidation) -> set[int]:
     lim = 1.0 - val.margin + 1e-9
     return set(np.flatnonzero(np.maximum(val.linear.errors, val.nonlinear_errors) > lim).tolist())
@@ -606,12 +612,15 @@ def _step_down(problem, val: BoxValidation, ladder: _Ladders, down: list, limit:
     while not val.passed and len(down) < limit:
         sub = _focus(problem, poses)
         sval = val if sub is problem else validate_box(sub, ladder.si)
-        while not sval.passed and len(down) < limit:
+        still = 0  # steps in a row that lowered nothing: what fails is not the drawing's
+        while not sval.passed and len(down) < limit and still < 5:
             name = ladder.step(sub, sval)
             if name is None:
                 break
             down.append(name)
+            before = _worst(sval)
             sval = validate_box(sub, ladder.si)
+            still = still + 1 if _worst(sval) >= before else 0
         if sub is problem:
             return sval
         val = validate_box(problem, ladder.si)

@@ -64,7 +64,11 @@ class RobotRate:
     model: str = "linear"
 
     def text(self) -> str:
-        """``10,818 ppm of robots [10,617, 11,023]`` (95 %, the Monte Carlo's interval)."""
+        """``10,818 ppm of robots [10,617, 11,023]`` (95 %, the Monte Carlo's interval); in
+        % from 10 % up."""
+        if self.interval[1] >= 0.1:
+            lo, hi = (100 * v for v in self.interval)
+            return f"{100 * self.estimate:.2f} % of robots [{lo:.2f}, {hi:.2f}]"
         lo, hi = (v * 1e6 for v in self.interval)
         return f"{self.estimate * 1e6:,.0f} ppm of robots [{lo:,.0f}, {hi:,.0f}]"
 
