@@ -155,6 +155,7 @@ def test_the_issued_table_holds_after_an_independent_simulated_calibration(issue
     assert worst > 0.8 * C  # the table uses its budget
     cal = doc["calibration"]
     assert cal["gain_geometric_mean"] >= 5
+    assert not [n for n in doc["stepped_down"] if "noise" in n]  # the instrument's, as declared
     assert 0 < cal["noise_floor_m"] < C
     assert {"theta1", "a2", "d3"} <= set(cal["absorbed"])
 
