@@ -365,4 +365,3 @@ def test_the_api_takes_steps_by_name_like_the_study_file():
     assert t.texts == (f"{k[0] * 0.5:g} um", f"{k[1] * 0.2:.1f} um") and t.passed
     with pytest.raises(InputError, match="matches no variable"):
         issue_table(problem, box, step={"l3": "1 um"})
-
