@@ -198,8 +198,9 @@ def test_par2_table2_rows(reports):
     assert fit.status == "explained" and "not physically possible" in fit.note
     # Table 2 (as printed): its ±x entries spread 1.2563 - 1.2507 = 0.0056 µm
     assert row(rep, "Table 2 gives D1, d1, D2, d2").value == pytest.approx(0.0056, abs=1e-9)
-    # sec. 4.1: ΔLb* = K1 ΔLb = 0.7 × 1.4611 = 1.0228 µm (eq. 14)
+    # sec. 4.1: ΔLb* = K1 ΔLb = 0.7 × 1.4611 = 1.0228 µm (eq. 14): the paper's own arithmetic
     assert row(rep, "ΔLb* = K1 ΔLb").value == pytest.approx(0.7 * 1.4611, abs=1e-12)
+    assert row(rep, "ΔLb* = K1 ΔLb").status == "info"
 
 
 def test_par2_closed_loop_tables_at_the_symmetric_posture(reports):
@@ -299,3 +300,10 @@ def test_every_row_has_a_status_of_the_vocabulary_and_its_reason(reports):
             if r.status == "differs":
                 assert r.note, r
 
+
+def test_3r_p1_is_the_most_restrictive_pose_at_its_second_ik_solution(reports):
+    """Sec. 5.2: P1 is most restrictive exactly when it takes its second inverse-kinematics
+    solution (cos θ2 = −0.9535, a posture the arm can take): explained, not differs."""
+    r = row(reports("3r"), "most restrictive ellipsoid")
+    assert r.status == "explained" and "cos θ2 = -0.9535" in r.note
+    assert "physically possible" in r.note and "not physically" not in r.note

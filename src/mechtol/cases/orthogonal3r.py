@@ -8,6 +8,7 @@ dimensions.  Uses only mechtol's public API.
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
@@ -229,16 +230,30 @@ def reproduce() -> CaseReport:
         orthogonal_3r(*PAPER_DESIGN, sub, postures=combo, labels=[f"P{i + 1}" for i in reach_ok])
     )
     mr = s.poses.labels[s.most_restrictive_pose]
-    rows.append(
-        compare_claim(
-            "most restrictive ellipsoid (paper design, least-RI2 postures)",
-            "P1",
-            mr,
-            mr == "P1",
-            source="sec. 5.2, fig. 15",
-            note=_p1_note(sub, counts, reach_ok),
-        )
+    claim = compare_claim(
+        "most restrictive ellipsoid (paper design, least-RI2 postures)",
+        "P1",
+        mr,
+        mr == "P1",
+        source="sec. 5.2, fig. 15",
+        note=_p1_note(sub, counts, reach_ok),
     )
+    if mr != "P1":  # P1 at its other inverse-kinematics solution: a posture the arm can take
+        other = orthogonal_3r(*PAPER_DESIGN, sub, postures=[1, *combo[1:]],
+                              labels=[f"P{i + 1}" for i in reach_ok])  # fmt: skip
+        s2 = sensitivity(other)
+        mr2 = s2.poses.labels[s2.most_restrictive_pose]
+        c2 = float(np.cos(other.poses.values[0][1]))
+        finding = f"{mr2} with P1 at its second IK solution ({mr} with the least-RI2 postures)"
+        under = replace(claim, mechtol=finding, status="match" if mr2 == "P1" else "differs")
+        claim = explained(
+            under,
+            assumption=f"P1 at its second inverse-kinematics solution (cos θ2 = {c2:.4f})",
+            possible=True,
+            why="both inverse-kinematics solutions reach P1; the paper does not say which "
+            "it drew",
+        )
+    rows.append(claim)
     swap = (PAPER_DESIGN[1], PAPER_DESIGN[0], PAPER_DESIGN[2], PAPER_DESIGN[3])
     rows.append(
         info(

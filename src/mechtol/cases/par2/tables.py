@@ -204,13 +204,16 @@ def rows(J_closed: np.ndarray, Q: np.ndarray) -> tuple[list[Comparison], dict[st
             note=f"the printed values spread {np.ptp(x_cols):.4f} µm: fmincon stopped short",
         )
     )
+    lb_star = K1 * abs(TABLE2_SIGNED[2])
     out.append(
-        compare_number(
+        info(
             "ΔLb* = K1 ΔLb = 0.7 × 1.4611",
-            "1.0228",
-            K1 * abs(TABLE2_SIGNED[2]),
+            f"{lb_star:.4f} (printed 1.0228)",
+            value=lb_star,
             unit="µm",
             source="sec. 4.1, eq. 14",
+            note="arithmetic on the paper's own printed numbers (K1 and Table 2's ΔLb), not "
+            "model output: info, never match (docs/reproduction.md)",
         )
     )
     pct = np.concatenate(
