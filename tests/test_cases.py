@@ -40,6 +40,8 @@ def test_damper_ri2_increasing_and_chen_parkinson_point(reports):
     assert row(rep, "RI2 against M").status == "match"  # paper, fig. 6: increasing in M
     # paper, sec. 3: the ±10 % worst-case algorithm converges on M/M_max = 1/2, Cd = 13.78 N s/m
     assert row(rep, "M/M_max, worst-case").value == pytest.approx(0.5, abs=1e-6)
+    assert row(rep, "M/M_max, worst-case").status == "explained"  # the bound of an assumed
+    # objective, not a finding (issue 29)
     cd = row(rep, "C_d at M/M_max = 1/2")
     assert cd.status == "match" and cd.value == pytest.approx(13.78, abs=5e-3)
     # closed form: Cd = F0/(ω X0) √(1 - α²) at α = 1/2
@@ -307,3 +309,13 @@ def test_3r_p1_is_the_most_restrictive_pose_at_its_second_ik_solution(reports):
     r = row(reports("3r"), "most restrictive ellipsoid")
     assert r.status == "explained" and "cos θ2 = -0.9535" in r.note
     assert "physically possible" in r.note and "not physically" not in r.note
+
+
+def test_a_value_below_the_papers_digits_is_printed_in_significant_digits():
+    """PAR2's eq. 26 gives λ̂ = C²/(K2‖Ŷ‖²) = 2.78e-9, not the printed 0.1021: the row says
+    2.78e-09, not 0.0000000."""
+    from mechtol.reproduction import compare_number
+
+    r = compare_number("λ̂", "0.1021", 2.78e-9)
+    assert r.mechtol == "2.78e-09" and r.status == "differs"
+    assert compare_number("x", "0.1021", 0.0).mechtol == "0.0000000"

@@ -111,6 +111,8 @@ def compare_number(
     half_ulp = 0.5 * 10.0 ** (-d)
     ok = abs(value - float(paper)) <= half_ulp * (1 + 1e-9)
     shown = f"{value:.{d + extra_digits}f}"
+    if value != 0 and float(shown) == 0:  # too small for the paper's digits: say how small
+        shown = f"{value:.4g}"
     status: Status = "match" if ok else "differs"
     text = note if ok else (why_differs or f"differs by {value - float(paper):+.3g}")
     return Comparison(quantity, paper, shown, unit, status, text, source, float(value))

@@ -127,12 +127,18 @@ def reproduce() -> CaseReport:
             source="sec. 3, fig. 6",
             note="limits √2 (M→0) and √5 (M→M_max)",
         ),
-        compare_number(
-            "M/M_max, worst-case ±10 % algorithm",
-            PAPER["alpha_chen"],
-            a_chen,
-            source="sec. 3 (Chen [4], Parkinson [19])",
-            note="linearised worst corner increases with M: bound M/M_max ≥ 1/2 is active",
+        explained(
+            compare_number(
+                "M/M_max, worst-case ±10 % algorithm",
+                PAPER["alpha_chen"],
+                a_chen,
+                source="sec. 3 (Chen [4], Parkinson [19])",
+            ),
+            assumption="the algorithm minimises the linearised worst corner over M/M_max ≥ "
+            "1/2 (the paper does not state its objective)",
+            possible=True,
+            why="the worst corner increases with M, so the bound M/M_max = 1/2 is active: "
+            "the value is the bound, not a finding of the model",
         ),
         compare_number(
             "C_d at M/M_max = 1/2", PAPER["Cd_half"], cd_chen, unit="N·s/m", source="sec. 3"
