@@ -319,3 +319,15 @@ def test_a_value_below_the_papers_digits_is_printed_in_significant_digits():
     r = compare_number("λ̂", "0.1021", 2.78e-9)
     assert r.mechtol == "2.78e-09" and r.status == "differs"
     assert compare_number("x", "0.1021", 0.0).mechtol == "0.0000000"
+
+
+def test_par2_rows_computed_from_the_papers_own_numbers_are_info(reports):
+    """Issue 29: Table 3's percentage columns and the ΔC_mean changes of the printed values
+    are the paper's own arithmetic (one verdict for one truncation: info, with its note)."""
+    rep = reports("par2")
+    for q in ("Table 3's percentage columns", "ΔC_mean change, Lb1 and Lb2 reduced (printed",
+              "ΔC_mean change, D1 and D2 reduced (printed"):  # fmt: skip
+        assert row(rep, q).status == "info", q
+    assert "truncates" in row(rep, "ΔC_mean change, Lb1 and Lb2 reduced (printed").note
+    assert row(rep, "ΔC_mean change, Lb1").value == pytest.approx(
+        (3.209646693 / 3.729385284 - 1) * 100, rel=1e-9)  # Table 3 as printed  # fmt: skip

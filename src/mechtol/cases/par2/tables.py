@@ -222,14 +222,14 @@ def rows(J_closed: np.ndarray, Q: np.ndarray) -> tuple[list[Comparison], dict[st
     printed = np.concatenate([PCT_LB, PCT_D])
     worst_pct = float(np.abs(pct - printed).max())
     out.append(
-        compare_claim(
+        info(
             "Table 3's percentage columns follow from its tolerances",
-            "9.68 … 13.3 %, -30 %",
-            f"largest difference {worst_pct:.3f} percentage points",
-            worst_pct < 0.01,
+            f"largest difference {worst_pct:.3f} percentage points (printed 9.68 … 13.3 %, "
+            "-30 %)",
             source="Table 3",
             value=worst_pct,
-            note="the first-optimisation column equals Table 2 to its digits",
+            note="arithmetic on the paper's own printed tolerances, not model output (info, "
+            "never match); the first-optimisation column equals Table 2 to its digits",
         )
     )
     for label, reduce, table in (
@@ -397,23 +397,16 @@ def _box_claim(quantity: str, table, box, source: str, why: str) -> Comparison:
 
 def _dc_mean_rows(J_closed: np.ndarray, Q: np.ndarray) -> list[Comparison]:
     dc = [float(v) for v in DC_MEAN]
+    own = "arithmetic on the paper's own printed ΔC_mean values, not model output (info)"
+    lb, d = (dc[1] / dc[0] - 1) * 100, (dc[2] / dc[0] - 1) * 100
     out = [
-        compare_number(
-            "ΔC_mean change, Lb1 and Lb2 reduced (printed ΔC_mean values)",
-            "-13.93",
-            (dc[1] / dc[0] - 1) * 100,
-            unit="%",
-            source="sec. 4.2, Table 3",
-            why_differs="the paper truncates -13.936 % instead of rounding",
-        ),
-        compare_number(
-            "ΔC_mean change, D1 and D2 reduced (printed ΔC_mean values)",
-            "10.07",
-            (dc[2] / dc[0] - 1) * 100,
-            unit="%",
-            source="sec. 4.2, Table 3",
-        ),
-    ]
+        info("ΔC_mean change, Lb1 and Lb2 reduced (printed ΔC_mean values)",
+             f"{lb:.3f} % (printed -13.93)", unit="%", source="sec. 4.2, Table 3", value=lb,
+             note=f"{own}; the paper truncates -13.936 % where it rounds elsewhere"),
+        info("ΔC_mean change, D1 and D2 reduced (printed ΔC_mean values)",
+             f"{d:.3f} % (printed 10.07)", unit="%", source="sec. 4.2, Table 3", value=d,
+             note=own),
+    ]  # fmt: skip
     why = (
         "only the direction of the change agrees; the size does not, and cannot be "
         "compared: the paper's 13 postures and its sampling are not given (mean error over "
