@@ -52,7 +52,8 @@ class EpsilonDesign:
     objective_name, constraint_name : str
         Names, for reports.
     at_bounds : tuple of str
-        Design variables at a bound (``"La = 0.6 (upper)"``): the optimum is decided there.
+        Design variables at a bound, within 1 % of their range (``"La = 0.6 (upper)"``):
+        the optimum is decided there.
     binding : bool
         Whether the constraint is active (within 1 % of ε).
     """
@@ -263,7 +264,9 @@ def epsilon_constraint(
         )
     b = np.asarray(bounds, dtype=float)
     x = front.designs[0]
-    tol = 1e-3 * (b[:, 1] - b[:, 0])  # the polish stops within ~1e-4 of the range
+    # the polish can stop short of an active bound (PAR2: Lb = 0.449 for 0.45): within
+    # 1 % of the range counts as at the bound
+    tol = 1e-2 * (b[:, 1] - b[:, 0])
     at = tuple(
         f"{n} = {v:.4g} ({'lower' if abs(v - lo) <= t else 'upper'})"
         for n, v, (lo, hi), t in zip(front.names, x, b, tol)
