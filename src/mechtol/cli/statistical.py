@@ -73,7 +73,7 @@ def _synthesis_table(result, stat) -> Table:
             f"({_e(r.worst_pose)}){_e(_blocks_text(r))} (certified, linear model, each pose "
             "alone)")  # fmt: skip
     if stat.settings.per == "robot" and stat.robots is not None and t.method == "target":
-        lead = f"the printed table: {_robots_verdict(stat.robots, stat.settings)}; {pose}"
+        lead = f"the printed table: {robots_verdict(stat.robots, stat.settings)}; {pose}"
     else:
         lead = f"the printed table: {pose}{_robots_text(stat.robots)}"
     full = getattr(stat, "robots_full", None)
@@ -105,8 +105,6 @@ def robots_verdict(robots, settings) -> str:
             f"{rate_text(robots.upper)})")  # fmt: skip
 
 
-_robots_verdict = robots_verdict
-
 
 def _validation_table(result, stat) -> Table:
     st, r = result.study, stat.rate
@@ -120,7 +118,7 @@ def _validation_table(result, stat) -> Table:
         cpk = f"{r.cpk[i]:.3g}" if np.isfinite(r.cpk[i]) else "∞ (no reject)"
         t.add_row(_e(r.poses[i]), rate_text(r.rates[i]), rate_text(r.lower[i]), cpk)
     if stat.settings.per == "robot" and stat.robots is not None and stat.passed is not None:
-        verdict = _robots_verdict(stat.robots, stat.settings)
+        verdict = robots_verdict(stat.robots, stat.settings)
     else:
         verdict = {None: "no target given", True: "within the target at each pose alone",
                    False: "ABOVE the target at the worst pose"}[stat.passed]  # fmt: skip
