@@ -128,8 +128,9 @@ def test_verdicts_and_budget():
     undecided = certify(mech, d, region, worst * (1 + 1e-7), max_boxes=3)
     assert undecided.verdict == "undecided" and undecided.boxes <= 3
     doc = ok.to_dict()
-    assert set(doc) == {"verdict", "bound_m", "sampled_worst_m", "counterexample", "boxes",
-                        "time_s"}  # fmt: skip
+    assert set(doc) == {"verdict", "model", "bound_m", "sampled_worst_m", "counterexample",
+                        "boxes", "time_s"}  # fmt: skip
+    assert doc["model"] == "full model"
 
 
 def test_weighted_requirement_and_fixed_leading_joint():

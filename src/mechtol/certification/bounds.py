@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 
 from ..errors import InputError
 from ..kernels import cross_rows
-from ..tolerancing.corners import all_corners, candidate_corners_batch
+from ..tolerancing.corners import AngularSweep, all_corners
 from .region import Region
 
 __all__ = ["BRUTE_FORCE_UP_TO", "ROUNDING", "BoxBatch", "ChainBounds", "evaluate_boxes",
@@ -117,7 +117,8 @@ class ChainBounds:
     fourth : ndarray, shape (d, d, d, ops)
         ``T_ikl = Σ_s fourth[i, k, l, s] sup_B ‖g_s‖`` (eq. 2, over the varying joints),
         ``‖W‖`` included: the Δ-weighted count of the derivatives ``∂³J_j/∂q_i∂q_k∂q_l``
-        whose last transform is ``s``.
+        whose last transform is ``s``.  With ``mix``, shape ``(d, d, d, d, ops)``: the
+        count of the fourth derivatives, the remainder after the exact third order.
     downstream : ndarray of bool, shape (ops, d)
         Whether varying joint ``i`` acts after transform ``s`` (only those change
         ``‖E − o_s‖``).
@@ -128,6 +129,14 @@ class ChainBounds:
         of the reach (the rounding of the full model's difference itself).
     joint_ops, param_ops : tuple
         Transform of each joint; transforms of each variable.
+    mix : ndarray, shape (l, g), optional
+        The variables' deviations as the image ``mix @ γ`` of ``g`` independent contributors
+        ``|γ| ≤ widths`` (a calibrated robot: its residual deviations, linear in the
+        deviations as built and the measurement noise); the error is then the linear
+        model ``J(q) mix γ``, exact in the joints (``ρ = 0``), and ``tolerances`` bound
+        ``|mix| widths``.
+    widths : ndarray, shape (g,), optional
+        The contributors' half-widths, with ``mix``.
     """
 
     chain: object
@@ -143,16 +152,29 @@ class ChainBounds:
     margin: float
     joint_ops: tuple[int, ...]
     param_ops: tuple[tuple[int, ...], ...]
+    mix: NDArray[np.float64] | None = None
+    widths: NDArray[np.float64] | None = None
+
+    @property
+    def corner_widths(self) -> NDArray[np.float64]:
+        """Half-widths of what the corners sign: the contributors with ``mix``, else the
+        tolerances."""
+        return self.tolerances if self.widths is None else self.widths
 
     @classmethod
-    def build(cls, chain, names, rows, tolerances, region: Region, weights=None) -> ChainBounds:
-        """The constants of eq. 2 for ``chain`` with ``names`` toleranced by ``tolerances``."""
+    def build(cls, chain, names, rows, tolerances, region: Region, weights=None, *,
+              mix=None, widths=None) -> ChainBounds:  # fmt: skip
+        """The constants of eq. 2 for ``chain`` with ``names`` toleranced by ``tolerances``
+        (or by the contributors ``widths`` through ``mix``, see the attributes)."""
         if chain.coupled:  # the enclosures take each joint variable in one transform
             raise InputError(f"{chain.name}: a joint on the path mimics another (coupled "
                              "joints); certification does not cover coupled joints yet: "
                              "validate at sampled poses instead")  # fmt: skip
         region.check(chain.dof)
         d = np.asarray(tolerances, dtype=float)
+        if mix is not None:  # each variable's deviation is bounded by |mix| widths
+            mix, widths = np.asarray(mix, dtype=float), np.asarray(widths, dtype=float)
+            d = (np.abs(mix) @ widths) * (1 + ROUNDING)
         n = len(rows)
         W = np.eye(n) if weights is None else np.asarray(weights, dtype=float)
         W = np.diag(W) if W.ndim == 1 else W
@@ -166,25 +188,29 @@ class ChainBounds:
         pops = tuple(tuple(i for i, t in enumerate(chain.transforms) if t.parameter == p)
                      for p in names)  # fmt: skip
         var = region.varying
-        F = np.zeros((len(var),) * 3 + (len(kinds),))
-        for idx in itertools.product(range(len(var)), repeat=3):
+        # the Taylor remainder's order in q: the third (eq. 2), or with mix the fourth, the
+        # third being exact at the centre (a calibrated robot's residual deviations cancel
+        # in J(q) T, not in their bounds |T| widths)
+        order = 3 if mix is None else 4
+        F = np.zeros((len(var),) * order + (len(kinds),))
+        for idx in itertools.product(range(len(var)), repeat=order):
             for dj, ops in zip(d, pops):
                 for o in ops:
-                    four = sorted([jops[var[a]] for a in idx] + [o])
-                    if all(kinds[t] for t in four[:3]):  # eq. 1: else zero
-                        F[(*idx, four[3])] += dj
+                    last = sorted([jops[var[a]] for a in idx] + [o])
+                    if all(kinds[t] for t in last[:order]):  # eq. 1: else zero
+                        F[(*idx, last[order])] += dj
         down = np.array([[jops[i] > t for i in var] for t in range(len(kinds))], bool)
-        rho = 0.5 * sum(dj * dk * _derivative_bound(kinds, lever, (b, c))
-                        for dj, oj in zip(d, pops) for dk, ok in zip(d, pops)
-                        for b in oj for c in ok)  # fmt: skip
+        rho = 0.0 if mix is not None else 0.5 * sum(  # the linear model has no remainder
+            dj * dk * _derivative_bound(kinds, lever, (b, c)) for dj, oj in zip(d, pops)
+            for dk, ok in zip(d, pops) for b in oj for c in ok)  # fmt: skip
         first = sum(dj * sum(lever[b] for b in ops) for dj, ops in zip(d, pops))
         # and the rounding of f(x₀ + δ) − f(x₀) itself: a few ulps of the reach, which a
         # parameter of (almost) no effect would otherwise leave above the bound
         reach = float(np.max(lever, initial=1.0))
         margin = wn * (ROUNDING * first + 64 * np.finfo(float).eps * reach)
         return cls(chain, tuple(names), tuple(rows), d, W, var, lever, F * wn,
-                   down.reshape(len(kinds), len(var)), rho * wn, margin, jops,
-                   pops)  # fmt: skip
+                   down.reshape(len(kinds), len(var)), rho * wn, margin, jops, pops, mix,
+                   widths)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -218,11 +244,12 @@ class BoxBatch:
     state: NDArray[np.float64] | None = None
 
 
-def _jacobians(b: ChainBounds, c: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+def _jacobians(b: ChainBounds, c: NDArray, first_only: bool = False):
     """At the poses ``c`` (nominal parameters): ``W ∂E/∂x`` ``(m, n, l)``, its first and
     second derivatives in the varying joints ``(m, d, n, l)`` and ``(m, d, d, n, l)`` (eq. 1
     with ``m = 2, 3``), and the distances ``‖E − o_s‖`` ``(m, ops)`` from the tool to every
-    transform's frame."""
+    transform's frame; only the first with ``first_only``.  With ``b.mix``, the
+    derivatives are of ``W ∂E/∂x · mix`` (columns: the contributors)."""
     s = b.chain._forward_pass(c, None)
     kinds = [t.kind == "R" for t in b.chain.transforms]
     g = {}
@@ -245,7 +272,16 @@ def _jacobians(b: ChainBounds, c: NDArray) -> tuple[NDArray, NDArray, NDArray, N
     m, d, l = len(c), len(b.varying), len(b.names)
     jv = [b.joint_ops[i] for i in b.varying]
     J = np.stack([sum((grad(o) for o in ops), np.zeros((m, 3))) for ops in b.param_ops], -1)
+    rows, W = list(b.rows), b.weights
+
+    def mixed(X):  # the contributors' columns
+        return X if b.mix is None else X @ b.mix
+
+    WJ = mixed(np.einsum("ij,mjl->mil", W, J[:, rows]))
+    if first_only:
+        return WJ
     dJ, H = np.zeros((m, d, 3, l)), np.zeros((m, d, d, 3, l))
+    third = None if b.mix is None else np.zeros((m, d, d, d, 3, l))
     for j, ops in enumerate(b.param_ops):
         for o in ops:
             for a in range(d):
@@ -258,11 +294,17 @@ def _jacobians(b: ChainBounds, c: NDArray) -> tuple[NDArray, NDArray, NDArray, N
                         H[:, a, e, :, j] += v
                         if e != a:
                             H[:, e, a, :, j] += v
-    rows, W = list(b.rows), b.weights
+            if third is not None:
+                for a, e, f in itertools.product(range(d), repeat=3):
+                    v = nested([jv[a], jv[e], jv[f], o])
+                    if v is not None:
+                        third[:, a, e, f, :, j] += v
     dist = np.linalg.norm(s.position[None] - s.origins, axis=2).T
-    return (np.einsum("ij,mjl->mil", W, J[:, rows]),
-            np.einsum("ij,majl->mail", W, dJ[:, :, rows]),
-            np.einsum("ij,maejl->maeil", W, H[:, :, :, rows]), dist)  # fmt: skip
+    out = (WJ, mixed(np.einsum("ij,majl->mail", W, dJ[:, :, rows])),
+           mixed(np.einsum("ij,maejl->maeil", W, H[:, :, :, rows])), dist)  # fmt: skip
+    if third is None:
+        return out
+    return (*out, mixed(np.einsum("ij,maefjl->maefil", W, third[..., rows, :])))
 
 
 def _box_levers(b: ChainBounds, dist: NDArray, r: NDArray) -> NDArray:
@@ -299,12 +341,8 @@ def worst_corners(M: NDArray, tolerances: NDArray) -> tuple[NDArray, NDArray[np.
             arg[i : i + step] = np.argmax(sq, axis=1)
         err = np.linalg.norm(np.einsum("knl,kl->kn", M, S[arg] * tolerances), axis=1)
         return err, S[arg]
-    err, out = np.empty(K), np.empty((K, l), np.int8)
-    for q, S in enumerate(candidate_corners_batch(M)):  # ragged candidate sets
-        e = np.linalg.norm((S * tolerances) @ M[q].T, axis=1)
-        i = int(np.argmax(e))
-        err[q], out[q] = e[i], S[i]
-    return err, out
+    # the angular sweep: exact, and 4-13x faster than the candidate sets from 16 columns
+    return AngularSweep(M).worst(np.asarray(tolerances, dtype=float))
 
 
 def full_errors(b: ChainBounds, Q: NDArray, S: NDArray) -> NDArray:
@@ -315,6 +353,31 @@ def full_errors(b: ChainBounds, Q: NDArray, S: NDArray) -> NDArray:
     rows = list(b.rows)
     dE = b.chain.forward(Q, over)[:, rows] - b.chain.forward(Q)[:, rows]
     return np.linalg.norm(dE @ b.weights.T, axis=1)
+
+
+def zonotope_radius(G: NDArray, w: NDArray) -> NDArray:
+    """An upper bound of ``max_s ‖G (s∘w)‖`` for every matrix of ``G`` ``(..., n, g)``
+    without a corner search: with ``h_j = ‖G_j‖ w_j``, Cauchy–Schwarz on
+    ``Σ_j |G_j w_j · u| = Σ_j √h_j · |G_j w_j · u| / √h_j`` gives
+    ``√(Σ_j h_j · λ_max(Σ_j G_j G_jᵀ w_j² / h_j))`` — exact for parallel columns, at most
+    ``Σ_j h_j``, and within √(n/...) of the true radius for spread ones."""
+    h = np.linalg.norm(G, axis=-2) * w  # (..., g)
+    safe = np.where(h > 0, h, 1.0)
+    Gw = G * (w / np.sqrt(safe))[..., None, :]
+    lam = np.linalg.eigvalsh(Gw @ np.swapaxes(Gw, -1, -2))[..., -1]
+    return np.sqrt(np.maximum(h.sum(axis=-1) * np.maximum(lam, 0.0), 0.0)) * (1 + 1e-12)
+
+
+def linear_errors(b: ChainBounds, Q: NDArray, S: NDArray) -> NDArray:
+    """The linear model's weighted error ``‖W J(q) mix (s∘widths)‖`` at pose ``Q[k]`` with
+    contributor corner ``S[k]`` (exact in the joints): shape (k,)."""
+    out = np.empty(len(Q))
+    step = max(1, _CHUNK // max(len(b.tolerances) * S.shape[1], 1))
+    for i in range(0, len(Q), step):
+        M = _jacobians(b, Q[i : i + step], first_only=True)
+        out[i : i + step] = np.linalg.norm(
+            np.einsum("knl,kl->kn", M, S[i : i + step] * b.corner_widths), axis=1)
+    return out
 
 
 def _vertices(d: int) -> NDArray:
@@ -343,7 +406,10 @@ def _samples(b: ChainBounds, lo, hi, V, S, Sc) -> tuple[NDArray, NDArray, NDArra
     Qv = np.clip(Qv, lo[:, None], hi[:, None])  # vertices in the box, exactly
     Q = np.concatenate([c[:, None], Qv], axis=1).reshape(-1, c.shape[1])
     Sall = np.concatenate([Sc[:, None], S.reshape(m, -1, l)], axis=1).reshape(-1, l)
-    plus, minus = full_errors(b, Q, Sall), full_errors(b, Q, -Sall)
+    if b.mix is None:
+        plus, minus = full_errors(b, Q, Sall), full_errors(b, Q, -Sall)
+    else:  # the linear model at the pose itself (odd in the corner)
+        plus = minus = linear_errors(b, Q, Sall)
     e = np.maximum(plus, minus).reshape(m, -1)
     idx = np.arange(m) * e.shape[1] + np.argmax(e, axis=1)
     sign = np.where(plus[idx] >= minus[idx], 1, -1)
@@ -354,17 +420,49 @@ def evaluate_boxes(b: ChainBounds, lo: NDArray, hi: NDArray) -> BoxBatch:
     """Eq. 2 and the full-model samples on the sub-boxes ``[lo, hi]`` ``(m, dof)`` at once."""
     m, var = len(lo), list(b.varying)
     r = ((hi - lo) / 2)[:, var] * (1 + _INFLATE)
-    A, dA, H, dist = _jacobians(b, (lo + hi) / 2)
+    A, dA, H, dist, *third = _jacobians(b, (lo + hi) / 2)
     V = _vertices(len(var))  # (2^d, d)
-    M = A[:, None] + np.einsum("mvd,mdnl->mvnl", V[None] * r[:, None], dA)  # linear in q − c
+    w = b.corner_widths
+    lev = _box_levers(b, dist, r)
+    if b.mix is None:
+        M = A[:, None] + np.einsum("mvd,mdnl->mvnl", V[None] * r[:, None], dA)  # linear in q − c
+        N = _hessian_norms(H, w)
+        T = np.einsum("iklt,mt->mikl", b.fourth, lev)
+        rest = (np.einsum("mi,mik,mk->m", r, N, r) / 2
+                + np.einsum("mikl,mi,mk,ml->m", T, r, r, r) / 6)  # fmt: skip
+    else:
+        M, rest, N, T = _multiaffine(b, r, V, A, dA, H, third[0], lev)
     n, l = A.shape[1:]
-    lin, S = worst_corners(M.reshape(-1, n, l), b.tolerances)
-    N = _hessian_norms(H, b.tolerances)
-    T = np.einsum("iklt,mt->mikl", b.fourth, _box_levers(b, dist, r))
-    rest = np.einsum("mi,mik,mk->m", r, N, r) / 2 + np.einsum("mikl,mi,mk,ml->m", T, r, r, r) / 6
+    lin, S = worst_corners(M.reshape(-1, n, l), w)
     upper = (lin.reshape(m, -1).max(axis=1) + rest + b.remainder) * (1 + ROUNDING) + b.margin
-    lower, pose, corner = _samples(b, lo, hi, V, S, worst_corners(A, b.tolerances)[1])
-    G1 = np.linalg.norm(dA, axis=2) @ b.tolerances  # (m, d): first-order change per joint
+    lower, pose, corner = _samples(b, lo, hi, V, S, worst_corners(A, w)[1])
+    G1 = np.linalg.norm(dA, axis=2) @ w  # (m, d): first-order change per joint
     score = r * (G1 + np.einsum("mik,mk->mi", N, r) + np.einsum("mikl,mk,ml->mi", T, r, r) / 2)
     split = np.array(var)[np.argmax(score, axis=1)] if var else np.zeros(m, dtype=int)
     return BoxBatch(upper, lower, pose, corner, split)
+
+
+def _multiaffine(b: ChainBounds, r, V, A, dA, H, third, lev):
+    """A calibrated robot's sub-box terms: the Taylor polynomial's multi-affine part (every
+    term in distinct joints, ``t_i t_k`` and ``t_i t_k t_l``) in the vertex matrices — affine
+    in each ``t_i``, its norm peaks at a vertex, so this part is exact — and the rest (the
+    squares and cubes of one joint, the fourth-order remainder) bounded: the vertex
+    matrices ``(m, 2^d, n, g)``, the rest ``(m,)``, and the second and third order's
+    radii ``N, T`` (for the split)."""
+    w, d = b.corner_widths, r.shape[1]
+    N, T = zonotope_radius(H, w), zonotope_radius(third, w)
+    tr = V[None] * r[:, None]  # (m, 2^d, d): t_i r_i
+    M = A[:, None] + np.einsum("mvd,mdnl->mvnl", tr, dA)
+    for i, k in itertools.combinations(range(d), 2):  # ½ Σ_{i≠k} = Σ_{i<k}
+        M += (tr[:, :, i] * tr[:, :, k])[..., None, None] * H[:, None, i, k]
+    for i, k, j in itertools.combinations(range(d), 3):  # ⅙ Σ over the 6 orders
+        M += (tr[:, :, i] * tr[:, :, k] * tr[:, :, j])[..., None, None] * third[:, None, i, k, j]
+    i = np.arange(d)
+    r2 = r * r
+    Tiik = T[:, i, i, :] * (1 - np.eye(d))[None]  # (m, i, k), i ≠ k
+    T4 = np.einsum("iklnt,mt->mikln", b.fourth, lev)
+    rest = (np.einsum("mi,mi->m", r2, N[:, i, i]) / 2  # ½ r_i² t_i² H_ii, t_i² ≤ 1
+            + np.einsum("mi,mk,mik->m", r2, r, Tiik) / 2  # ½ r_i² r_k t_i² t_k, i ≠ k
+            + np.einsum("mi,mi->m", r2 * r, T[:, i, i, i]) / 6
+            + np.einsum("mikln,mi,mk,ml,mn->m", T4, r, r, r, r) / 24)  # fmt: skip
+    return M, rest, N, T

@@ -25,8 +25,9 @@ from ..errors import InputError
 from ..kinematics.closedloop import LoopMechanism
 from ..kinematics.mechanism import ChainMechanism
 from ..tolerancing.accuracy import Accuracy
+from ..tolerancing.calibration import CalibratedChain
 from ..tolerancing.problem import ToleranceProblem
-from .bounds import ChainBounds, evaluate_boxes, invariant_joints
+from .bounds import ChainBounds, evaluate_boxes, invariant_joints, linear_errors
 from .closed import LoopBounds, absolute, evaluate_loop_boxes, loop_error
 from .region import Region
 
@@ -74,6 +75,15 @@ class Certificate:
     exceeding : ndarray, shape (k, dof)
         Distinct poses sampled where the full model exceeds ``C`` (worst first, at most
         :data:`EXCEEDING`): the poses a synthesis should add.
+    model : str
+        What ``bound`` bounds: ``"full model"``, or for a calibrated robot ``"linear
+        calibration model"`` (its residual ``J(q) T (δ, ε)``, exact in the joints).
+    full_model_worst : float or None
+        A calibrated robot's full model (its calibration simulated, see
+        :class:`~mechtol.tolerancing.calibration.CalibratedChain`) at ``pose`` and
+        ``corner`` (m); None otherwise.  A calibrated table is ``violated`` when this or
+        ``sampled_worst`` (its linear model) exceeds ``C``, and ``certified`` when
+        ``bound`` and this are within ``C``.
     """
 
     verdict: Verdict
@@ -89,6 +99,8 @@ class Certificate:
     tolerances: NDArray[np.float64] = field(repr=False)
     region: Region = field(repr=False)
     exceeding: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
+    model: str = "full model"
+    full_model_worst: float | None = None
 
     @property
     def certified(self) -> bool:
@@ -100,8 +112,10 @@ class Certificate:
         """``{"pose", "corner", "error_m"}`` of a violation (SI), None otherwise."""
         if self.verdict != "violated":
             return None
+        err = self.sampled_worst if self.full_model_worst is None else max(
+            self.sampled_worst, self.full_model_worst)
         return {"pose": self.pose.tolist(), "corner": self.corner.tolist(),
-                "error_m": self.sampled_worst}  # fmt: skip
+                "error_m": err}  # fmt: skip
 
     @property
     def gap(self) -> float:
@@ -110,9 +124,12 @@ class Certificate:
 
     def to_dict(self) -> dict[str, object]:
         """The JSON document of ``mechtol certify`` (lengths in m, poses in rad or m)."""
-        return {"verdict": self.verdict, "bound_m": self.bound,
-                "sampled_worst_m": self.sampled_worst, "counterexample": self.counterexample,
-                "boxes": self.boxes, "time_s": self.time}  # fmt: skip
+        doc = {"verdict": self.verdict, "model": self.model, "bound_m": self.bound,
+               "sampled_worst_m": self.sampled_worst, "counterexample": self.counterexample,
+               "boxes": self.boxes, "time_s": self.time}  # fmt: skip
+        if self.full_model_worst is not None:
+            doc["full_model_worst_m"] = self.full_model_worst
+        return doc
 
     def __repr__(self) -> str:
         return (f"Certificate({self.verdict}: bound {self.bound:.6g} m, sampled worst "
@@ -129,11 +146,12 @@ class Certificate:
         return html_table("certificate over the region", ("quantity", "value"), rows)
 
 
-def _mechanism(source) -> ChainMechanism | LoopMechanism:
+def _mechanism(source) -> ChainMechanism | LoopMechanism | CalibratedChain:
     mech = source.mechanism if isinstance(source, ToleranceProblem) else source
-    if not isinstance(mech, (ChainMechanism, LoopMechanism)):
+    if not isinstance(mech, (ChainMechanism, LoopMechanism, CalibratedChain)):
         raise InputError(f"certify takes a serial ChainMechanism or a LoopMechanism (or a "
-                         f"problem built from one), got {type(mech).__name__}")  # fmt: skip
+                         f"problem built from one, calibrated or not), got "
+                         f"{type(mech).__name__}")  # fmt: skip
     if getattr(mech, "orientation_scale", None) is not None:
         raise InputError(f"certify bounds the position error only; orientation_scale="
                          f"{mech.orientation_scale!r} adds orientation rows: build the "
@@ -179,12 +197,33 @@ def _setup(source, tolerances, region, bound):
         b = LoopBounds.build(mech, absolute(mech, d), region, acc.weights)
         return mech, b, float(acc.bound), region, d
     region.check(mech.chain.dof)
+    if isinstance(mech, CalibratedChain):
+        d = _tolerances(tolerances, len(mech.variables))
+        b, region = _calibrated_bounds(mech, d, region, acc)
+        return mech, b, float(acc.bound), region, d
     names = list(mech.variables_map.values())
     d = _tolerances(tolerances, len(names))
     rows = mech._rows
     region = _reduced(region, invariant_joints(mech.chain, names, rows, acc.weights))
     b = ChainBounds.build(mech.chain, names, rows, d, region, acc.weights)
     return mech, b, float(acc.bound), region, d
+
+
+def _calibrated_bounds(mech: CalibratedChain, d: NDArray, region: Region, acc: Accuracy):
+    """The residual of the calibrated robot, ``J(q) T (δ, ε)``, over the contributors that
+    move it (an identified deviation cancels: its column of ``T`` is zero), their widths
+    the table's tolerances and the noise bounds."""
+    base = mech.base
+    if base.orientation_scale is not None:
+        raise InputError("certify bounds the position error only; build the task mechanism "
+                         "without orientation_scale")  # fmt: skip
+    names = list(base.variables_map.values())
+    T = mech.mixing()
+    live = np.any(T != 0, axis=0)
+    region = _reduced(region, invariant_joints(base.chain, names, base._rows, acc.weights))
+    b = ChainBounds.build(base.chain, names, base._rows, d[: len(names)], region, acc.weights,
+                          mix=T[:, live], widths=d[live])  # fmt: skip
+    return b, region
 
 
 def _run(b, lo: NDArray, hi: NDArray, state: NDArray, executor: Executor | None,
@@ -353,11 +392,25 @@ def _bisect(lo: NDArray, hi: NDArray, dim: NDArray) -> tuple[NDArray, NDArray]:
     return np.concatenate([lo, lo2]), np.concatenate([hi1, hi])
 
 
+def _full_corner(mech, b, corner) -> NDArray[np.int8]:
+    """A calibrated robot's corner over every contributor (the cancelled ones +1)."""
+    if not isinstance(mech, CalibratedChain):
+        return corner
+    live = np.any(mech.mixing() != 0, axis=0)
+    full = np.ones(len(live), np.int8)
+    full[live] = corner
+    return full
+
+
 def _full_model_error(mech: ChainMechanism, b: ChainBounds, pose, corner) -> float:
     """The violation re-evaluated with the mechanism's own performance function (a loop's
-    by continuation from the region's centre, in its assembly mode)."""
+    by continuation from the region's centre, in its assembly mode; a calibrated robot's
+    linear model, the one bounded, at the pose itself)."""
     if isinstance(b, LoopBounds):
         return loop_error(b, pose, corner)
+    if b.mix is not None:
+        q = np.asarray(pose, dtype=float)[None]
+        return float(linear_errors(b, q, np.asarray(corner, float)[None])[0])
     x0 = np.array([v.nominal for v in mech.variables])
     q = np.asarray(pose, dtype=float)[None]
     f0 = mech.performance(x0, np.zeros(0), q)
@@ -366,21 +419,41 @@ def _full_model_error(mech: ChainMechanism, b: ChainBounds, pose, corner) -> flo
 
 
 def _names(mech, b) -> tuple[str, ...]:
+    if isinstance(mech, CalibratedChain):
+        return tuple(v.name for v in mech.variables)
     return b.names if isinstance(b, LoopBounds) else tuple(mech.variables_map)
+
+
+def _calibrated_error(mech: CalibratedChain, b: ChainBounds, pose, corner, table) -> float:
+    """The robot of ``corner`` (deviations and noise), its calibration simulated with the
+    full model, at ``pose`` (m, weighted)."""
+    x0 = np.array([v.nominal for v in mech.variables])
+    q = np.asarray(pose, dtype=float)[None]
+    f = mech.performance_batch((x0 + corner * table)[None], np.zeros(0), q)[0]
+    f0 = mech.base.performance(x0[: len(mech.names)], np.zeros(0), q)
+    return float(np.linalg.norm((f - f0) @ b.weights.T, axis=1)[0])
 
 
 def _certificate(mech, b, region, C, state, t0, table) -> Certificate:
     best = state["best"]
-    corner = best["corner"] if best["corner"] is not None else np.ones(len(b.names), np.int8)
+    width = len(b.corner_widths) if isinstance(b, ChainBounds) else len(b.names)
+    corner = best["corner"] if best["corner"] is not None else np.ones(width, np.int8)
     err = _full_model_error(mech, b, best["pose"], corner)
-    if state["bound"] <= C:
+    corner = _full_corner(mech, b, np.asarray(corner, np.int8))
+    full = None
+    if isinstance(mech, CalibratedChain):  # what the robot of the worst found really does
+        full = _calibrated_error(mech, b, best["pose"], corner, table)
+    # a calibrated robot's table fails when its linear model (the one bounded) or its full
+    # model exceeds C at the worst found: either is a robot of the box beyond C
+    real = err if full is None else max(err, full)
+    if state["bound"] <= C and real <= C:
         verdict = "certified"
-    elif err > C:
+    elif real > C:
         verdict = "violated"
     else:
         verdict = "undecided"
     units = tuple("1" if v.variation == "relative" else v.unit for v in mech.variables)
+    model = "full model" if full is None else "linear calibration model"
     return Certificate(verdict, state["bound"], err, C, np.asarray(best["pose"], float),
-                       np.asarray(corner, np.int8), state["boxes"], time.perf_counter() - t0,
-                       _names(mech, b), units, table, region,
-                       state["exceeding"])  # fmt: skip
+                       corner, state["boxes"], time.perf_counter() - t0, _names(mech, b), units,
+                       table, region, state["exceeding"], model, full)  # fmt: skip

@@ -319,6 +319,34 @@ class CalibratedChain:
         F0 = self.base.performance_batch(x0[None], p, poses)
         return F - F_hat + F0
 
+    def mixing(self) -> NDArray[np.float64]:
+        """The residual deviations of the calibrated robot's model, linear in what is built
+        and measured: ``δ_eff = T (δ, ε)``, ``T`` of shape ``(l, l + rows·m)``.
+
+        Calibration replaces each identified deviation ``δ_S`` by what was left of it,
+        ``δ_S − δ̂_S = −J_M,S⁺ (J_M,U δ_U + ε)`` (``J_M,S⁺ J_M,S = I``: the identified
+        deviations themselves cancel exactly, so their columns are zero), and leaves the
+        others: the error at any pose ``q`` is ``J(q) T (δ, ε)`` — the residual map of
+        :func:`after_calibration` at every pose, which certification bounds over a region.
+        """
+        if "mixing" not in self._nominal_jacobian:
+            cal, mech, l = self.calibration, self.base, len(self.names)
+            S = [self.names.index(n) for n in cal.identify]
+            U = [j for j in range(l) if j not in set(S)]
+            params = [mech.variables_map[n] for n in self.names]
+            scale = 1.0 if cal.measure == "pose" else None
+            A = mech.chain.parameter_jacobian(cal.poses, params, orientation_scale=scale)
+            A = A.reshape(-1, l)
+            w = 1.0 / cal.bounds()
+            P = np.linalg.pinv(A[:, S] * w[:, None]) * w[None, :]  # as after_calibration's
+            T = np.zeros((l, l + len(w)))
+            T[U, U] = 1.0
+            T[np.ix_(S, U)] = -(P @ A[:, U])
+            T[S, l:] = -P
+            T.setflags(write=False)
+            self._nominal_jacobian["mixing"] = T
+        return self._nominal_jacobian["mixing"]
+
     def identify(self, true: NDArray, eps: NDArray) -> NDArray:
         """The identified robots: ``S`` fitted by Gauss–Newton to the simulated measurements
         (the full model at the measurement postures plus ``eps``), the rest nominal."""
