@@ -359,8 +359,9 @@ def zonotope_radius(G: NDArray, w: NDArray) -> NDArray:
     """An upper bound of ``max_s ‖G (s∘w)‖`` for every matrix of ``G`` ``(..., n, g)``
     without a corner search: with ``h_j = ‖G_j‖ w_j``, Cauchy–Schwarz on
     ``Σ_j |G_j w_j · u| = Σ_j √h_j · |G_j w_j · u| / √h_j`` gives
-    ``√(Σ_j h_j · λ_max(Σ_j G_j G_jᵀ w_j² / h_j))`` — exact for parallel columns, at most
-    ``Σ_j h_j``, and within √(n/...) of the true radius for spread ones."""
+    ``√(Σ_j h_j · λ_max(Σ_j G_j G_jᵀ w_j² / h_j))`` — exact for parallel columns, never
+    above ``Σ_j h_j`` (the triangle inequality's bound), about 15 % above the true radius
+    for columns spread evenly in 3-D."""
     h = np.linalg.norm(G, axis=-2) * w  # (..., g)
     safe = np.where(h > 0, h, 1.0)
     Gw = G * (w / np.sqrt(safe))[..., None, :]

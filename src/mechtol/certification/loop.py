@@ -18,7 +18,9 @@ from ..kinematics.mechanism import ChainMechanism
 from ..model import Poses
 from ..tolerancing.accuracy import Accuracy
 from ..tolerancing.box import InfeasibleToleranceError, ToleranceBox
+from ..tolerancing.calibration import Calibration
 from ..tolerancing.constraints import ConstraintKeywords, Constraints
+from ..tolerancing.full_model import within_full_model
 from ..tolerancing.problem import ToleranceProblem
 from ..tolerancing.synthesis import synthesize_tolerances
 from .certify import Certificate, certify
@@ -94,6 +96,7 @@ def synthesize_certified(
     poses: ArrayLike | None = None,
     constraints: Constraints | None = None,
     issue: Issue | None = None,
+    calibration: Calibration | None = None,
     **given: Unpack[CertifiedKeywords],
 ) -> CertifiedTable:
     """The exact tolerance box of ``mechanism`` for ``bound``, certified over ``region``.
@@ -120,6 +123,11 @@ def synthesize_certified(
     issue : callable, optional
         ``issue(problem, tolerances)`` → the table to certify (an array, or an object with
         ``tolerances``, e.g. a rounded ``IssuedTable``); the box itself when omitted.
+    calibration : Calibration, optional
+        Each robot is calibrated (a serial chain): every round synthesises the calibrated
+        robot's problem (:meth:`ToleranceProblem.after_calibration`; the table then has the
+        noise columns after the variables) and certifies its linear model over the region
+        (see :func:`certify`).
     **given
         ``minimum``, ``maximum``, ``groups``, ``fixed``, ``cost`` over ``constraints``, as in
         :func:`~mechtol.synthesize_tolerances`; and
@@ -160,15 +168,20 @@ def synthesize_certified(
     for _ in range(int(max_rounds)):
         problem = ToleranceProblem.of(mechanism.with_poses(Poses(Q)),
                                       Accuracy(Cs, weights=acc.weights)).with_constraints(cons)
+        if calibration is not None:
+            problem = problem.after_calibration(calibration)
         try:
             box = synthesize_tolerances(problem)
+            if calibration is not None:  # the margin of its second-order excess, at the poses
+                box = within_full_model(problem, box)
         except InfeasibleToleranceError as exc:
             if not rounds:
                 raise
             raise exc.lowered_from(C, len(rounds)) from None
         issued = None if issue is None else issue(problem, box.tolerances)
         tol = box.tolerances if issued is None else getattr(issued, "tolerances", issued)
-        cert = certify(mechanism, tol, region, acc, **budget)
+        cert = certify(mechanism if calibration is None else problem, tol, region, acc,
+                       **budget)  # fmt: skip
         rounds.append(cert)
         if cert.certified:
             break

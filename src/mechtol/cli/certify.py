@@ -59,7 +59,6 @@ def run_certify(args: argparse.Namespace, console: Console, json_safe) -> int:
     from ..study.workflow import read_tolerances
 
     study = load_study(args.spec)
-    _not_calibrated(study)
     region = region_of_study(study)
     tol = read_tolerances(study, args.tolerances)
     loaded(args, study)
@@ -82,16 +81,6 @@ def run_certify(args: argparse.Namespace, console: Console, json_safe) -> int:
     return exit_code(result.certificate.verdict)
 
 
-def _not_calibrated(study) -> None:
-    """Certification covers the robot as built; a calibrated robot's is not built yet."""
-    if study.calibration is not None:
-        from ..study.spec import SpecError, locate
-
-        raise SpecError(f"{locate(study.spec_text, study.path, 'calibration')}: certification "
-                        "of a calibrated robot (its residual over the region) is not built yet: "
-                        "validate at the study's poses, or certify without [calibration]")
-
-
 def exit_code(verdict: str) -> int:
     """0 certified, 4 violated (as validate's rejects), 5 undecided."""
     return {"certified": 0, "violated": 4}.get(verdict, EXIT_UNDECIDED)
@@ -106,16 +95,21 @@ def certificate_table(study, c, title: str | None = None) -> Table:
     t.add_column("quantity")
     t.add_column("value", justify="right")
     t.add_row("verdict", c.verdict)
-    t.add_row("upper bound of the worst error (full model, whole region and box)",
+    t.add_row(f"upper bound of the worst error ({c.model}, whole region and box)",
               f"{c.bound / size:.4f} {unit}")  # fmt: skip
     t.add_row("worst error found (sub-box samples, re-evaluated)",
               f"{c.sampled_worst / size:.4f} {unit}")  # fmt: skip
+    if c.full_model_worst is not None:
+        t.add_row("that robot after its calibration simulated (full model)",
+                  f"{c.full_model_worst / size:.4f} {unit}")  # fmt: skip
     if c.counterexample is not None:
         t.add_row("counterexample pose", pose_text(study, c.pose))
         t.add_row("counterexample corner", " ".join("+" if s > 0 else "−" for s in c.corner))
     t.add_row("sub-boxes", f"{c.boxes:,}")
     t.add_row("time", f"{c.time:.2f} s")
-    t.caption = {"certified": "the table holds at every pose of the region",
+    t.caption = {"certified": "the table holds at every pose of the region" + (
+                     "" if c.full_model_worst is None else " (the linear model of the "
+                     "calibration; its full model was simulated at the worst pose found)"),
                  "violated": "REJECTS: a pose of the region exceeds the requirement",
                  }.get(c.verdict, "UNDECIDED within the budget: raise --time-budget or "
                                   "--max-boxes")  # fmt: skip
@@ -137,7 +131,6 @@ def run_synthesize_certified(args: argparse.Namespace, console: Console, json_sa
     from ..study.study import load_study
 
     study = load_study(args.spec)
-    _not_calibrated(study)
     region = region_of_study(study)
     loaded(args, study)
     for key, ignored in (("method", study.method != "exact"),

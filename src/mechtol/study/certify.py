@@ -110,9 +110,18 @@ def certify_study(
     executor: Executor | None = None,
 ) -> StudyCertificate:
     """Certify a tolerance table (SI, the study's variable order; or an ``IssuedTable``) over
-    ``region`` (see :func:`study_region`) for the study's requirement, with the full model."""
-    tol = getattr(tolerances, "tolerances", tolerances)
-    c = certify(study.mechanism, tol, region, study.requirement, rtol=rtol,
+    ``region`` (see :func:`study_region`) for the study's requirement, with the full model;
+    a calibrated study's with the linear model of its calibration (the robot of the worst
+    found calibrated with the full model: :class:`~mechtol.certification.Certificate`)."""
+    tol = np.asarray(getattr(tolerances, "tolerances", tolerances), dtype=float)
+    source = study.mechanism
+    if study.calibration is not None:
+        from .workflow import with_noise
+
+        source = study.problem
+        if len(tol) == len(study.variables):  # the drawing's table: the noise is declared
+            tol = with_noise(study, tol)
+    c = certify(source, tol, region, study.requirement, rtol=rtol,
                 max_boxes=max_boxes, time_budget=time_budget, executor=executor)  # fmt: skip
     return StudyCertificate(study, c)
 
@@ -164,13 +173,18 @@ def synthesize_certified_study(
     ``max_rounds``, ``max_boxes``, ``time_budget`` and ``executor`` ``rounds`` gives).  The
     study's minimum, maximum, groups, fixed tolerances and cost apply; the method is the
     exact one."""
+    from ..tolerancing.full_model import FullModelExcess
     from .messages import study_terms
-    from .workflow import issue
+    from .workflow import _absorbed_excess, issue
 
     with study_terms(study):
-        t = synthesize_certified(
-            study.mechanism, study.requirement, region, poses=poses,
-            constraints=study.constraints, issue=lambda problem, tol: issue(study, problem, tol),
-            **rounds,
-        )  # fmt: skip
+        try:
+            t = synthesize_certified(
+                study.mechanism, study.requirement, region, poses=poses,
+                constraints=study.constraints,
+                issue=lambda problem, tol: issue(study, problem, tol),
+                calibration=study.calibration, **rounds,
+            )  # fmt: skip
+        except FullModelExcess as exc:  # a calibrated robot's excess: the maxima, in its terms
+            raise _absorbed_excess(study, study.problem, exc.worst) from None
     return StudyCertifiedSynthesis(study, t)
