@@ -145,19 +145,35 @@ def test_weighted_requirement_and_fixed_leading_joint():
     assert plain.boxes == fixed.boxes
 
 
+def test_the_first_joints_own_zero_toleranced_keeps_it_invariant():
+    """θ1 (the zero of joint 1) toleranced: R(q1 + θ1 + δθ1) = R(q1) R(θ1 + δθ1) still turns
+    the whole error rigidly, so joint 1 is not split — and the norm is indeed the same at
+    every q1 (the full model, sampled here)."""
+    mech = planar(["theta1", "a1", "a2", "theta2"])
+    d = [2e-5, 5e-6, 3e-6, 1e-5]
+    free = certify(mech, d, Region.of([[-180, 180], [20, 120]], angle_unit="deg"), 1e-4, rtol=1e-4)
+    fixed = certify(mech, d, Region.of([[0, 0], [20, 120]], angle_unit="deg"), 1e-4, rtol=1e-4)
+    assert free.boxes == fixed.boxes and free.bound == fixed.bound
+    chain, x0 = mech.chain, {"theta1": 2e-5, "a1": A1 + 5e-6, "a2": A2 - 3e-6, "theta2": -1e-5}
+    Q = np.column_stack([np.linspace(-np.pi, np.pi, 9), np.full(9, 0.7)])
+    e = np.linalg.norm((chain.forward(Q, x0) - chain.forward(Q))[:, :2], axis=1)
+    assert np.ptp(e) <= 1e-14  # m: the rounding of positions 0.8 m out
+
+
 def test_executors_give_the_serial_answer():
     mech = planar(["a1", "a2", "theta1", "theta2"])
     d = [5e-6, 5e-6, 1e-5, 1e-5]
-    region = Region.of([[0, 90], [10, 170]], angle_unit="deg")
-    serial = certify(mech, d, region, 20e-6, rtol=1e-3)
+    region = Region.of([[-180, 180], [10, 170]], angle_unit="deg")
+    C = Accuracy(60e-6, weights=[1.0, 1.5])  # not rotation-invariant: q1 is split too
+    serial = certify(mech, d, region, C, rtol=1e-3)
     assert serial.boxes > 2 * 256  # several chunks per generation
     with ThreadPoolExecutor(2) as ex:
-        threads = certify(mech, d, region, 20e-6, rtol=1e-3, executor=ex)
+        threads = certify(mech, d, region, C, rtol=1e-3, executor=ex)
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster:  # fmt: skip
         with distributed.Client(cluster) as client:
-            dask = certify(mech, d, region, 20e-6, rtol=1e-3, executor=client.get_executor())
+            dask = certify(mech, d, region, C, rtol=1e-3, executor=client.get_executor())
     for other in (threads, dask):
         assert (other.bound, other.sampled_worst, other.boxes) == (
             serial.bound,

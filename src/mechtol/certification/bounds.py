@@ -70,7 +70,8 @@ def levers(chain, names, tolerances, region: Region) -> NDArray[np.float64]:
 
 
 def invariant_joints(chain, names, rows, weights=None) -> tuple[int, ...]:
-    """Joints that cannot change the error's norm: upstream of every toleranced transform, a
+    """Joints that cannot change the error's norm: upstream of every toleranced transform (or
+    in the first one, whose toleranced zero adds to the joint), a
     translation (the error does not move) or a rotation that turns the error rigidly while
     the norm is rotation-invariant (all three rows with ``W ∝ I``; or rows x, y with every
     transform up to it about or along z, so that the rotation is about the base z)."""
@@ -81,7 +82,9 @@ def invariant_joints(chain, names, rows, weights=None) -> tuple[int, ...]:
     whole = tuple(rows) == (0, 1, 2) and iso
     planar = tuple(rows) in ((0, 1), (0, 1, 2)) and iso
     out, about_z = [], True
-    for t in chain.transforms[:first]:
+    # the first toleranced transform's own joint too: R(q + θ + δθ) = R(q) R(θ + δθ) (and
+    # T(q + d + δd) = T(q) T(d + δd)) turns or moves the error of everything after it rigidly
+    for t in chain.transforms[: first + 1]:
         about_z &= t.axis == (0.0, 0.0, 1.0)
         if t.joint is not None and (t.kind == "T" or whole or (planar and about_z)):
             out.append(t.joint)
