@@ -103,8 +103,12 @@ def test_a_table_from_too_few_poses_is_violated_between_them(study):
     err = c.counterexample["error_m"]
     assert err > C and err == max(c.sampled_worst, c.full_model_worst)
     # the linear residual at the counterexample, from the problem built there
-    lin = _at(study, c.pose[None]).jacobians[0] @ (c.corner * d)  # m
-    assert np.linalg.norm(lin) == pytest.approx(c.sampled_worst, rel=1e-9)
+    at = _at(study, c.pose[None])
+    exact = float(at.worst_corners(d)[0][0] * study.accuracy.scale)  # its worst corner there
+    # (the sample's corner is the worst of the sub-box's vertex matrix, near the pose's own)
+    assert c.sampled_worst * (1 - 1e-9) <= exact <= c.bound
+    # the robot reported does at least that under the full model, or the linear one does
+    assert np.linalg.norm(at.jacobians[0] @ (c.corner * d)) <= exact * (1 + 1e-9)
     assert len(c.exceeding) >= 1
 
 

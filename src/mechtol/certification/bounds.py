@@ -17,14 +17,16 @@ point of the tolerance box.
 Per sub-box ``B = c ± r`` of the region, with ``δ`` in the tolerance box ``|δ| ≤ Δ`` and
 ``e(q, δ) = f(q, x₀ + δ) − f(q, x₀)`` the full-model error (:func:`evaluate_boxes`):
 
-    ‖W e‖ ≤ max over t ∈ vert(r) of max over corners s of ‖W (J(c) + Σ_i t_i ∂_i J(c)) (s∘Δ)‖
-            + ½ Σ_ik r_i r_k N_ik + ⅙ Σ_ikl r_i r_k r_l T_ikl + ρ                      (eq. 2)
+    ‖W e‖ ≤ max over t ∈ vert(r), corners s of
+                ‖W (J(c) + Σ_i t_i r_i ∂_i J(c) + Σ_{i<k} t_i t_k r_i r_k ∂²_ik J(c)) (s∘Δ)‖
+            + ½ Σ_i r_i² N_ii + ⅙ Σ_ikl r_i r_k r_l T_ikl + ρ                        (eq. 2)
 
-The first term is exact for the part of ``J(q) δ`` linear in ``q − c`` (a bilinear function
-of ``(t, δ)`` is convex in each, so its norm peaks at vertices of both boxes);
-``N_ik = max_s ‖W ∂²J/∂q_i∂q_k(c) (s∘Δ)‖`` is the second-order term at the centre (eq. 1,
-``m = 3``, exact), ``T_ikl = ‖W‖ Σ_j Δ_j sup_B ‖∂³J_j/∂q_i∂q_k∂q_l‖`` bounds the Taylor
-remainder in ``q`` (eq. 1, ``m = 4``, with ``sup_B ‖g_s‖`` of the sub-box) and
+The first term is exact for the part of ``J(q) δ`` that is affine in each ``q_i − c_i``
+(the linear terms and the cross terms of the second order: a function of ``(t, δ)`` affine
+in each ``t_i`` and in ``δ`` has a norm convex in each, so it peaks at vertices of both
+boxes); ``N_ii = max_s ‖W ∂²J/∂q_i²(c) (s∘Δ)‖`` is the rest of the second-order term at the
+centre (eq. 1, ``m = 3``, exact), ``T_ikl = ‖W‖ Σ_j Δ_j sup_B ‖∂³J_j/∂q_i∂q_k∂q_l‖``
+bounds the Taylor remainder in ``q`` (eq. 1, ``m = 4``, with ``sup_B ‖g_s‖`` of the sub-box) and
 ``ρ = ½ ‖W‖ Σ_jk Δ_j Δ_k sup ‖∂²f/∂x_j∂x_k‖`` the remainder in ``δ`` (eq. 1, ``m = 2``).
 """
 
@@ -388,10 +390,15 @@ def _vertices(d: int) -> NDArray:
     return all_corners(d).astype(float) if d else np.zeros((1, 0))
 
 
-def _hessian_norms(H: NDArray, tolerances: NDArray) -> NDArray:
+def _hessian_norms(H: NDArray, tolerances: NDArray, diagonal: bool = False) -> NDArray:
     """``max_s ‖H_ik (s∘Δ)‖`` for every pair ``i ≤ k`` (exact corner search), symmetric:
-    ``(m, d, d)``."""
+    ``(m, d, d)``; with ``diagonal`` only ``i = k``: ``(m, d)``."""
     m, d = H.shape[:2]
+    if diagonal:
+        i = np.arange(d)
+        if not d:
+            return np.zeros((m, 0))
+        return worst_corners(H[:, i, i].reshape(-1, *H.shape[3:]), tolerances)[0].reshape(m, d)
     i, k = np.triu_indices(d)
     N = np.zeros((m, d, d))
     if d:
@@ -429,21 +436,37 @@ def evaluate_boxes(b: ChainBounds, lo: NDArray, hi: NDArray) -> BoxBatch:
     w = b.corner_widths
     lev = _box_levers(b, dist, r)
     if b.mix is None:
-        M = A[:, None] + np.einsum("mvd,mdnl->mvnl", V[None] * r[:, None], dA)  # linear in q − c
-        N = _hessian_norms(H, w)
+        M = _vertex_matrices(r, V, A, dA, H)
+        i = np.arange(len(var))
+        Nd = _hessian_norms(H, w, diagonal=True)  # (m, d): the squares' exact radii
+        N = zonotope_radius(H, w)  # every pair's, for the split only
+        N[:, i, i] = Nd
         T = np.einsum("iklt,mt->mikl", b.fourth, lev)
-        rest = (np.einsum("mi,mik,mk->m", r, N, r) / 2
+        rest = (np.einsum("mi,mi->m", r * r, Nd) / 2
                 + np.einsum("mikl,mi,mk,ml->m", T, r, r, r) / 6)  # fmt: skip
     else:
-        M, rest, N, T = _multiaffine(b, r, V, A, dA, H, third[0], lev)
+        M, rest, N, T, split4 = _multiaffine(b, r, V, A, dA, H, third[0], lev)
     n, l = A.shape[1:]
     lin, S = worst_corners(M.reshape(-1, n, l), w)
     upper = (lin.reshape(m, -1).max(axis=1) + rest + b.remainder) * (1 + ROUNDING) + b.margin
     lower, pose, corner = _samples(b, lo, hi, V, S, worst_corners(A, w)[1])
     G1 = np.linalg.norm(dA, axis=2) @ w  # (m, d): first-order change per joint
     score = r * (G1 + np.einsum("mik,mk->mi", N, r) + np.einsum("mikl,mk,ml->mi", T, r, r) / 2)
+    if b.mix is not None:  # the fourth order's share: a joint it alone grows must split too
+        score += r * split4
     split = np.array(var)[np.argmax(score, axis=1)] if var else np.zeros(m, dtype=int)
     return BoxBatch(upper, lower, pose, corner, split)
+
+
+def _vertex_matrices(r, V, A, dA, H) -> NDArray:
+    """``A + Σ_i t_i r_i ∂_iA + Σ_{i<k} t_i t_k r_i r_k ∂²_ikA`` at every vertex ``t`` of
+    each sub-box ``(m, 2^d, n, l)``: affine in each ``t_i``, so its norm over the sub-box
+    peaks at a vertex (the cross terms of the second order are exact, not bounded)."""
+    tr = V[None] * r[:, None]  # (m, 2^d, d): t_i r_i
+    M = A[:, None] + np.einsum("mvd,mdnl->mvnl", tr, dA)
+    for i, k in itertools.combinations(range(r.shape[1]), 2):  # ½ Σ_{i≠k} = Σ_{i<k}
+        M += (tr[:, :, i] * tr[:, :, k])[..., None, None] * H[:, None, i, k]
+    return M
 
 
 def _multiaffine(b: ChainBounds, r, V, A, dA, H, third, lev):
@@ -451,14 +474,12 @@ def _multiaffine(b: ChainBounds, r, V, A, dA, H, third, lev):
     term in distinct joints, ``t_i t_k`` and ``t_i t_k t_l``) in the vertex matrices — affine
     in each ``t_i``, its norm peaks at a vertex, so this part is exact — and the rest (the
     squares and cubes of one joint, the fourth-order remainder) bounded: the vertex
-    matrices ``(m, 2^d, n, g)``, the rest ``(m,)``, and the second and third order's
-    radii ``N, T`` (for the split)."""
+    matrices ``(m, 2^d, n, g)``, the rest ``(m,)``, the second and third order's radii
+    ``N, T`` and the fourth order's growth per joint ``(m, d)`` (for the split)."""
     w, d = b.corner_widths, r.shape[1]
     N, T = zonotope_radius(H, w), zonotope_radius(third, w)
     tr = V[None] * r[:, None]  # (m, 2^d, d): t_i r_i
-    M = A[:, None] + np.einsum("mvd,mdnl->mvnl", tr, dA)
-    for i, k in itertools.combinations(range(d), 2):  # ½ Σ_{i≠k} = Σ_{i<k}
-        M += (tr[:, :, i] * tr[:, :, k])[..., None, None] * H[:, None, i, k]
+    M = _vertex_matrices(r, V, A, dA, H)
     for i, k, j in itertools.combinations(range(d), 3):  # ⅙ Σ over the 6 orders
         M += (tr[:, :, i] * tr[:, :, k] * tr[:, :, j])[..., None, None] * third[:, None, i, k, j]
     i = np.arange(d)
@@ -469,4 +490,4 @@ def _multiaffine(b: ChainBounds, r, V, A, dA, H, third, lev):
             + np.einsum("mi,mk,mik->m", r2, r, Tiik) / 2  # ½ r_i² r_k t_i² t_k, i ≠ k
             + np.einsum("mi,mi->m", r2 * r, T[:, i, i, i]) / 6
             + np.einsum("mikln,mi,mk,ml,mn->m", T4, r, r, r, r) / 24)  # fmt: skip
-    return M, rest, N, T
+    return M, rest, N, T, np.einsum("mikln,mk,ml,mn->mi", T4, r, r, r) / 6

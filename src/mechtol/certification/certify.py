@@ -26,6 +26,7 @@ from ..kinematics.closedloop import LoopMechanism
 from ..kinematics.mechanism import ChainMechanism
 from ..tolerancing.accuracy import Accuracy
 from ..tolerancing.calibration import CalibratedChain
+from ..tolerancing.corners import all_corners
 from ..tolerancing.problem import ToleranceProblem
 from .bounds import ChainBounds, evaluate_boxes, invariant_joints, linear_errors
 from .closed import LoopBounds, absolute, evaluate_loop_boxes, loop_error
@@ -80,10 +81,13 @@ class Certificate:
         calibration model"`` (its residual ``J(q) T (δ, ε)``, exact in the joints).
     full_model_worst : float or None
         A calibrated robot's full model (its calibration simulated, see
-        :class:`~mechtol.tolerancing.calibration.CalibratedChain`) at ``pose`` and
-        ``corner`` (m); None otherwise.  A calibrated table is ``violated`` when this or
-        ``sampled_worst`` (its linear model) exceeds ``C``, and ``certified`` when
-        ``bound`` and this are within ``C``.
+        :class:`~mechtol.tolerancing.calibration.CalibratedChain`) at ``pose`` (m): the
+        worst robot found from the linear model's worst corner, with every sign of the
+        identified deviations (the linear model cancels them: their second-order effect is
+        searched here, not bounded) and single flips; ``corner`` is that robot's.  None
+        otherwise.  A calibrated table is ``violated`` when this or ``sampled_worst`` (its
+        linear model) exceeds ``C``, and ``certified`` when ``bound`` and this are within
+        ``C``.
     """
 
     verdict: Verdict
@@ -218,6 +222,13 @@ def _calibrated_bounds(mech: CalibratedChain, d: NDArray, region: Region, acc: A
         raise InputError("certify bounds the position error only; build the task mechanism "
                          "without orientation_scale")  # fmt: skip
     names = list(base.variables_map.values())
+    noise, given = mech.calibration.bounds(), d[len(names) :]
+    if not np.allclose(given, noise, rtol=1e-9, atol=0):  # T weighs by the declared noise
+        k = int(np.argmax(np.abs(given - noise)))
+        raise InputError(f"tolerances: {mech.variables[len(names) + k].name} = {given[k]:.6g} "
+                         f"differs from the calibration's noise bound {noise[k]:.6g} (the "
+                         "identification weighs each coordinate by it): give the declared "
+                         "noise")  # fmt: skip
     T = mech.mixing()
     live = np.any(T != 0, axis=0)
     region = _reduced(region, invariant_joints(base.chain, names, base._rows, acc.weights))
@@ -424,14 +435,41 @@ def _names(mech, b) -> tuple[str, ...]:
     return b.names if isinstance(b, LoopBounds) else tuple(mech.variables_map)
 
 
-def _calibrated_error(mech: CalibratedChain, b: ChainBounds, pose, corner, table) -> float:
-    """The robot of ``corner`` (deviations and noise), its calibration simulated with the
-    full model, at ``pose`` (m, weighted)."""
+def _calibrated_errors(mech: CalibratedChain, b: ChainBounds, pose, corners, table) -> NDArray:
+    """The robots of ``corners`` (deviations and noise), each calibration simulated with the
+    full model, at ``pose``: (k,) m, weighted."""
     x0 = np.array([v.nominal for v in mech.variables])
     q = np.asarray(pose, dtype=float)[None]
-    f = mech.performance_batch((x0 + corner * table)[None], np.zeros(0), q)[0]
+    f = mech.performance_batch(x0 + corners * table, np.zeros(0), q)[:, 0]
     f0 = mech.base.performance(x0[: len(mech.names)], np.zeros(0), q)
-    return float(np.linalg.norm((f - f0) @ b.weights.T, axis=1)[0])
+    return np.linalg.norm((f - f0) @ b.weights.T, axis=1)
+
+
+IDENTIFIED_SIGNS = 10  # identified parameters whose signs are all tried (2^10 robots)
+
+
+def _calibrated_worst(mech: CalibratedChain, b: ChainBounds, pose, corner,
+                      table) -> tuple[float, NDArray[np.int8]]:  # fmt: skip
+    """The full model's worst robot near the linear model's at ``pose``: the identified
+    deviations (which the linear model cancels, so their signs are its blind spot) over all
+    their signs (the largest first when there are many), then single flips of any sign
+    while the error grows; (error, corner)."""
+    S = [mech.names.index(n) for n in mech.calibration.identify]
+    S = sorted(S, key=lambda j: -table[j])[:IDENTIFIED_SIGNS]
+    signs = all_corners(len(S)) if S else np.zeros((1, 0), np.int8)
+    cand = np.repeat(corner[None], len(signs), axis=0)
+    cand[:, S] = signs
+    e = _calibrated_errors(mech, b, pose, cand, table)
+    best, err = cand[int(np.argmax(e))].copy(), float(e.max())
+    live = np.flatnonzero(table > 0)
+    for _ in range(4):  # a few sweeps of single flips
+        trial = np.repeat(best[None], len(live), axis=0)
+        trial[np.arange(len(live)), live] *= -1
+        e = _calibrated_errors(mech, b, pose, trial, table)
+        if e.max() <= err:
+            break
+        best, err = trial[int(np.argmax(e))].copy(), float(e.max())
+    return err, best.astype(np.int8)
 
 
 def _certificate(mech, b, region, C, state, t0, table) -> Certificate:
@@ -441,8 +479,8 @@ def _certificate(mech, b, region, C, state, t0, table) -> Certificate:
     err = _full_model_error(mech, b, best["pose"], corner)
     corner = _full_corner(mech, b, np.asarray(corner, np.int8))
     full = None
-    if isinstance(mech, CalibratedChain):  # what the robot of the worst found really does
-        full = _calibrated_error(mech, b, best["pose"], corner, table)
+    if isinstance(mech, CalibratedChain):  # what the robots near the worst found really do
+        full, corner = _calibrated_worst(mech, b, best["pose"], corner, table)
     # a calibrated robot's table fails when its linear model (the one bounded) or its full
     # model exceeds C at the worst found: either is a robot of the box beyond C
     real = err if full is None else max(err, full)

@@ -203,8 +203,12 @@ def _next_round(Q: NDArray, Cs: float, C: float, cert: Certificate) -> tuple[NDA
     lowered by the excess found (the error between the poses, the non-linear part, the
     rounding), or by the bound's excess when nothing exceeded."""
     new = cert.exceeding
+    if cert.verdict == "violated" and not len(new):  # a calibrated robot's full model only
+        new = cert.pose[None]
     if len(new):
         dist = np.abs(new[:, None, :] - Q[None]).max(axis=2).min(axis=1)
         Q = np.vstack([Q, new[dist > 1e-9]])
     worst = cert.sampled_worst if cert.verdict == "violated" else cert.bound
+    if cert.full_model_worst is not None and cert.verdict == "violated":
+        worst = max(worst, cert.full_model_worst)
     return Q, Cs * min(C / worst, 1 - 1e-6)
