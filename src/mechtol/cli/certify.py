@@ -174,10 +174,12 @@ def run_synthesize_certified(args: argparse.Namespace, console: Console, json_sa
 
 
 def _issued_table(study, result) -> Table:
-    t = Table(title=f"{_e(study.name)}: tolerances (exact, certified over the region after "
-                    f"{len(result.table.rounds)} round(s), {len(result.table.poses)} poses)")
-    t.add_column("parameter")
-    t.add_column("± tolerance", justify="right")
-    for n, text in zip(study.variables, result.issued.texts):
-        t.add_row(_e(n), _e(text))
+    from .run import tolerance_table
+
+    t = tolerance_table(study, result.issued,
+                        f"{_e(study.name)}: tolerances (exact, certified over the region "
+                        f"after {len(result.table.rounds)} round(s), {len(result.table.poses)} "
+                        f"poses), {study.requirement_text()}")  # fmt: skip
+    t.caption = ("contributions at the table's worst of the synthesis poses; what holds over "
+                 "the region: the certificate below")  # fmt: skip
     return t

@@ -246,29 +246,39 @@ def calibration_text(st, cal) -> str:
     return out
 
 
-def _synthesis_tables(r) -> list[Table]:
-    st, b, v = r.study, r.box, r.validation
-    t = Table(title=f"{_e(st.name)}: tolerances ({b.method}, {b.status}), "
-              f"{st.requirement_text()}")  # fmt: skip
-    grades = any(g is not None for g in r.issued.grades)
+def tolerance_table(st, issued, title: str, noise_share: float | None = None) -> Table:
+    """An issued table as printed: parameter, nominal, ± tolerance, grade (when any) and
+    contribution, largest first; a calibrated study's measurement noise last (its share:
+    ``noise_share``, or the noise columns' contributions)."""
+    t = Table(title=title)
+    grades = any(g is not None for g in issued.grades)
     for col in ("parameter", "nominal", "± tolerance", "grade", "contribution %"):
         if col != "grade" or grades:
             t.add_column(col, justify="left" if col in ("parameter", "grade") else "right")
-    contrib = r.issued.contributions  # of the printed table, at its worst pose and corner
     l = len(st.variables)  # after calibration, the measurement noise's columns follow
+    contrib = issued.contributions  # of the printed table, at its worst pose and corner
+    if contrib is None:
+        contrib = np.full(len(issued.tolerances), np.nan)
     for i in _by_contribution(contrib[:l]):
-        n, c = st.variables[i], contrib[i]
-        nominal = st.nominal_text(n)
-        share = format_percent(c)
-        grade = [r.issued.grades[i] or "—"] if grades else []
-        t.add_row(_e(n), nominal, _e(r.issued.texts[i]), *grade, share)
-    cal = getattr(r, "calibration", None)
-    if cal is not None:
+        grade = [issued.grades[i] or "—"] if grades else []
+        t.add_row(_e(st.variables[i]), st.nominal_text(st.variables[i]), _e(issued.texts[i]),
+                  *grade, format_percent(contrib[i]))  # fmt: skip
+    if st.calibration is not None:
         c = st.spec.calibration
         noise = (f"± {_e(c.noise)}" if c.noise else f"σ = {_e(c.noise_sigma)}") + (
             f", {_e(c.noise_angle)}" if c.noise_angle else "") + " per coordinate"
+        share = float(np.sum(contrib[l:])) if noise_share is None else noise_share
         t.add_row("measurement noise", "—", noise, *(["—"] if grades else []),
-                  format_percent(cal.noise_share))  # fmt: skip
+                  format_percent(share))  # fmt: skip
+    return t
+
+
+def _synthesis_tables(r) -> list[Table]:
+    st, b, v = r.study, r.box, r.validation
+    cal = getattr(r, "calibration", None)
+    t = tolerance_table(st, r.issued, f"{_e(st.name)}: tolerances ({b.method}, {b.status}), "
+                        f"{st.requirement_text()}",
+                        None if cal is None else cal.noise_share)  # fmt: skip
     down = r.issued.stepped_down
     t.caption = (
         f"the printed table, verified: worst error {_e(linear_text(st, v))}, "
