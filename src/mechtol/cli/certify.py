@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.table import Table
 
 from .commands import add_certify
+from .issued import tolerance_table
 from .poses import loaded, poses_line, poses_out
 from .safety import escape_rich as _e
 
@@ -174,8 +175,6 @@ def run_synthesize_certified(args: argparse.Namespace, console: Console, json_sa
 
 
 def _issued_table(study, result) -> Table:
-    from .run import tolerance_table
-
     t = tolerance_table(study, result.issued,
                         f"{_e(study.name)}: tolerances (exact, certified over the region "
                         f"after {len(result.table.rounds)} round(s), {len(result.table.poses)} "

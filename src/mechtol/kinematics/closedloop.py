@@ -135,7 +135,8 @@ class LoopMechanism:
         ``(X, q, y) -> (∂g/∂X, ∂g/∂q, ∂g/∂y)`` with shapes (k, m, nX), (k, m, nq), (k, m, ny);
         central differences of ``closure`` otherwise.
     tol, max_iter : float, int
-        Newton tolerance on ``‖g‖`` (relative to the dimensions) and iteration limit.
+        Newton tolerance on ``‖g‖`` relative to the squared largest dimension (a mechanism a
+        millimetre wide is solved as precisely as one a metre wide) and iteration limit.
     vector_y : bool
         ``closure`` (and ``closure_jacobians``) also take ``y`` as columns (ny, k), one per
         row of ``X`` and ``q`` (true of a closure that only indexes ``y[i]`` and combines
@@ -213,21 +214,30 @@ class LoopMechanism:
         return self._newton(X, qv, yv)
 
     def _newton(self, X: NDArray, q: NDArray, y: NDArray) -> tuple[NDArray, NDArray[np.bool_]]:
-        """Newton from ``X`` in place; ``y`` (ny,) or, with ``vector_y``, columns (ny, k)."""
+        """Newton from ``X`` in place; ``y`` (ny,) or, with ``vector_y``, columns (ny, k).
+
+        The tolerance is relative to the mechanism's size (its largest dimension, squared:
+        closures are differences of squared lengths); near convergence a pose whose residual
+        no longer halves has reached its rounding and stops (a closure linear in the lengths
+        of a millimetre mechanism cannot reach ``tol · size²``)."""
         cols = y.ndim == 2
-        scale = np.maximum(1.0, np.abs(y).max(axis=0)) if cols else max(1.0, float(np.abs(y).max()))
-        tol = self.tol * scale * scale
+        size = np.abs(y).max(axis=0) if cols else float(np.abs(y).max())
+        scale = np.where(size > 0, size, 1.0) if cols else (size if size > 0 else 1.0)
+        tol, lim = self.tol * scale * scale, 1e-9 * scale * scale
         act = np.arange(len(q))  # the poses still iterating: one slow pose must not
+        last = np.full(len(q), np.inf)
         for _ in range(self.max_iter):  # keep thousands of converged ones in every step
             ya = y[:, act] if cols else y
             g = self.closure(X[act], q[act], ya)
-            left = ~np.all(np.abs(g) <= (tol[act, None] if cols else tol), axis=1)
+            gn = np.abs(g).max(axis=1)
+            t, near = (tol[act], lim[act]) if cols else (tol, lim)
+            left = (gn > t) & ~((gn <= near) & (gn > 0.5 * last[act]))  # not at its rounding
+            last[act] = gn
             act, g = act[left], g[left]
             if act.size == 0:
                 break
             X[act] -= _solve_rows(self._g_X(X[act], q[act], y[:, act] if cols else y), g)
         g = self.closure(X, q, y)
-        lim = 1e-9 * scale * scale
         ok = np.all(np.abs(g) <= (lim[:, None] if cols else lim), axis=1)
         return X, ok & np.all(np.isfinite(X), 1)
 
