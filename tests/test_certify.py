@@ -145,6 +145,31 @@ def test_weighted_requirement_and_fixed_leading_joint():
     assert plain.boxes == fixed.boxes
 
 
+def test_a_norm_kept_by_base_rotations_keeps_joint_1_invariant():
+    """diag(a, a, b) on x, y, z: a rotation about the base z keeps ‖W e‖, so joint 1 is not
+    split (as many boxes as with it fixed); diag(a, b, b) does not, and is split."""
+    from mechtol import robot
+
+    chain = robot("puma560")
+    mech = ChainMechanism(chain, {n: n for n in ("a2", "a3", "d3", "d4")}, Poses([[0.0] * 6]))
+    d = [5e-6] * 4
+    region = [[-90, 90], [0, 60], [-60, 0], [0, 0], [0, 0], [0, 0]]
+    fixed = [[0, 0], *region[1:]]
+    kept = Accuracy(30e-6, weights=[1.0, 1.0, 2.0])
+    free = certify(mech, d, Region.of(region, angle_unit="deg"), kept, rtol=1e-3)
+    one = certify(mech, d, Region.of(fixed, angle_unit="deg"), kept, rtol=1e-3)
+    assert free.boxes == one.boxes and free.bound == one.bound
+    # the full model agrees: the weighted norm is the same at every q1
+    x = {n: chain.values[n] + 5e-6 for n in ("a2", "a3", "d3", "d4")}
+    Q = np.zeros((7, 6))
+    Q[:, 0], Q[:, 1], Q[:, 2] = np.linspace(-np.pi / 2, np.pi / 2, 7), 0.4, -0.3
+    e = np.linalg.norm((chain.forward(Q, x) - chain.forward(Q)) * [1.0, 1.0, 2.0], axis=1)
+    assert np.ptp(e) <= 1e-14
+    other = certify(mech, d, Region.of(region, angle_unit="deg"),
+                    Accuracy(30e-6, weights=[1.0, 2.0, 2.0]), rtol=1e-3)  # fmt: skip
+    assert other.boxes > one.boxes
+
+
 def test_the_first_joints_own_zero_toleranced_keeps_it_invariant():
     """θ1 (the zero of joint 1) toleranced: R(q1 + θ1 + δθ1) = R(q1) R(θ1 + δθ1) still turns
     the whole error rigidly, so joint 1 is not split — and the norm is indeed the same at

@@ -75,14 +75,18 @@ def invariant_joints(chain, names, rows, weights=None) -> tuple[int, ...]:
     """Joints that cannot change the error's norm: upstream of every toleranced transform (or
     in the first one, whose toleranced zero adds to the joint), a
     translation (the error does not move) or a rotation that turns the error rigidly while
-    the norm is rotation-invariant (all three rows with ``W ∝ I``; or rows x, y with every
-    transform up to it about or along z, so that the rotation is about the base z)."""
+    the norm is rotation-invariant (all three rows with ``W ∝ I``; or, with every transform
+    up to it about or along z so that the rotation is about the base z, a norm that such
+    rotations keep: ``WᵀW`` a multiple of the identity in x, y and not coupling them with z,
+    e.g. ``diag(a, a, b)``)."""
     first = min(i for i, t in enumerate(chain.transforms) if t.parameter in set(names))
-    W = None if weights is None else np.asarray(weights, dtype=float)
-    W = W if W is None or W.ndim == 2 else np.diag(W)
-    iso = W is None or np.allclose(W, W[0, 0] * np.eye(len(W)), rtol=0, atol=0)
-    whole = tuple(rows) == (0, 1, 2) and iso
-    planar = tuple(rows) in ((0, 1), (0, 1, 2)) and iso
+    n = len(rows)
+    W = np.eye(n) if weights is None else np.asarray(weights, dtype=float)
+    W = W if W.ndim == 2 else np.diag(W)
+    M = W.T @ W  # ‖W e‖² = eᵀ M e
+    whole = tuple(rows) == (0, 1, 2) and np.array_equal(M, M[0, 0] * np.eye(3))
+    planar = tuple(rows) in ((0, 1), (0, 1, 2)) and M[0, 0] == M[1, 1] and M[0, 1] == 0 and (
+        n == 2 or (M[0, 2] == 0 and M[1, 2] == 0))  # fmt: skip
     out, about_z = [], True
     # the first toleranced transform's own joint too: R(q + θ + δθ) = R(q) R(θ + δθ) (and
     # T(q + d + δd) = T(q) T(d + δd)) turns or moves the error of everything after it rigidly
