@@ -40,6 +40,10 @@ def test_planar_2r_link_lengths_closed_form():
     v = certify(planar(["a1", "a2"]), d, region, exact * (1 - 1e-6))
     assert v.verdict == "violated" and v.counterexample["error_m"] > exact * (1 - 1e-6)
     assert np.abs(v.corner).tolist() == [1, 1]
+    # and a tight bound near it: the closed-form worst lies in the sub-box around q2 = 20°
+    assert exact <= v.local_bound <= exact * 1.01 and v.to_dict()["local_bound_m"] > 0
+    assert v.local_bound < v.bound  # the region's, cut short, is a coarse first one
+    assert c.local_bound is None  # a certificate has its bound
 
 
 def test_planar_2r_joint_offset_closed_form():

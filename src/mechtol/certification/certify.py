@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 from concurrent.futures import Executor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -79,6 +79,11 @@ class Certificate:
     model : str
         What ``bound`` bounds: ``"full model"``, or for a calibrated robot ``"linear
         calibration model"`` (its residual ``J(q) T (δ, ε)``, exact in the joints).
+    local_bound : float or None
+        ``violated`` (a serial chain): a rigorous upper bound of the worst error over the
+        sub-box around ``pose`` (1/16 of each joint's range), refined to within 1 % of the
+        worst found there as far as the budget allows (m): how far beyond ``C`` the table
+        goes near the counterexample.  None otherwise.
     full_model_worst : float or None
         A calibrated robot's full model (its calibration simulated, see
         :class:`~mechtol.tolerancing.calibration.CalibratedChain`) at ``pose`` (m): the
@@ -105,6 +110,7 @@ class Certificate:
     exceeding: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
     model: str = "full model"
     full_model_worst: float | None = None
+    local_bound: float | None = None
 
     @property
     def certified(self) -> bool:
@@ -133,6 +139,8 @@ class Certificate:
                "boxes": self.boxes, "time_s": self.time}  # fmt: skip
         if self.full_model_worst is not None:
             doc["full_model_worst_m"] = self.full_model_worst
+        if self.local_bound is not None:
+            doc["local_bound_m"] = self.local_bound
         return doc
 
     def __repr__(self) -> str:
@@ -329,7 +337,31 @@ def certify(
         raise InputError(f"max_boxes must be a positive integer, got {max_boxes!r}")
     time_budget = positive_scalar(time_budget, "time_budget")
     state = _branch_and_bound(b, reduced, C, rtol, int(max_boxes), time_budget, executor, t0)
-    return _certificate(mech, b, region, C, state, t0, table)
+    local = _local_bound(b, reduced, C, state, time_budget, executor, t0)
+    if local is not None and local["best"]["error"] > state["best"]["error"]:
+        state["best"] = local["best"]  # a worse counterexample, found beside the first
+    bound = None if local is None else local["bound"]
+    return replace(_certificate(mech, b, region, C, state, t0, table), local_bound=bound)
+
+
+LOCAL = 1 / 16  # of each joint's range: the sub-box a violation's tight bound covers
+LOCAL_BUDGET = 10.0  # s at most, within the budget left
+
+
+def _local_bound(b, region: Region, C: float, state: dict, budget: float, executor,
+                 t0: float) -> dict | None:  # fmt: skip
+    """A chain's violation: a tight rigorous bound over the sub-box around the
+    counterexample (``LOCAL`` of each range), refined to within 1 % of its worst found as far
+    as the budget allows — how far beyond C the table goes there (the region's bound, cut
+    short by the violation, is a coarse first one); its state (bound and best sample)."""
+    if isinstance(b, LoopBounds) or state["best"]["error"] <= C:
+        return None
+    p, h = np.asarray(state["best"]["pose"], float), (region.hi - region.lo) * LOCAL / 2
+    sub = Region(np.maximum(region.lo, p - h), np.minimum(region.hi, p + h))
+    left = min(LOCAL_BUDGET, budget - (time.perf_counter() - t0))
+    if left <= 0:
+        return None
+    return _branch_and_bound(b, sub, np.inf, 0.01, 20_000, left, executor, time.perf_counter())
 
 
 def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> dict:

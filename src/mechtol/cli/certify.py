@@ -103,6 +103,9 @@ def certificate_table(study, c, title: str | None = None) -> Table:
     if c.full_model_worst is not None:
         t.add_row("that robot after its calibration simulated (full model)",
                   f"{c.full_model_worst / size:.4f} {unit}")  # fmt: skip
+    if c.local_bound is not None:
+        t.add_row("upper bound near the counterexample (1/16 of each joint's range)",
+                  f"{c.local_bound / size:.4f} {unit}")  # fmt: skip
     if c.counterexample is not None:
         t.add_row("counterexample pose", pose_text(study, c.pose))
         t.add_row("counterexample corner", " ".join("+" if s > 0 else "−" for s in c.corner))
