@@ -131,9 +131,14 @@ def test_verdicts_and_budget():
     assert len(bad.exceeding) >= 1
     undecided = certify(mech, d, region, worst * (1 + 1e-7), max_boxes=3)
     assert undecided.verdict == "undecided" and undecided.boxes <= 3
+    # the share of the region bounded within C: all of it, or what the budget reached
+    assert ok.covered == pytest.approx(1.0, abs=1e-12)
+    assert 0.0 <= undecided.covered < 1.0
+    more = certify(mech, d, region, worst * (1 + 1e-7), max_boxes=200)
+    assert undecided.covered <= more.covered
     doc = ok.to_dict()
     assert set(doc) == {"verdict", "model", "bound_m", "sampled_worst_m", "counterexample",
-                        "boxes", "time_s"}  # fmt: skip
+                        "covered", "boxes", "time_s"}  # fmt: skip
     assert doc["model"] == "full model"
 
 
@@ -204,10 +209,11 @@ def test_executors_give_the_serial_answer():
         with distributed.Client(cluster) as client:
             dask = certify(mech, d, region, C, rtol=1e-3, executor=client.get_executor())
     for other in (threads, dask):
-        assert (other.bound, other.sampled_worst, other.boxes) == (
+        assert (other.bound, other.sampled_worst, other.boxes, other.covered) == (
             serial.bound,
             serial.sampled_worst,
             serial.boxes,
+            serial.covered,
         )
         assert np.array_equal(other.pose, serial.pose)
 

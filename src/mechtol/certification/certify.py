@@ -79,6 +79,10 @@ class Certificate:
     model : str
         What ``bound`` bounds: ``"full model"``, or for a calibrated robot ``"linear
         calibration model"`` (its residual ``J(q) T (δ, ε)``, exact in the joints).
+    covered : float
+        The share of the region's volume (over its varying joints) whose sub-boxes' bounds
+        are within ``C``: 1 when ``certified``; for ``undecided``, what the budget covered
+        (comparable between serial and parallel runs, whose sub-boxes differ in number).
     local_bound : float or None
         ``violated`` (a serial chain): a rigorous upper bound of the worst error over the
         sub-box around ``pose`` (1/16 of each joint's range), refined to within 1 % of the
@@ -111,6 +115,7 @@ class Certificate:
     model: str = "full model"
     full_model_worst: float | None = None
     local_bound: float | None = None
+    covered: float = 0.0
 
     @property
     def certified(self) -> bool:
@@ -136,7 +141,7 @@ class Certificate:
         """The JSON document of ``mechtol certify`` (lengths in m, poses in rad or m)."""
         doc = {"verdict": self.verdict, "model": self.model, "bound_m": self.bound,
                "sampled_worst_m": self.sampled_worst, "counterexample": self.counterexample,
-               "boxes": self.boxes, "time_s": self.time}  # fmt: skip
+               "covered": self.covered, "boxes": self.boxes, "time_s": self.time}  # fmt: skip
         if self.full_model_worst is not None:
             doc["full_model_worst_m"] = self.full_model_worst
         if self.local_bound is not None:
@@ -373,7 +378,7 @@ def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> di
               "state": state[:0]}  # fmt: skip
     done = [np.zeros(0)]  # bounds of the leaves that need no more work
     best = {"error": -1.0, "pose": region.center, "corner": None, "exceeding": None}
-    boxes, stopped = 0, False
+    boxes, stopped, covered = 0, False, 0.0
     while True:
         up, low, pose, corner, split, kids = _run(b, lo, hi, state, executor, t0 + budget)
         up = np.minimum(up, parent[: len(up)])  # a parent's bound holds in its halves too
@@ -381,12 +386,15 @@ def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> di
         if len(up) < len(lo):  # out of time within the round: the parents' bounds hold
             stopped = True
             done.append(parent[len(up) :])
+            covered += _share(lo[len(up) :], hi[len(up) :], parent[len(up) :] <= C, region)
         _update(best, low, pose, corner, C)
         new = {"lo": lo[: len(up)], "hi": hi[: len(up)], "up": up, "split": split,
                "state": kids}  # fmt: skip
         active = {k: np.concatenate([active[k], new[k]]) for k in active}
         need = _needs_split(active, C, rtol, best["error"])
         done.append(active["up"][~need])
+        covered += _share(active["lo"][~need], active["hi"][~need], active["up"][~need] <= C,
+                          region)  # fmt: skip
         active = {k: v[need] for k, v in active.items()}
         room = min((max_boxes - boxes) // 2, BATCH)
         if stopped or not need.any() or room < 1 or time.perf_counter() - t0 > budget:
@@ -399,9 +407,22 @@ def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> di
         state = np.tile(active["state"][take], (2, 1))
         active = {k: v[keep] for k, v in active.items()}
     done.append(active["up"])
+    covered += _share(active["lo"], active["hi"], active["up"] <= C, region)
     exceeding = best["exceeding"] if best["exceeding"] is not None else np.zeros((0, region.dof))
     return {"bound": float(np.concatenate(done).max()), "best": best, "boxes": boxes,
-            "stopped": stopped, "exceeding": exceeding}  # fmt: skip
+            "stopped": stopped, "exceeding": exceeding,
+            "covered": min(covered, 1.0)}  # fmt: skip
+
+
+def _share(lo: NDArray, hi: NDArray, within: NDArray, region: Region) -> float:
+    """The share of the region's volume (over its varying joints) of the boxes ``within``."""
+    var = region.varying
+    if not within.any():
+        return 0.0
+    if not var:
+        return 1.0
+    width = (region.hi - region.lo)[list(var)]
+    return float(np.prod((hi[within][:, var] - lo[within][:, var]) / width, axis=1).sum())
 
 
 def _update(best: dict, low, pose, corner, C: float) -> None:
@@ -526,4 +547,5 @@ def _certificate(mech, b, region, C, state, t0, table) -> Certificate:
     model = "full model" if full is None else "linear calibration model"
     return Certificate(verdict, state["bound"], err, C, np.asarray(best["pose"], float),
                        corner, state["boxes"], time.perf_counter() - t0, _names(mech, b), units,
-                       table, region, state["exceeding"], model, full)  # fmt: skip
+                       table, region, state["exceeding"], model, full,
+                       covered=state["covered"])  # fmt: skip

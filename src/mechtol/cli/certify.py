@@ -109,6 +109,7 @@ def certificate_table(study, c, title: str | None = None) -> Table:
     if c.counterexample is not None:
         t.add_row("counterexample pose", pose_text(study, c.pose))
         t.add_row("counterexample corner", " ".join("+" if s > 0 else "−" for s in c.corner))
+    t.add_row("share of the region bounded within C (volume)", f"{100 * c.covered:.2f} %")
     t.add_row("sub-boxes", f"{c.boxes:,}")
     t.add_row("time", f"{c.time:.2f} s")
     t.caption = {"certified": "the table holds at every pose of the region" + (
