@@ -113,6 +113,10 @@ def test_five_bar_bound_holds_against_the_closed_form_model(fb_tight):
     mech, d, c = fb_tight
     assert c.verdict == "certified"
     y0 = np.array([v.nominal for v in mech.variables])
+    # the certificate names its assembly mode: the upper one, at the region's centre
+    centre = FIVE_BAR_REGION.center[None]
+    assert np.allclose(c.assembly, circle_intersection(centre, y0)[0], rtol=0, atol=1e-12)
+    assert c.to_dict()["assembly_at_center"] == c.assembly.tolist()
     rng = np.random.default_rng(1)
     sampled = _worst_sampled(circle_intersection, y0, d, FIVE_BAR_REGION, rng)
     assert sampled <= c.sampled_worst * (1 + 1e-9) <= c.bound
@@ -276,24 +280,15 @@ def test_five_varying_coordinates_and_unsupported_python_operators():
 
 def test_a_millimetre_five_bars_counterexample_is_solved_to_its_own_scale():
     """Newton's tolerance is relative to the mechanism's size: at 0.2 mm the counterexample
-    equals the closed form (the circles' intersection, derived here) to 1e-9 — with an
-    absolute tolerance it was 0.14 nm (7e-4) off."""
+    equals the closed form (the circles' intersection) to 1e-9 — with an absolute tolerance
+    it was 0.14 nm (7e-4) off."""
     y0 = np.array([0.2e-3, 0.25e-3, 0.3e-3, 0.25e-3, 0.3e-3])
     mech = five_bar([[np.radians(120), np.radians(60)]], D=y0[0], La=y0[1], Lb=y0[2])
     d = np.full(5, 50e-9)
     c = certify(mech, d, Region.of([[100, 140], [40, 80]], angle_unit="deg"), 80e-9,
                 time_budget=30)  # fmt: skip
 
-    def tip(y, q):  # the upper intersection of the circles about the elbows
-        D, La1, Lb1, La2, Lb2 = y
-        A1 = np.array([-D / 2 + La1 * np.cos(q[0]), La1 * np.sin(q[0])])
-        A2 = np.array([D / 2 + La2 * np.cos(q[1]), La2 * np.sin(q[1])])
-        u = A2 - A1
-        dist = np.linalg.norm(u)
-        a = (Lb1**2 - Lb2**2 + dist**2) / (2 * dist)
-        h = np.sqrt(Lb1**2 - a * a)
-        return A1 + a * u / dist + h * np.array([-u[1], u[0]]) / dist
-
-    true = np.linalg.norm(tip(y0 + c.corner * d, c.pose) - tip(y0, c.pose))
+    q = c.pose[None]
+    true = np.linalg.norm(circle_intersection(q, y0 + c.corner * d) - circle_intersection(q, y0))
     assert c.verdict == "violated"
     assert c.counterexample["error_m"] == pytest.approx(true, rel=1e-9)

@@ -79,6 +79,10 @@ class Certificate:
     model : str
         What ``bound`` bounds: ``"full model"``, or for a calibrated robot ``"linear
         calibration model"`` (its residual ``J(q) T (δ, ε)``, exact in the joints).
+    assembly : ndarray or None
+        A closed loop's output ``X`` at the region's centre: the assembly mode certified (the
+        branch through it; which one depends on the mechanism's poses and guesses, so the
+        certificate says it).  None for a chain.
     covered : float
         The share of the region's volume (over its varying joints) whose sub-boxes' bounds
         are within ``C``: 1 when ``certified``; for ``undecided``, what the budget covered
@@ -116,6 +120,7 @@ class Certificate:
     full_model_worst: float | None = None
     local_bound: float | None = None
     covered: float = 0.0
+    assembly: NDArray[np.float64] | None = field(default=None, repr=False)
 
     @property
     def certified(self) -> bool:
@@ -146,6 +151,8 @@ class Certificate:
             doc["full_model_worst_m"] = self.full_model_worst
         if self.local_bound is not None:
             doc["local_bound_m"] = self.local_bound
+        if self.assembly is not None:
+            doc["assembly_at_center"] = self.assembly.tolist()
         return doc
 
     def __repr__(self) -> str:
@@ -548,4 +555,5 @@ def _certificate(mech, b, region, C, state, t0, table) -> Certificate:
     return Certificate(verdict, state["bound"], err, C, np.asarray(best["pose"], float),
                        corner, state["boxes"], time.perf_counter() - t0, _names(mech, b), units,
                        table, region, state["exceeding"], model, full,
-                       covered=state["covered"])  # fmt: skip
+                       covered=state["covered"],
+                       assembly=b.root.copy() if isinstance(b, LoopBounds) else None)  # fmt: skip
