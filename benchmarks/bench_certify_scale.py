@@ -1,0 +1,108 @@
+"""How ``certify`` scales: one fixed workload on an executor (serial, a process pool, or a
+Dask ``LocalCluster`` of processes), and how its time grows with the region's dimension.
+
+Run one workload (time it from outside with ``farm-bench``, paired with the serial run)::
+
+    farm-bench -n 5 --timeout 900 \\
+        --vs "python benchmarks/bench_certify_scale.py --executor serial" \\
+        -- python benchmarks/bench_certify_scale.py --executor dask
+
+or the growth with the dimension (2 … 6 free joints, serial, printed as a Markdown table)::
+
+    python benchmarks/bench_certify_scale.py --dimensions
+
+The workload is the PUMA 560 of ``examples/puma560_dh.toml`` (11 tolerances, the exact box at
+40 postures of the region scaled by 0.97, C = 50 µm) certified over q2..q5 (90° each) with a
+tight ``rtol``: a fixed set of sub-boxes whatever the executor (its chunks are the serial
+run's), so the ratio of times is the speed-up.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mechtol import Poses, synthesize_tolerances
+from mechtol.certification import Region, certify
+from mechtol.study import load_study
+
+ROOT = Path(__file__).resolve().parents[1]
+C = 50e-6
+FOUR = [[0, 0], [0, 90], [-90, 0], [-45, 45], [-45, 45], [0, 0]]
+# free joints 2 … 6 (joint 1 is invariant: it turns the error rigidly, so it adds nothing)
+GROWTH = [
+    [[0, 0], [0, 90], [-90, 0], [0, 0], [0, 0], [0, 0]],
+    [[0, 0], [0, 90], [-90, 0], [-45, 45], [0, 0], [0, 0]],
+    FOUR,
+    [[0, 0], [0, 90], [-90, 0], [-45, 45], [-45, 45], [-90, 90]],
+    [[-90, 90], [0, 90], [-90, 0], [-45, 45], [-45, 45], [-90, 90]],
+]
+
+
+def workload(ranges, scale: float = 0.97):
+    """The PUMA mechanism, the table (exact box at 40 postures of the region × ``scale``)."""
+    study = load_study(ROOT / "examples" / "puma560_dh.toml")
+    region = Region.of(ranges, angle_unit="deg")
+    mech = study.mechanism.with_poses(Poses(region.sample(40, 1)))
+    box = synthesize_tolerances(mech, C, minimum=study.minimum)
+    return study.mechanism, region, np.asarray(box.tolerances) * scale
+
+
+def _executor(kind: str):
+    if kind == "serial":
+        return None, None
+    if kind == "pool":
+        from concurrent.futures import ProcessPoolExecutor
+
+        ex = ProcessPoolExecutor(2)
+        return ex, ex.shutdown
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=None)  # fmt: skip
+    client = Client(cluster)
+    return client.get_executor(), lambda: (client.close(), cluster.close())
+
+
+def one(kind: str) -> None:
+    mech, region, d = workload(FOUR)
+    ex, close = _executor(kind)
+    try:
+        if ex is not None:  # the workers import mechtol once (seconds): not the scaling
+            certify(mech, d, region, C, executor=ex, max_boxes=1)
+        t = time.perf_counter()
+        c = certify(mech, d, region, C, rtol=1e-3, executor=ex, max_boxes=400_000,
+                    time_budget=600)  # fmt: skip
+        print(f"{kind}: {c.verdict}, bound {c.bound * 1e6:.4f} um, {c.boxes} boxes, "
+              f"{time.perf_counter() - t:.2f} s in certify")  # fmt: skip
+    finally:
+        if close is not None:
+            close()
+
+
+def dimensions() -> None:
+    print("| free joints | verdict | bound (um) | worst found (um) | covered | boxes | time (s) |")
+    print("|---|---|---|---|---|---|---|")
+    for ranges in GROWTH:
+        mech, region, d = workload(ranges)
+        t = time.perf_counter()
+        c = certify(mech, d, region, C, time_budget=60)
+        free = sum(lo != hi for lo, hi in ranges)
+        print(f"| {free} | {c.verdict} | {c.bound * 1e6:.4f} | {c.sampled_worst * 1e6:.4f} | "
+              f"{100 * c.covered:.2f} % | {c.boxes:,} | {time.perf_counter() - t:.2f} |",
+              flush=True)  # fmt: skip
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--executor", choices=("serial", "pool", "dask"), default="serial")
+    p.add_argument("--dimensions", action="store_true", help="the growth with the dimension")
+    args = p.parse_args()
+    dimensions() if args.dimensions else one(args.executor)
+
+
+if __name__ == "__main__":
+    main()
