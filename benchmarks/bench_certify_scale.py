@@ -64,6 +64,10 @@ def _executor(kind: str):
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                            dashboard_address=None)  # fmt: skip
     client = Client(cluster)
+    if kind == "dask":  # as mechtol's --scheduler does (dask_executor); "dask-raw": not
+        from mechtol.study.workers import tune_malloc
+
+        client.run(tune_malloc)
     return client.get_executor(), lambda: (client.close(), cluster.close())
 
 
@@ -98,7 +102,8 @@ def dimensions() -> None:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--executor", choices=("serial", "pool", "dask"), default="serial")
+    p.add_argument("--executor", choices=("serial", "pool", "dask", "dask-raw"),
+                   default="serial")  # fmt: skip
     p.add_argument("--dimensions", action="store_true", help="the growth with the dimension")
     args = p.parse_args()
     dimensions() if args.dimensions else one(args.executor)

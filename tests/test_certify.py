@@ -1,6 +1,8 @@
 """certify: closed-form worst cases of the planar 2R, rigour against sampled full-model errors,
 the derivatives it relies on, its verdicts, executors and input errors."""
 
+import os
+import sys
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -270,3 +272,16 @@ def test_a_problem_carries_the_requirement():
     a = certify(problem, [5e-6, 3e-6], region)
     b = certify(mech, [5e-6, 3e-6], region, 1e-5)
     assert a.requirement == 1e-5 and (a.verdict, a.bound, a.boxes) == (b.verdict, b.bound, b.boxes)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's mallopt")
+def test_workers_allocator_is_tuned_for_compute_in_a_process_dask_started():
+    """Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536, which pins glibc's mmap threshold at
+    128 kB: tune_malloc (what --scheduler runs on every worker) lifts it; both mallopt calls
+    must succeed, in a process started with Dask's variable."""
+    import subprocess
+
+    code = "from mechtol.study.workers import tune_malloc; print(tune_malloc())"
+    env = {**os.environ, "MALLOC_TRIM_THRESHOLD_": "65536"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == "True", out.stderr

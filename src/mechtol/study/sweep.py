@@ -154,11 +154,15 @@ def dask_executor(address: str) -> Executor:
         from distributed import Client
     except ImportError:
         raise InputError("a Dask scheduler needs the extra: pip install 'mechtol[dask]'") from None
+    from .workers import tune_malloc
+
     try:
-        return Client(address, timeout="10s").get_executor()
+        client = Client(address, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"--scheduler {address}: cannot connect ({type(exc).__name__}: "
                          f"{exc})") from None  # fmt: skip
+    client.run(tune_malloc)  # Dask's workers trim memory at 64 kB: 3x slower sub-boxes
+    return client.get_executor()
 
 
 def sweep(

@@ -19,7 +19,28 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 
 __all__ = ["completed", "deferred_interrupt", "handling", "local_executor",
-           "second_interrupt_exits", "stop_executor", "worker_count"]  # fmt: skip
+           "second_interrupt_exits", "stop_executor", "tune_malloc", "worker_count"]  # fmt: skip
+
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameters
+
+
+def tune_malloc() -> bool:
+    """In a worker, glibc's allocator as a compute process wants it: large temporaries from
+    the heap (mmap threshold 32 MiB, the most glibc allows), memory returned to the system
+    beyond 1 GiB free.  Dask's nanny starts workers with ``MALLOC_TRIM_THRESHOLD_=65536``,
+    which also fixes the mmap threshold at its 128 kB minimum: every sub-box batch's arrays
+    are then mapped and unmapped, and certification ran 3× slower there (0.30 s a chunk of
+    256 sub-boxes against 0.09 s).  Whether it applied (False off glibc)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6")
+        return bool(libc.mallopt(_M_MMAP_THRESHOLD, 32 << 20)
+                    and libc.mallopt(_M_TRIM_THRESHOLD, 1 << 30))  # fmt: skip
+    except (OSError, AttributeError):
+        return False
 
 
 def worker_count(requested: int | None, tasks: int) -> int:
