@@ -136,8 +136,15 @@ def test_verdicts_and_budget():
     # the share of the region bounded within C: all of it, or what the budget reached
     assert ok.covered == pytest.approx(1.0, abs=1e-12)
     assert 0.0 <= undecided.covered < 1.0
-    more = certify(mech, d, region, worst * (1 + 1e-7), max_boxes=200)
+    rounds = []
+    more = certify(mech, d, region, worst * (1 + 1e-7), max_boxes=200, progress=rounds.append)
     assert undecided.covered <= more.covered
+    # progress after each round: the work so far, and at the end what the certificate says
+    assert [r["boxes"] for r in rounds] == sorted(r["boxes"] for r in rounds)
+    assert rounds[-1]["boxes"] == more.boxes and rounds[-1]["bound"] == more.bound
+    assert rounds[-1]["covered"] == more.covered and rounds[-1]["budget"] == 120.0
+    with pytest.raises(TypeError, match="unexpected keyword argument 'time_budgt'"):
+        certify(mech, d, region, worst, time_budgt=5)  # a misspelt budget is not ignored
     doc = ok.to_dict()
     assert set(doc) == {"verdict", "model", "bound_m", "sampled_worst_m", "counterexample",
                         "covered", "boxes", "time_s"}  # fmt: skip

@@ -13,9 +13,10 @@ executor gives the serial answer.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Literal, TypedDict, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -286,6 +287,15 @@ def _task(part):
     return evaluate_boxes(b, lo, hi)
 
 
+class Budget(TypedDict, total=False):
+    """:func:`certify`'s budget keywords (see its parameters)."""
+
+    max_boxes: int
+    time_budget: float
+    executor: Executor | None
+    progress: Callable[[dict], None] | None
+
+
 def certify(
     source,
     tolerances: ArrayLike,
@@ -293,9 +303,7 @@ def certify(
     bound: float | Accuracy | None = None,
     *,
     rtol: float | None = None,
-    max_boxes: int = 200_000,
-    time_budget: float = 120.0,
-    executor: Executor | None = None,
+    **given: Unpack[Budget],
 ) -> Certificate:
     """Certify a tolerance table over every pose of ``region`` under the full model.
 
@@ -316,13 +324,18 @@ def certify(
         Also refine until ``bound ≤ (1 + rtol) × sampled_worst`` (a tight worst case, not only
         a verdict).
     max_boxes : int
-        Sub-boxes to evaluate at most.
+        Sub-boxes to evaluate at most (default 200,000).
     time_budget : float
-        Seconds; checked between rounds and, in a serial run, between chunks (a sub-box not
-        evaluated in time keeps its parent's bound: the answer stays rigorous).
+        Seconds (default 120); checked between rounds and, in a serial run, between chunks
+        (a sub-box not evaluated in time keeps its parent's bound: the answer stays
+        rigorous).
     executor : concurrent.futures.Executor, optional
         Runs the chunks of sub-boxes (a Dask client's ``get_executor()`` too); the answer is
         the serial one.
+    progress : callable, optional
+        Called after each round with ``{"boxes", "bound", "worst", "covered", "elapsed",
+        "budget"}`` (SI, s): the sub-boxes so far, the bound now, the worst sample, the share
+        of the region within C, the time used and the budget.
 
     Returns
     -------
@@ -342,13 +355,19 @@ def certify(
     True
     """
     t0 = time.perf_counter()
+    unknown = sorted(set(given) - set(Budget.__annotations__))
+    if unknown:
+        raise TypeError(f"certify() got an unexpected keyword argument {unknown[0]!r}")
+    max_boxes, time_budget = given.get("max_boxes", 200_000), given.get("time_budget", 120.0)
+    executor, progress = given.get("executor"), given.get("progress")
     mech, b, C, reduced, table = _setup(source, tolerances, region, bound)
     if rtol is not None:
         rtol = positive_scalar(rtol, "rtol")
     if isinstance(max_boxes, bool) or int(max_boxes) != max_boxes or max_boxes < 1:
         raise InputError(f"max_boxes must be a positive integer, got {max_boxes!r}")
     time_budget = positive_scalar(time_budget, "time_budget")
-    state = _branch_and_bound(b, reduced, C, rtol, int(max_boxes), time_budget, executor, t0)
+    run = _Limits(int(max_boxes), time_budget, executor, progress)
+    state = _branch_and_bound(b, reduced, C, rtol, run, t0)
     local = _local_bound(b, reduced, C, state, time_budget, executor, t0)
     if local is not None and local["best"]["error"] > state["best"]["error"]:
         state["best"] = local["best"]  # a worse counterexample, found beside the first
@@ -373,12 +392,24 @@ def _local_bound(b, region: Region, C: float, state: dict, budget: float, execut
     left = min(LOCAL_BUDGET, budget - (time.perf_counter() - t0))
     if left <= 0:
         return None
-    return _branch_and_bound(b, sub, np.inf, 0.01, 20_000, left, executor, time.perf_counter())
+    return _branch_and_bound(b, sub, np.inf, 0.01, _Limits(20_000, left, executor),
+                             time.perf_counter())  # fmt: skip
 
 
-def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> dict:
+@dataclass(frozen=True)
+class _Limits:
+    """What a branch and bound may spend, where it runs, whom it tells."""
+
+    max_boxes: int
+    budget: float
+    executor: Executor | None = None
+    progress: Callable[[dict], None] | None = None
+
+
+def _branch_and_bound(b, region, C, rtol, run: _Limits, t0: float) -> dict:
     """Rounds of bisection, the largest bounds first; returns the leaves' largest bound and
     the best sample."""
+    max_boxes, budget, executor, progress = run.max_boxes, run.budget, run.executor, run.progress
     lo, hi, parent = region.lo[None].copy(), region.hi[None].copy(), np.array([np.inf])
     state = b.root_state() if isinstance(b, LoopBounds) else np.zeros((1, 0))
     active = {"lo": lo[:0], "hi": hi[:0], "up": np.zeros(0), "split": np.zeros(0, int),
@@ -403,6 +434,12 @@ def _branch_and_bound(b, region, C, rtol, max_boxes, budget, executor, t0) -> di
         covered += _share(active["lo"][~need], active["hi"][~need], active["up"][~need] <= C,
                           region)  # fmt: skip
         active = {k: v[need] for k, v in active.items()}
+        if progress is not None:
+            now = max(float(np.concatenate(done).max(initial=0.0)),
+                      float(active["up"].max(initial=0.0)))  # fmt: skip
+            progress({"boxes": boxes, "bound": now, "worst": best["error"],
+                      "covered": min(covered, 1.0), "elapsed": time.perf_counter() - t0,
+                      "budget": budget})  # fmt: skip
         room = min((max_boxes - boxes) // 2, BATCH)
         if stopped or not need.any() or room < 1 or time.perf_counter() - t0 > budget:
             stopped |= bool(need.any())

@@ -82,6 +82,7 @@ class RoundKeywords(TypedDict, total=False):
     max_boxes: int
     time_budget: float
     executor: Executor | None
+    progress: Callable[[dict], None] | None
 
 
 class CertifiedKeywords(ConstraintKeywords, RoundKeywords, total=False):
@@ -136,7 +137,7 @@ def synthesize_certified(
             Poses drawn at the start when ``poses`` is not given, and their seed.
         ``max_rounds`` (int, default 10)
             Rounds at most.
-        ``max_boxes``, ``time_budget``, ``executor``
+        ``max_boxes``, ``time_budget``, ``executor``, ``progress``
             As in :func:`certify`, per round.
 
     Examples
@@ -152,7 +153,8 @@ def synthesize_certified(
     """
     samples, rng = given.pop("samples", 40), given.pop("rng", 0)
     max_rounds = given.pop("max_rounds", 10)
-    budget = {k: given.pop(k) for k in ("max_boxes", "time_budget", "executor") if k in given}
+    budget = {k: given.pop(k) for k in ("max_boxes", "time_budget", "executor", "progress")
+              if k in given}  # fmt: skip
     cons = Constraints.of(constraints, **given)
     if isinstance(max_rounds, bool) or int(max_rounds) != max_rounds or max_rounds < 1:
         raise InputError(f"max_rounds must be a positive integer, got {max_rounds!r}")

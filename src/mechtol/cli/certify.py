@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from contextlib import contextmanager
 
 from rich.console import Console
 from rich.table import Table
@@ -53,8 +54,24 @@ def _executor(args):
     return None, False
 
 
-def run_certify(args: argparse.Namespace, console: Console, json_safe) -> int:
-    """``mechtol certify``: the verdict, exit 0 certified, 4 violated, 5 undecided."""
+@contextmanager
+def _no_progress():
+    yield lambda text: None
+
+
+def _round_text(study, r: dict) -> str:
+    """A round of branch and bound, as the progress line shows it."""
+    unit, size = study.error_unit
+    return (f"certify: {r['boxes']:,} sub-boxes, bound {r['bound'] / size:.4f} {unit} "
+            f"(worst found {r['worst'] / size:.4f} {unit}, {study.requirement_text()}), "
+            f"{100 * r['covered']:.1f} % of the region within C, {r['elapsed']:.1f} of "
+            f"{r['budget']:g} s")  # fmt: skip
+
+
+def run_certify(args: argparse.Namespace, console: Console, json_safe,
+                progress=_no_progress) -> int:  # fmt: skip
+    """``mechtol certify``: the verdict, exit 0 certified, 4 violated, 5 undecided
+    (``progress()``: a context giving the progress line's setter)."""
     from ..study.certify import certify_study
     from ..study.study import load_study
     from ..study.workflow import read_tolerances
@@ -65,8 +82,10 @@ def run_certify(args: argparse.Namespace, console: Console, json_safe) -> int:
     loaded(args, study)
     ex, own = _executor(args)
     try:
-        result = certify_study(study, tol, region, max_boxes=args.max_boxes,
-                               time_budget=args.time_budget, executor=ex)  # fmt: skip
+        with progress() as step:
+            result = certify_study(study, tol, region, max_boxes=args.max_boxes,
+                                   time_budget=args.time_budget, executor=ex,
+                                   progress=lambda r: step(_round_text(study, r)))  # fmt: skip
     finally:
         if own:
             ex.shutdown(cancel_futures=True)
@@ -116,9 +135,19 @@ def certificate_table(study, c, title: str | None = None) -> Table:
                      "" if c.full_model_worst is None else " (the linear model of the "
                      "calibration; its full model was simulated at the worst pose found)"),
                  "violated": "REJECTS: a pose of the region exceeds the requirement",
-                 }.get(c.verdict, "UNDECIDED within the budget: raise --time-budget or "
-                                  "--max-boxes")  # fmt: skip
+                 }.get(c.verdict, _undecided_advice(c))  # fmt: skip
     return t
+
+
+def _undecided_advice(c) -> str:
+    """What an undecided run covered, and a rough estimate of what the rest needs."""
+    text = (f"UNDECIDED within the budget: {100 * c.covered:.1f} % of the region bounded "
+            f"within C after {c.time:.3g} s")  # fmt: skip
+    if 0 < c.covered < 1:  # the rest at the rate so far: a lower estimate (it is the harder)
+        rest = c.time * (1 - c.covered) / c.covered
+        text += f"; at that rate the rest needs {rest:.3g} s or more"
+    return (text + ": raise --time-budget or --max-boxes, run on --workers, or certify "
+            "smaller sub-regions")
 
 
 class _Issued:
@@ -128,7 +157,8 @@ class _Issued:
         self.study, self.issued, self.box = result.study, result.issued, result.table.box
 
 
-def run_synthesize_certified(args: argparse.Namespace, console: Console, json_safe) -> int:
+def run_synthesize_certified(args: argparse.Namespace, console: Console, json_safe,
+                             progress=_no_progress) -> int:  # fmt: skip
     """``synthesize --certify``: synthesise on the study's poses, certify the issued table
     over the region, add the counterexamples, repeat; exit as ``certify``."""
     from ..study.certify import synthesize_certified_study
@@ -147,10 +177,12 @@ def run_synthesize_certified(args: argparse.Namespace, console: Console, json_sa
                             "--certify")  # fmt: skip
     ex, own = _executor(args)
     try:
-        result = synthesize_certified_study(
-            study, region, poses=study.mechanism.poses.values, max_boxes=args.max_boxes,
-            time_budget=args.time_budget, executor=ex,
-        )  # fmt: skip
+        with progress() as step:
+            result = synthesize_certified_study(
+                study, region, poses=study.mechanism.poses.values, max_boxes=args.max_boxes,
+                time_budget=args.time_budget, executor=ex,
+                progress=lambda r: step(_round_text(study, r)),
+            )  # fmt: skip
     finally:
         if own:
             ex.shutdown(cancel_futures=True)

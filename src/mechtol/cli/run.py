@@ -55,7 +55,7 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
         from .certify import run_certify, run_synthesize_certified
 
         run_one = run_certify if args.command == "certify" else run_synthesize_certified
-        return run_one(args, console, json_safe)
+        return run_one(args, console, json_safe, lambda: _progress(args.quiet or args.json, err))
     with _progress(args.quiet or args.json, err) as step:
         study = load_study(args.spec)
         loaded(args, study)

@@ -108,6 +108,7 @@ def certify_study(
     max_boxes: int = 200_000,
     time_budget: float = 120.0,
     executor: Executor | None = None,
+    progress=None,
 ) -> StudyCertificate:
     """Certify a tolerance table (SI, the study's variable order; or an ``IssuedTable``) over
     ``region`` (see :func:`study_region`) for the study's requirement, with the full model;
@@ -121,8 +122,8 @@ def certify_study(
         source = study.problem
         if len(tol) == len(study.variables):  # the drawing's table: the noise is declared
             tol = with_noise(study, tol)
-    c = certify(source, tol, region, study.requirement, rtol=rtol,
-                max_boxes=max_boxes, time_budget=time_budget, executor=executor)  # fmt: skip
+    c = certify(source, tol, region, study.requirement, rtol=rtol, max_boxes=max_boxes,
+                time_budget=time_budget, executor=executor, progress=progress)  # fmt: skip
     return StudyCertificate(study, c)
 
 
