@@ -394,21 +394,14 @@ def _vertices(d: int) -> NDArray:
     return all_corners(d).astype(float) if d else np.zeros((1, 0))
 
 
-def _hessian_norms(H: NDArray, tolerances: NDArray, diagonal: bool = False) -> NDArray:
-    """``max_s ‖H_ik (s∘Δ)‖`` for every pair ``i ≤ k`` (exact corner search), symmetric:
-    ``(m, d, d)``; with ``diagonal`` only ``i = k``: ``(m, d)``."""
+def _hessian_norms(H: NDArray, tolerances: NDArray) -> NDArray:
+    """``max_s ‖H_ii (s∘Δ)‖`` for every varying joint ``i`` (exact corner search): ``(m, d)``
+    (the squares of eq. 2; its cross terms are exact in the vertex matrices)."""
     m, d = H.shape[:2]
-    if diagonal:
-        i = np.arange(d)
-        if not d:
-            return np.zeros((m, 0))
-        return worst_corners(H[:, i, i].reshape(-1, *H.shape[3:]), tolerances)[0].reshape(m, d)
-    i, k = np.triu_indices(d)
-    N = np.zeros((m, d, d))
-    if d:
-        err, _ = worst_corners(H[:, i, k].reshape(-1, *H.shape[3:]), tolerances)
-        N[:, i, k] = N[:, k, i] = err.reshape(m, -1)
-    return N
+    if not d:
+        return np.zeros((m, 0))
+    i = np.arange(d)
+    return worst_corners(H[:, i, i].reshape(-1, *H.shape[3:]), tolerances)[0].reshape(m, d)
 
 
 def _samples(b: ChainBounds, lo, hi, V, S, Sc) -> tuple[NDArray, NDArray, NDArray]:
@@ -442,7 +435,7 @@ def evaluate_boxes(b: ChainBounds, lo: NDArray, hi: NDArray) -> BoxBatch:
     if b.mix is None:
         M = _vertex_matrices(r, V, A, dA, H)
         i = np.arange(len(var))
-        Nd = _hessian_norms(H, w, diagonal=True)  # (m, d): the squares' exact radii
+        Nd = _hessian_norms(H, w)  # (m, d): the squares' exact radii
         N = zonotope_radius(H, w)  # every pair's, for the split only
         N[:, i, i] = Nd
         T = np.einsum("iklt,mt->mikl", b.fourth, lev)
