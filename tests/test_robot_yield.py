@@ -68,3 +68,6 @@ def test_the_share_of_robots_that_fail_is_near_the_target(tmp_path, capsys, kind
     gain = doc["statistical"]["gain_geometric_mean"]
     assert gain >= 1.5, gain
 
+    # the printed table's share is recounted after rounding: the robots of its steps up
+    steps = doc["statistical"]["rounding"]
+    assert steps["rejects_printed"] == printed["rejects"] >= steps["rejects_rounded_down"]

@@ -69,6 +69,14 @@ def _synthesis_table(result, stat) -> Table:
                    f"{stat.gains[i]:.3g}×", f"{share[i]:.1f}")  # fmt: skip
     r = t.rate
     gap = "" if t.optimality_gap is None else f", optimality gap ≤ {t.optimality_gap:.1%}"
+    if getattr(stat, "found", None) is not None and t.optimality_gap is not None:
+        gap += " (against the per-pose optimum at the target, which bounds every table "
+        gap += "meeting it per robot)"
+    grown = getattr(stat, "grown", None)
+    if grown is not None and grown.steps:
+        gap += (f"; rounded down, then {len(grown.steps)} steps up within the target "
+                f"({rate_text(grown.before / grown.robots)} → "
+                f"{rate_text(grown.rejects / grown.robots)} of robots, the same robots)")
     pose = (f"reject rate ≤ {rate_text(r.worst_rate)} at the worst pose "
             f"({_e(r.worst_pose)}){_e(_blocks_text(r))} (certified, linear model, each pose "
             "alone)")  # fmt: skip

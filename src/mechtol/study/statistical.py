@@ -24,7 +24,14 @@ from ..tolerancing.statistical import (
     reject_rate,
     statistical_tolerances,
 )
-from ..tolerancing.statistical.robots import ROBOTS, RobotRate, robot_rate, robot_tolerances
+from ..tolerancing.statistical.grow import Grown
+from ..tolerancing.statistical.robots import (
+    ROBOTS,
+    RobotRate,
+    RobotTable,
+    robot_rate,
+    robot_tolerances,
+)
 from ..tolerancing.synthesis import synthesize_tolerances
 from ..tolerancing.validation import monte_carlo
 from .sections import StatisticalSettings, parse_reject_rate
@@ -133,7 +140,9 @@ class StatisticalSynthesis:
     statistical / worst case, ``gains`` per tolerance; ``monte_carlo`` a full-model Monte Carlo
     at the worst poses of the table (when asked); ``robots`` the share of robots that fail at
     one pose or more (:func:`~mechtol.tolerancing.statistical.robot_rate`; the study's
-    ``synthesize`` gives it for the printed table, and ``robots_full`` by the full model).
+    ``synthesize`` gives it for the printed table, and ``robots_full`` by the full model);
+    ``found`` the per-robot search (its objective bound), ``grown`` the rounding's steps up
+    within the per-robot target (:func:`~mechtol.tolerancing.statistical.grow.grow_rounded`).
     """
 
     study: Study
@@ -145,6 +154,8 @@ class StatisticalSynthesis:
     gains: NDArray[np.float64] | None = field(default=None)
     robots: RobotRate | None = None
     robots_full: RobotRate | None = None
+    grown: Grown | None = None
+    found: RobotTable | None = None
 
     @property
     def gain(self) -> float | None:
@@ -177,6 +188,9 @@ class StatisticalSynthesis:
             "robots_full_model": None if self.robots_full is None
             else self.robots_full.to_dict(),
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
+            "rounding": None if self.grown is None else {
+                "stepped_up": list(self.grown.steps), "rejects_rounded_down": self.grown.before,
+                "rejects_printed": self.grown.rejects, "robots": self.grown.robots},
             "solve_time": t.solve_time,
         }
 
@@ -222,7 +236,7 @@ def statistical_synthesis(
     from .messages import study_terms
 
     progress(f"statistical synthesis ({settings.method}, {dist.describe()})")
-    robots = None
+    robots = found = None
     with study_terms(study):
         if settings.method == "target" and settings.per == "robot":
             progress(f"per-pose target for the share of robots ({ROBOTS:,} robots a step)")
@@ -242,7 +256,8 @@ def statistical_synthesis(
         progress(f"Monte Carlo, full model ({samples} samples at {check_poses} poses)")
         worst = np.argsort(-table.rate.rates)[:check_poses]
         mc = pose_monte_carlo(problem, table.tolerances, dist, worst, samples=samples, rng=seed)
-    return StatisticalSynthesis(study, problem, settings, table, box, mc, gains, robots)
+    return StatisticalSynthesis(study, problem, settings, table, box, mc, gains, robots,
+                                found=found)  # fmt: skip
 
 
 @dataclass(frozen=True, repr=False)

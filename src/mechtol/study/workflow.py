@@ -541,11 +541,18 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
                                                         "length")
                                          for n, t in zip(study.variables, texts)]))  # fmt: skip
     dist = stat.table.distribution
+    grown = None
+    if study.statistical.per == "robot" and stat.robots is not None:
+        progress("rounding: steps up within the per-robot target (the same robots)")
+        grown = _grown(study, problem, values, texts, dist)
+        values, texts = grown.tolerances, grown.texts[: len(study.variables)]
     rate = reject_rate(problem, values, dist)
     progress(f"Monte Carlo, full model ({STAT_SAMPLES} samples at the 3 worst poses)")
     mc = pose_monte_carlo(problem, values, dist, np.argsort(-rate.rates)[:3],
                           samples=STAT_SAMPLES, rng=0)  # the printed table, as the rate
-    table = _replace(stat.table, tolerances=values, rate=rate)
+    table = _replace(stat.table, tolerances=values, rate=rate,
+                     objective_value=_objective(problem, values),
+                     optimality_gap=_printed_gap(stat, problem, values))
     gains = values / np.asarray(issued.tolerances)
     progress(f"share of robots that fail at one pose or more ({ROBOTS:,} robots, linear)")
     robots = robot_rate(problem, values, dist, rate=rate)  # of the printed table, as the rate
@@ -554,7 +561,42 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
     robots_full = robot_rate(problem, values, dist, robots=full, seed=1, rate=rate,
                              model="nonlinear")  # fmt: skip
     return _replace(stat, table=table, gains=gains, monte_carlo=mc, robots=robots,
-                    robots_full=robots_full), texts  # fmt: skip
+                    robots_full=robots_full, grown=grown), texts  # fmt: skip
+
+
+def _objective(problem: ToleranceProblem, values: NDArray) -> float:
+    """The printed table's objective: ``Σ w ln Δ``, or its cost."""
+    from ..tolerancing.box import setup
+
+    cost = problem.constraints.cost
+    return float(cost.cost(values)) if cost is not None else float(
+        setup(problem).weights @ np.log(values))  # fmt: skip
+
+
+def _printed_gap(stat, problem: ToleranceProblem, values: NDArray) -> float | None:
+    """The optimality gap of the printed table: against the per-robot bound, or the per-pose
+    synthesis's gap plus what rounding took."""
+    from ..tolerancing.box import setup
+
+    t = stat.table
+    if stat.found is not None:
+        return stat.found.gap(values)
+    if t.optimality_gap is None or problem.constraints.cost is not None:
+        return t.optimality_gap
+    lost = t.objective_value - _objective(problem, values)
+    return t.optimality_gap + max(lost, 0.0) / float(setup(problem).weights.sum())
+
+
+def _grown(study: Study, problem: ToleranceProblem, values: NDArray, texts, dist):
+    """The rounded-down statistical table stepped up again within the per-robot target
+    (:func:`~mechtol.tolerancing.statistical.grow.grow_rounded`)."""
+    from ..tolerancing.statistical.grow import grow_rounded
+
+    units = tuple(study.unit_of(n) if n in study.variables else study.length_unit
+                  for n in problem.names)  # fmt: skip
+    extra = tuple(f"{v / 1e-6:g} um" for v in values[len(texts):])  # a calibration's noise
+    return grow_rounded(problem, values, tuple(texts) + extra, units,
+                        study.statistical.reject_rate, dist)  # fmt: skip
 
 
 def _floor_text(study: Study, name: str, value: float) -> str:

@@ -11,12 +11,13 @@ pose, in the declared distribution — with its exact (Clopper–Pearson) interv
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ...errors import InputError
+from ..box import setup
 from ..problem import ToleranceProblem
 from .distributions import ErrorDistribution
 from .rate import RejectRate, clopper_pearson, reject_rate
@@ -163,12 +164,27 @@ class RobotTable:
         The target per robot.
     evaluations : int
         Per-pose syntheses (each with its Monte Carlo of robots) of the search.
+    bound : float or None
+        A bound on the objective ``Σ w ln Δ`` of every table whose share of failing robots
+        meets the target: the outer relaxation of the per-pose synthesis at the target itself
+        (a robot that fails at one pose fails, so every pose's rate is within the target);
+        None for a cost objective.
     """
 
     table: object
     robots: RobotRate
     target: float
     evaluations: int
+    bound: float | None = None
+    weights: NDArray[np.float64] | None = field(default=None, repr=False)
+
+    def gap(self, tolerances: ArrayLike) -> float | None:
+        """``(bound − Σ w ln Δ) / Σ w`` of a table (the printed one): no table meeting the
+        target has a weighted geometric-mean tolerance above ``exp(gap)`` × its own."""
+        if self.bound is None or self.weights is None:
+            return None
+        w = self.weights
+        return max(self.bound - float(w @ np.log(np.asarray(tolerances, float))), 0.0) / w.sum()
 
     @property
     def met(self) -> bool:
@@ -240,7 +256,18 @@ def robot_tolerances(
             seen[best] = kept  # the refined table lets more robots fail: the search's one
         t, r = seen[best]
         count += 1
-    return RobotTable(t, r, goal, count)
+    return RobotTable(t, r, goal, count, *_bound(problem, seen[float(np.log(goal))][0]))
+
+
+def _bound(problem: ToleranceProblem, at_target) -> tuple[float | None, NDArray | None]:
+    """The per-pose synthesis at the target's objective bound (its value plus its gap):
+    normal errors only, whose per-pose rates are exact (a bounded error's rate is an upper
+    bound, which a table meeting the target per robot need not keep)."""
+    if (at_target.optimality_gap is None or problem.constraints.cost is not None
+            or at_target.distribution.kind != "normal"):  # fmt: skip
+        return None, None
+    w = setup(problem).weights
+    return at_target.objective_value + at_target.optimality_gap * float(w.sum()), w
 
 
 def _bracket(at, start: float, top: float, bottom: float):
