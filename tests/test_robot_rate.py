@@ -31,7 +31,7 @@ def test_the_estimate_lies_between_the_worst_pose_and_the_union(seed, poses, sca
     """Property: max_k r_k ≤ P(robot fails) ≤ Σ r_k, so the estimate's interval (at a level
     that cannot miss by chance here, 1 − 1e-9) meets [lower, upper]."""
     p = _problem(seed, poses)
-    r = robot_rate(p, np.full(5, scale), "normal", robots=20_000, seed=seed)
+    r = robot_rate(p, np.full(5, scale), "normal", robots=20_000, seed=seed, method="monte carlo")
     lo, hi = clopper_pearson(r.rejects, r.robots, level=1 - 1e-9)
     assert r.lower <= r.upper
     assert lo <= r.upper * (1 + 1e-9) and r.lower * (1 - 1e-3) <= hi
@@ -43,7 +43,7 @@ def test_the_estimate_agrees_with_a_monte_carlo_written_here(kind):
     norms); both estimates within each other's 1 − 1e-6 intervals."""
     p = _problem(7, 8)
     d = np.full(5, 0.5 if kind == "uniform" else 0.35)
-    r = robot_rate(p, d, ErrorDistribution(kind, 3), robots=300_000, seed=1)
+    r = robot_rate(p, d, ErrorDistribution(kind, 3), robots=300_000, seed=1, method="monte carlo")
     gen = np.random.default_rng(99)
     n = 300_000
     x = gen.uniform(-1, 1, (n, 5)) * d if kind == "uniform" else gen.normal(size=(n, 5)) * d / 3

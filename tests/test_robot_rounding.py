@@ -83,6 +83,6 @@ def test_grown_tables_stay_on_their_steps_within_the_target_and_bounds(kind):
                        atol=1e-18)  # fmt: skip
     assert np.all(g.tolerances >= d) and g.tolerances[0] == g.tolerances[1]
     assert g.tolerances[3] <= 2.05e-4 * (1 + 1e-12) and g.tolerances[2] > d[2]
-    r = robot_rate(p, g.tolerances, dist, robots=100_000)
+    r = robot_rate(p, g.tolerances, dist, robots=100_000, method="monte carlo")
     assert r.rejects == g.rejects and r.interval[1] <= target
     assert g.rejects >= g.before and len(g.steps) > 0

@@ -70,4 +70,6 @@ def test_the_share_of_robots_that_fail_is_near_the_target(tmp_path, capsys, kind
 
     # the printed table's share is recounted after rounding: the robots of its steps up
     steps = doc["statistical"]["rounding"]
-    assert steps["rejects_printed"] == printed["rejects"] >= steps["rejects_rounded_down"]
+    assert steps["rejects_printed"] >= steps["rejects_rounded_down"]
+    if printed["method"] == "monte carlo":  # (else importance sampling judged the steps)
+        assert steps["rejects_printed"] == printed["rejects"]

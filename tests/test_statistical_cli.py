@@ -168,7 +168,10 @@ def test_the_share_of_robots_is_said_beside_the_worst_pose_and_validated_as_decl
     spec, d = run
     _, doc = _json(capsys, "synthesize", spec, "--json", "--quiet")
     robots, rate = doc["statistical"]["robots"], doc["statistical"]["rate"]
-    assert rate["per"] == "pose" and robots["per"] == "robot" and robots["robots"] == 1_000_000
+    assert rate["per"] == "pose" and robots["per"] == "robot"
+    # normal errors at 1000 ppm: importance sampling is sharper than 10⁶ plain robots
+    assert robots["method"] == "importance sampling" and robots["robots"] == 200_000
+    assert robots["interval"][1] - robots["interval"][0] < 0.1 * robots["estimate"]
     lo, hi = robots["interval"]
     assert robots["certified_lower"] <= hi and lo <= robots["certified_upper"]
     assert robots["certified_lower"] == pytest.approx(rate["worst_rate"], rel=1e-3)

@@ -135,7 +135,7 @@ def _statistical_parts(result) -> list[tuple[str, tuple[str, str]]]:
             ["estimate", "95 % interval", "robots sampled", "certified ≥ (worst pose)",
              "certified ≤ (union of the poses)"],
             [[rate_text(robots.estimate), f"[{rate_text(robots.interval[0])}, "
-              f"{rate_text(robots.interval[1])}]", f"{robots.robots:,}",
+              f"{rate_text(robots.interval[1])}]", robots.how,
               rate_text(robots.lower), rate_text(robots.upper)]])))  # fmt: skip
     order = np.argsort(-r.rates)[:20]
     mc = stat.monte_carlo

@@ -331,6 +331,6 @@ def _statistical_verdict(stat) -> str:
     ok = "yes" if stat.passed else "NO"
     robots = "" if stat.robots is None else (
         f"; {stat.robots.text()} fail at one of the {stat.robots.poses} poses or more (95 %, "
-        f"{stat.robots.robots:,} robots, linear model)")  # fmt: skip
+        f"{stat.robots.how}, linear model)")  # fmt: skip
     return (f"statistical: ≤ {rate_text(r.worst_rate)} at the worst pose "
             f"({_e(r.worst_pose)}) ≤ target {rate_text(target)} per pose? {ok}{robots}")

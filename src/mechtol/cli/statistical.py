@@ -27,7 +27,7 @@ def _robots_text(robots) -> str:
     if robots is None:
         return ""
     return (f"; {robots.text()} fail at one of the {robots.poses} poses or more (95 %, "
-            f"{robots.robots:,} robots, linear model; certified between "
+            f"{robots.how}, linear model; certified between "
             f"{rate_text(robots.lower)} and {rate_text(robots.upper)})")  # fmt: skip
 
 
@@ -108,8 +108,8 @@ def robots_verdict(robots, settings) -> str:
     robots against a per-robot target."""
     ok = "yes" if robots.estimate <= settings.reject_rate else "NO"
     return (f"{robots.text()} fail at one of the {robots.poses} poses or more ≤ target "
-            f"{rate_text(settings.reject_rate)} of robots? {ok} (95 %, {robots.robots:,} "
-            f"robots, linear model; certified between {rate_text(robots.lower)} and "
+            f"{rate_text(settings.reject_rate)} of robots? {ok} (95 %, {robots.how}, "
+            f"linear model; certified between {rate_text(robots.lower)} and "
             f"{rate_text(robots.upper)})")  # fmt: skip
 
 

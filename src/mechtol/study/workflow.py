@@ -573,6 +573,16 @@ def _objective(problem: ToleranceProblem, values: NDArray) -> float:
         setup(problem).weights @ np.log(values))  # fmt: skip
 
 
+def _upper(problem: ToleranceProblem, table: NDArray, dist, seen: dict) -> float:
+    """The share of failing robots' upper bound (95 %), each table once."""
+    from ..tolerancing.statistical.robots import robot_rate
+
+    key = np.asarray(table, float).tobytes()
+    if key not in seen:
+        seen[key] = robot_rate(problem, table, dist).interval[1]
+    return seen[key]
+
+
 def _printed_gap(stat, problem: ToleranceProblem, values: NDArray) -> float | None:
     """The optimality gap of the printed table: against the per-robot bound, or the per-pose
     synthesis's gap plus what rounding took."""
@@ -594,9 +604,20 @@ def _grown(study: Study, problem: ToleranceProblem, values: NDArray, texts, dist
 
     units = tuple(study.unit_of(n) if n in study.variables else study.length_unit
                   for n in problem.names)  # fmt: skip
+    from ..tolerancing.statistical.robots import robot_rate
+
     extra = tuple(f"{v / 1e-6:g} um" for v in values[len(texts):])  # a calibration's noise
-    return grow_rounded(problem, values, tuple(texts) + extra, units,
-                        study.statistical.reject_rate, dist)  # fmt: skip
+    target = study.statistical.reject_rate
+    first = robot_rate(problem, values, dist)
+    if first.method == "monte carlo":  # the same robots: their own exact interval
+        return grow_rounded(problem, values, tuple(texts) + extra, units, target, dist)
+    # rare failures, sharper by importance sampling: its slack, its verdict on the steps
+    seen: dict[bytes, float] = {}
+    # the sample's count scaled to the sharper estimate (the same share of the same robots)
+    room = (target - (first.interval[1] - first.estimate)) / max(first.estimate, 1e-300) - 1
+    return grow_rounded(problem, values, tuple(texts) + extra, units, target, dist,
+                        slack=max(room, 0.0), start_upper=first.interval[1],
+                        verify=lambda t: _upper(problem, t, dist, seen))
 
 
 def _floor_text(study: Study, name: str, value: float) -> str:

@@ -12,6 +12,7 @@ of each trial is the whole sample's.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from decimal import Decimal
 
@@ -85,12 +86,21 @@ def grow_rounded(
     *,
     robots: int = 1_000_000,
     seed: int = 0,
+    slack: float | None = None,
+    verify: Callable[[NDArray], float] | None = None,
+    start_upper: float = 0.0,
 ) -> Grown:
     """Step the rounded table ``tolerances`` (printed as ``texts`` in ``units``, on the
     problem's ``constraints.steps``) up while the share of robots failing at one pose or more
     keeps its 95 % upper bound within ``target`` (module docstring).
 
-    Bounds (``maximum``), groups (stepped together) and fixed values are kept.
+    Bounds (``maximum``), groups (stepped together) and fixed values are kept.  With
+    ``slack`` (a fraction: what a sharper estimate, :mod:`.rare`, leaves between the
+    rounded-down table and the target, relative to its estimate) the sample may let that
+    share more of its robots fail instead; ``verify(table)`` (that estimate's upper bound)
+    then judges the grown table: past the target, the greedy runs again with the room scaled
+    down (``start_upper``: the rounded-down table's upper bound), and at last the longest run
+    of the steps within the target is kept (by bisection).
 
     Examples
     --------
@@ -122,40 +132,98 @@ def grow_rounded(
             continue
         ladders[i] = (lad, v)
         high[c] = min(float(st.hi[c].min()), max(GROWTH * d[i], lad.si(up)))
-    limit = max_rejects(target, robots)
     sample = RobotSample(problem, d, high, distribution, robots=robots, seed=seed)
-    before = now = sample.failing()
-    grown: list[str] = []
-    out = list(texts)
-    live = {int(c[0]): c for c in cells if int(c[0]) in ladders}
-    while now <= limit and live:
-        best = None
-        for i, c in list(live.items()):
-            lad, v = ladders[i]
-            up = lad.above(v)
-            value = None if up is None else lad.si(up)
-            if value is None or value > high[i] * (1 + 1e-12):
-                del live[i]
-                continue
-            gain = _gain(st, problem, sample.current, c, value)
-            n, errors = sample.trial(c, np.full(len(c), value))
-            if n > limit or gain <= 0:
-                del live[i]  # more steps elsewhere only let more robots fail
-                continue
-            score = ((n - now) / gain, -gain)
-            if best is None or score < best[0]:
-                best = (score, i, c, up, value, n, errors)
-        if best is None:
+    before = sample.failing()
+    limit = max_rejects(target, robots) if slack is None else int(before * (1 + slack))
+    run = _Run(st, problem, sample, ladders, high)
+    live = [c for c in cells if int(c[0]) in ladders]
+    history = run.greedy(live, limit)
+    for _ in range(ATTEMPTS if verify is not None else 0):
+        up = verify(run.table(history))
+        if up <= target or len(history) == 0:
             break
-        _, i, c, up, value, now, errors = best
-        sample.accept(c, np.full(len(c), value), errors)
-        ladders[i] = (ladders[i][0], up)
+        # the sample's count and the sharper estimate disagree on the steps' cost: the
+        # count's room scaled down by how far the estimate went past the target, again
+        now = run.sample.failing(run.table(history))
+        limit = before + int((now - before) * (target - start_upper) / max(up - start_upper,
+                                                                            1e-300))
+        history = run.greedy(live, limit)
+    keep = len(history) if verify is None else _verified(
+        lambda n: verify(run.table(history[:n])) <= target, len(history))  # fmt: skip
+    history = history[:keep]
+    t, out = run.table(history), list(texts)
+    for c, _, text in history:
         for j in c:
-            out[j] = ladders[i][0].text(up)
-        grown.append("+".join(names[j] for j in c))
-    t = sample.current.copy()
+            out[j] = text
     t.setflags(write=False)
-    return Grown(t, tuple(out), tuple(grown), now, robots, before, sample.kept)
+    grown = tuple("+".join(names[j] for j in c) for c, _, _ in history)
+    return Grown(t, tuple(out), grown, sample.failing(t), robots, before, sample.kept)
+
+
+ATTEMPTS = 3  # greedy runs at most, when the sharper estimate refuses the sample's steps
+
+
+class _Run:
+    """The greedy steps up of one rounding (:func:`grow_rounded`), from the rounded-down
+    table each time."""
+
+    def __init__(self, st, problem, sample: RobotSample, ladders, high) -> None:
+        self.st, self.problem, self.sample, self.high = st, problem, sample, high
+        self.ladders = ladders
+        self.start = sample.current.copy()
+        self.errors = [b.E for b in sample.blocks]
+
+    def table(self, history) -> NDArray:
+        t = self.start.copy()
+        for c, value, _ in history:
+            t[c] = value
+        return t
+
+    def greedy(self, cells, limit: int) -> list[tuple[NDArray, float, str]]:
+        """Steps up, each the one with the fewest new failing robots per objective gained,
+        while the count stays within ``limit``."""
+        s = self.sample
+        s.current = self.start.copy()
+        for b, E in zip(s.blocks, self.errors):
+            b.E = E
+        at = {int(c[0]): self.ladders[int(c[0])][1] for c in cells}
+        live = {int(c[0]): c for c in cells}
+        now, history = s.failing(), []
+        while now <= limit and live:
+            best = None
+            for i, c in list(live.items()):
+                lad = self.ladders[i][0]
+                up = lad.above(at[i])
+                value = None if up is None else lad.si(up)
+                if value is None or value > self.high[i] * (1 + 1e-12):
+                    del live[i]
+                    continue
+                gain = _gain(self.st, self.problem, s.current, c, value)
+                n, errors = s.trial(c, np.full(len(c), value))
+                if n > limit or gain <= 0:
+                    del live[i]  # more steps elsewhere only let more robots fail
+                    continue
+                score = ((n - now) / gain, -gain)
+                if best is None or score < best[0]:
+                    best = (score, i, c, up, value, n, errors)
+            if best is None:
+                break
+            _, i, c, up, value, now, errors = best
+            s.accept(c, np.full(len(c), value), errors)
+            at[i] = up
+            history.append((c, value, self.ladders[i][0].text(up)))
+        return history
+
+
+def _verified(ok, steps: int) -> int:
+    """The most of ``steps`` for which ``ok(n)`` holds (``ok(0)`` does: bisection)."""
+    if steps == 0 or ok(steps):
+        return steps
+    lo, hi = 0, steps
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
 
 
 def _gain(st, problem: ToleranceProblem, current: NDArray, cell: NDArray, value: float) -> float:

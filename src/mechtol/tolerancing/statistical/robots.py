@@ -20,6 +20,7 @@ from ...errors import InputError
 from ..box import setup
 from ..problem import ToleranceProblem
 from .distributions import ErrorDistribution
+from .rare import rare_robot_rate
 from .rate import RejectRate, clopper_pearson, reject_rate
 
 __all__ = ["ROBOTS", "RobotRate", "robot_rate"]
@@ -51,11 +52,14 @@ class RobotRate:
         How the errors were drawn.
     model : str
         The Monte Carlo's model: ``linear`` or ``nonlinear`` (the full model).
+    method : str
+        ``monte carlo`` (``rejects`` of ``robots``), or ``importance sampling`` (``robots``
+        drawn from the mixture of the poses' failures, :mod:`.rare`; ``rejects`` is None).
     """
 
     estimate: float
     interval: tuple[float, float]
-    rejects: int
+    rejects: int | None
     robots: int
     lower: float
     upper: float
@@ -63,6 +67,13 @@ class RobotRate:
     seed: int
     distribution: ErrorDistribution
     model: str = "linear"
+    method: str = "monte carlo"
+
+    @property
+    def how(self) -> str:
+        """``1,000,000 robots`` or ``200,000 robots by importance sampling``."""
+        tail = " by importance sampling" if self.method == "importance sampling" else ""
+        return f"{self.robots:,} robots{tail}"
 
     def text(self) -> str:
         """``10,818 ppm of robots [10,617, 11,023]`` (95 %, the Monte Carlo's interval); in
@@ -78,10 +89,11 @@ class RobotRate:
         return {"per": "robot", "estimate": self.estimate, "interval": list(self.interval),
                 "rejects": self.rejects, "robots": self.robots, "certified_lower": self.lower,
                 "certified_upper": self.upper, "poses": self.poses, "seed": self.seed,
-                "model": self.model, "distribution": self.distribution.to_dict()}  # fmt: skip
+                "model": self.model, "method": self.method,
+                "distribution": self.distribution.to_dict()}  # fmt: skip
 
     def __repr__(self) -> str:
-        return (f"RobotRate({self.text()} of {self.robots:,} sampled at {self.poses} poses; "
+        return (f"RobotRate({self.text()} of {self.how} at {self.poses} poses; "
                 f"certified {self.lower * 1e6:.4g}–{self.upper * 1e6:.4g} ppm)")  # fmt: skip
 
 
@@ -94,6 +106,7 @@ def robot_rate(
     seed: int = 0,
     rate: RejectRate | None = None,
     model: str = "linear",
+    method: str = "auto",
 ) -> RobotRate:
     """The share of robots built to ``tolerances`` that exceed the requirement at one task
     pose or more: a linear-model Monte Carlo with its exact interval, and certified bounds.
@@ -115,6 +128,11 @@ def robot_rate(
     model : {"linear", "nonlinear"}
         The Monte Carlo's model: the linearised one, or the problem's full model (each
         robot built and evaluated at every pose; the certified bounds stay linear).
+    method : {"auto", "monte carlo", "importance sampling"}
+        ``auto``: for normal errors and the linear model, importance sampling of the union of
+        the poses (:mod:`.rare`, :data:`~.rare.SAMPLES` robots) when its interval is narrower
+        than a Monte Carlo's of ``robots`` would be at its estimate (rare failures, below
+        ~1 %), else the Monte Carlo.
 
     Examples
     --------
@@ -131,15 +149,35 @@ def robot_rate(
         raise InputError(f"robots must be a positive integer, got {robots!r}")
     dist = distribution if isinstance(distribution, ErrorDistribution) else (
         ErrorDistribution(distribution))  # fmt: skip
+    if method not in ("auto", "monte carlo", "importance sampling"):
+        raise InputError(f"method {method!r}; use 'auto', 'monte carlo' or "
+                         "'importance sampling'")  # fmt: skip
     rate = rate if rate is not None else reject_rate(problem, tolerances, dist)
+    lower = float(rate.lower.max())
+    upper = float(min(1.0, rate.rates.sum()))
+    rare = None
+    if method != "monte carlo" and model == "linear":
+        rare = rare_robot_rate(problem, tolerances, dist, seed=seed)
+        if rare is None and method == "importance sampling":
+            raise InputError("importance sampling needs normal errors (the exact conditional "
+                             f"draws); the errors are {dist.describe()}")  # fmt: skip
+    if rare is not None and (method == "importance sampling" or _narrower(rare, robots)):
+        return RobotRate(rare.estimate, rare.interval, None, rare.samples, lower, upper,
+                         len(rate.poses), int(seed), dist, "linear",
+                         "importance sampling")  # fmt: skip
     mc = monte_carlo(problem, tolerances, samples=int(robots), distribution=dist,
                      model=model, rng=seed)  # fmt: skip
     rejects = round(mc.reject_rate * mc.samples)
-    lower = float(rate.lower.max())
-    upper = float(min(1.0, rate.rates.sum()))
     return RobotRate(rejects / mc.samples, clopper_pearson(rejects, mc.samples), rejects,
                      mc.samples, lower, upper, len(rate.poses), int(seed), dist,
                      mc.model)  # fmt: skip
+
+
+def _narrower(rare, robots: int) -> bool:
+    """The importance sampling's interval is narrower than a Monte Carlo's of ``robots``
+    would be at its estimate (about ``4 √(p / n)`` wide)."""
+    lo, hi = rare.interval
+    return hi - lo < 4.0 * np.sqrt(max(rare.estimate, 1e-300) / robots)
 
 
 def worst_pose_text(rate: RejectRate) -> str:
