@@ -73,3 +73,21 @@ def test_the_share_of_robots_that_fail_is_near_the_target(tmp_path, capsys, kind
     assert steps["rejects_printed"] >= steps["rejects_rounded_down"]
     if printed["method"] == "monte carlo":  # (else importance sampling judged the steps)
         assert steps["rejects_printed"] == printed["rejects"]
+
+
+def test_over_a_region_the_share_says_it_covers_the_sampled_postures_only(tmp_path):
+    """A region study: the share of robots is that of its sampled postures, said literally in
+    the caption and the JSON (the region between them is certify's)."""
+    from pathlib import Path
+
+    from mechtol.cli.statistical import statistical_tables
+    from mechtol.study.workflow import synthesize
+
+    text = (Path(__file__).parents[1] / "examples" / "puma560_region.toml").read_text()
+    path = tmp_path / "region.toml"
+    path.write_text(text + '\n[synthesis.statistical]\nreject_rate = "1 %"\n')
+    result = synthesize(load_study(path))
+    said = "the 40 sampled postures of the region (not the region between them)"
+    assert result.statistical.to_dict()["task"] == said
+    caption = " ".join(statistical_tables(result)[0].caption.split())
+    assert f"fail at one of {said} or more" in caption

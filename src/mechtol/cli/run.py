@@ -322,15 +322,18 @@ def _worst_case_verdict(st, r) -> str:
 def _statistical_verdict(stat) -> str:
     """The study's own criterion (the rate at the worst pose against the target) and the
     share of robots that fail at one pose or more."""
+    from ..study.statistical import task_text
     from .statistical import rate_text, robots_verdict
 
     r, target = stat.rate, stat.settings.reject_rate
     if stat.settings.per == "robot" and stat.robots is not None:
-        return (f"statistical: {robots_verdict(stat.robots, stat.settings)}; reject rate ≤ "
+        verdict = robots_verdict(stat.robots, stat.settings, stat.study)
+        return (f"statistical: {verdict}; reject rate ≤ "
                 f"{rate_text(r.worst_rate)} at the worst pose ({_e(r.worst_pose)})")
     ok = "yes" if stat.passed else "NO"
     robots = "" if stat.robots is None else (
-        f"; {stat.robots.text()} fail at one of the {stat.robots.poses} poses or more (95 %, "
+        f"; {stat.robots.text()} fail at one of {task_text(stat.study, stat.robots.poses)} or "
+        "more (95 %, "
         f"{stat.robots.how}, linear model)")  # fmt: skip
     return (f"statistical: ≤ {rate_text(r.worst_rate)} at the worst pose "
             f"({_e(r.worst_pose)}) ≤ target {rate_text(target)} per pose? {ok}{robots}")

@@ -22,11 +22,13 @@ def _mc_text(mc) -> str:
             f"[{rate_text(lo)}, {rate_text(hi)}]")  # fmt: skip
 
 
-def _robots_text(robots) -> str:
+def _robots_text(robots, study=None) -> str:
     """The share of robots that fail at one pose or more, as the Monte Carlo found it."""
+    from ..study.statistical import task_text
+
     if robots is None:
         return ""
-    return (f"; {robots.text()} fail at one of the {robots.poses} poses or more (95 %, "
+    return (f"; {robots.text()} fail at one of {task_text(study, robots.poses)} or more (95 %, "
             f"{robots.how}, linear model; certified between "
             f"{rate_text(robots.lower)} and {rate_text(robots.upper)})")  # fmt: skip
 
@@ -81,9 +83,10 @@ def _synthesis_table(result, stat) -> Table:
             f"({_e(r.worst_pose)}){_e(_blocks_text(r))} (certified, linear model, each pose "
             "alone)")  # fmt: skip
     if stat.settings.per == "robot" and stat.robots is not None and t.method == "target":
-        lead = f"the printed table: {robots_verdict(stat.robots, stat.settings)}; {pose}"
+        verdict = robots_verdict(stat.robots, stat.settings, stat.study)
+        lead = f"the printed table: {verdict}; {pose}"
     else:
-        lead = f"the printed table: {pose}{_robots_text(stat.robots)}"
+        lead = f"the printed table: {pose}{_robots_text(stat.robots, stat.study)}"
     full = getattr(stat, "robots_full", None)
     full = "" if full is None else (f"; full model: {full.text()} ({full.robots:,} robots, "
                                     "95 %)")  # fmt: skip
@@ -103,11 +106,13 @@ def variance_shares(problem, table) -> np.ndarray:
     return 100.0 * part / part.sum() if part.sum() > 0 else np.zeros_like(part)
 
 
-def robots_verdict(robots, settings) -> str:
+def robots_verdict(robots, settings, study=None) -> str:
     """``728 ppm of robots [676, 783] fail … ≤ target 1,000 ppm? yes (…)``: the share of
     robots against a per-robot target."""
+    from ..study.statistical import task_text
+
     ok = "yes" if robots.estimate <= settings.reject_rate else "NO"
-    return (f"{robots.text()} fail at one of the {robots.poses} poses or more ≤ target "
+    return (f"{robots.text()} fail at one of {task_text(study, robots.poses)} or more ≤ target "
             f"{rate_text(settings.reject_rate)} of robots? {ok} (95 %, {robots.how}, "
             f"linear model; certified between {rate_text(robots.lower)} and "
             f"{rate_text(robots.upper)})")  # fmt: skip
@@ -126,11 +131,11 @@ def _validation_table(result, stat) -> Table:
         cpk = f"{r.cpk[i]:.3g}" if np.isfinite(r.cpk[i]) else "∞ (no reject)"
         t.add_row(_e(r.poses[i]), rate_text(r.rates[i]), rate_text(r.lower[i]), cpk)
     if stat.settings.per == "robot" and stat.robots is not None and stat.passed is not None:
-        verdict = robots_verdict(stat.robots, stat.settings)
+        verdict = robots_verdict(stat.robots, stat.settings, stat.study)
     else:
         verdict = {None: "no target given", True: "within the target at each pose alone",
                    False: "ABOVE the target at the worst pose"}[stat.passed]  # fmt: skip
-        verdict += _robots_text(stat.robots)
+        verdict += _robots_text(stat.robots, stat.study)
     t.caption = (f"the 5 worst poses{_e(_blocks_text(r))}; {verdict}"
                  f"{_mc_text(stat.monte_carlo)}")  # fmt: skip
     return t

@@ -52,3 +52,4 @@ def linear_text(st, v) -> str:
     if st.blocks:
         return f"{st.error_text(lin.worst, lin.block_errors, lin.poses)} (linear)"
     return f"{st.error_text(lin.worst)} (linear, binding at {lin.worst_pose})"
+

@@ -39,7 +39,7 @@ from .study import Study
 
 __all__ = ["PoseMonteCarlo", "StatisticalSettings", "StatisticalSynthesis",
            "StatisticalValidation", "parse_reject_rate", "pose_monte_carlo",
-           "statistical_synthesis", "statistical_validation"]  # fmt: skip
+           "statistical_synthesis", "statistical_validation", "task_text"]  # fmt: skip
 
 Progress = Callable[[str], None]
 
@@ -185,6 +185,7 @@ class StatisticalSynthesis:
             "gain_geometric_mean": self.gain,
             "rate": {"per": "pose", **t.rate.to_dict()},
             "robots": None if self.robots is None else self.robots.to_dict(),
+            "task": task_text(self.study, len(self.problem.poses)),
             "robots_full_model": None if self.robots_full is None
             else self.robots_full.to_dict(),
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
@@ -295,6 +296,7 @@ class StatisticalValidation:
             "passed": self.passed,
             "rate": {"per": "pose", **r.to_dict()},
             "robots": None if self.robots is None else self.robots.to_dict(),
+            "task": task_text(self.study, len(self.problem.poses)),
             "worst_cpk": float(r.cpk.min()),
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
         }
@@ -334,3 +336,12 @@ def statistical_validation(
     return StatisticalValidation(study, problem, settings, rate, mc, robots)
 
 
+def task_text(study, poses: int) -> str:
+    """What a share of robots covers: ``the 200 poses``, or for a region of postures
+    ``the 200 sampled postures of the region (not the region between them)``."""
+    sample = getattr(study.spec.poses, "sample", None) if study is not None else None
+    region = study is not None and (study.region is not None
+                                    or getattr(sample, "ranges", None) is not None)  # fmt: skip
+    if not region:
+        return f"the {poses} poses"
+    return f"the {poses} sampled postures of the region (not the region between them)"
