@@ -118,11 +118,16 @@ def check_combinations(args: argparse.Namespace) -> None:
             if given(name):
                 raise UsageError(f"--{name} cannot be combined with --certify (the certified "
                                  "table is judged by its certificate)")  # fmt: skip
-    if args.command == "synthesize" and not getattr(args, "certify", False):
-        for name in (*BUDGET_DEFAULTS, "scheduler"):
-            if getattr(args, name, None) is not None:
-                raise UsageError(f"--{name.replace('_', '-')} applies to synthesize --certify "
-                                 "only")  # fmt: skip
+    if args.command == "synthesize":
+        if args.certify and args.no_certify:
+            raise UsageError("--certify and --no-certify exclude each other")
+        # the budget of a certification: --certify's, or the default one of a region study
+        args.budget_given = [n for n in (*BUDGET_DEFAULTS, "scheduler")
+                             if getattr(args, n, None) is not None]  # fmt: skip
+        if args.no_certify and args.budget_given:
+            name = args.budget_given[0].replace("_", "-")
+            raise UsageError(f"--{name} applies to the certification, which --no-certify "
+                             "skips")  # fmt: skip
     if given("scheduler") and given("workers"):
         raise UsageError("--workers and --scheduler exclude each other: local worker "
                          "processes, or the Dask cluster's")  # fmt: skip

@@ -69,14 +69,14 @@ def _round_text(study, r: dict) -> str:
 
 
 def run_certify(args: argparse.Namespace, console: Console, json_safe,
-                progress=_no_progress) -> int:  # fmt: skip
+                progress=_no_progress, study=None) -> int:  # fmt: skip
     """``mechtol certify``: the verdict, exit 0 certified, 4 violated, 5 undecided
     (``progress()``: a context giving the progress line's setter)."""
     from ..study.certify import certify_study
     from ..study.study import load_study
     from ..study.workflow import read_tolerances
 
-    study = load_study(args.spec)
+    study = study or load_study(args.spec)
     region = region_of_study(study)
     tol = read_tolerances(study, args.tolerances)
     loaded(args, study)
@@ -139,6 +139,20 @@ def certificate_table(study, c, title: str | None = None) -> Table:
     return t
 
 
+def holds_text(study, c, poses: int) -> str:
+    """What a certified synthesis's table holds, in a line: ``certified over the region
+    (full model, bound 49.9997 µm)``, or what was verified and why not more."""
+    unit, size = study.error_unit
+    bound = f"bound {c.bound / size:.4f} {unit}"
+    if c.verdict == "certified":
+        return f"certified over the region ({c.model}, {bound})"
+    if c.verdict == "violated":
+        return (f"verified at the {poses} synthesis postures; NOT certified: a posture of the "
+                f"region exceeds C ({c.sampled_worst / size:.4f} {unit})")  # fmt: skip
+    return (f"verified at the {poses} synthesis postures; not certified over the region "
+            f"(undecided after {c.time:.3g} s, {bound})")
+
+
 def _undecided_advice(c) -> str:
     """What an undecided run covered, and a rough estimate of what the rest needs."""
     text = (f"UNDECIDED within the budget: {100 * c.covered:.1f} % of the region bounded "
@@ -158,14 +172,15 @@ class _Issued:
 
 
 def run_synthesize_certified(args: argparse.Namespace, console: Console, json_safe,
-                             progress=_no_progress) -> int:  # fmt: skip
-    """``synthesize --certify``: synthesise on the study's poses, certify the issued table
-    over the region, add the counterexamples, repeat; exit as ``certify``."""
+                             progress=_no_progress, study=None) -> int:  # fmt: skip
+    """``synthesize --certify`` (and ``synthesize`` of a study with a region): synthesise on
+    the study's poses, certify the issued table over the region, add the counterexamples,
+    repeat; exit as ``certify``."""
     from ..study.certify import synthesize_certified_study
     from ..study.spec import SpecError, locate
     from ..study.study import load_study
 
-    study = load_study(args.spec)
+    study = study or load_study(args.spec)
     region = region_of_study(study)
     loaded(args, study)
     for key, ignored in (("method", study.method != "exact"),
@@ -190,11 +205,15 @@ def run_synthesize_certified(args: argparse.Namespace, console: Console, json_sa
     if args.output:
         from .table import write_table
 
-        paths.append(write_table(_Issued(result), args.output, force=args.force))
+        paths.append(write_table(_Issued(result), args.output, force=args.force,
+                                 holds=holds_text(study, result.table.certificate,
+                                                  len(result.table.poses))))  # fmt: skip
     poses = poses_out(args, study)
     c = result.table.certificate
     if args.json:
-        doc = {"command": "synthesize", **result.to_dict()}
+        doc = {"command": "synthesize", **result.to_dict(),
+               "guarantee": {"certified": c.verdict == "certified",
+                             "holds": holds_text(study, c, len(result.table.poses))}}
         if paths:
             doc["output"] = [str(p) for p in paths]
         poses_line(poses, doc)

@@ -46,7 +46,10 @@ def add_commands(sub) -> None:
     s.add_argument("--output", type=Path,
                    help="write the issued table: .toml (read by validate --tolerances) or .csv")
     s.add_argument("--certify", action="store_true",
-                   help="synthesise until the table is certified over the study's [poses] region")
+                   help="synthesise until the table is certified over the study's [poses] region "
+                   "(the default for a study with a region, or sample ranges)")  # fmt: skip
+    s.add_argument("--no-certify", action="store_true",
+                   help="verify at the study's poses only, not over its region")
     _budget(s)
     add_certify(sub)
     v.add_argument("--tolerances", type=output_file_arg, required=True,

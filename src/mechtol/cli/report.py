@@ -223,9 +223,10 @@ def _inputs(st) -> list[list[str]]:
     return rows
 
 
-def write_report(result, out_dir: str | Path, *, force: bool = False) -> list[Path]:
+def write_report(result, out_dir: str | Path, *, force: bool = False, holds: str | None = None
+                 ) -> list[Path]:  # fmt: skip
     """Write ``report.html`` (self-contained) and ``report.md`` (+ PNGs) for a synthesis or a
-    validation; returns the paths.
+    validation; returns the paths (``holds``: what the table holds, when less than the task).
 
     The report is made in a fresh folder beside ``out_dir`` and moved in when complete, so a
     failure leaves no half-written report; a non-empty ``out_dir`` that holds no mechtol
@@ -243,7 +244,7 @@ def write_report(result, out_dir: str | Path, *, force: bool = False) -> list[Pa
     except OSError as exc:
         raise MechtolError(f"cannot write the report to {final}: {exc.strerror}") from None
     try:
-        made = _write_report(result, out)
+        made = _write_report(result, out, holds)
         (out / REPORT_MARK).write_text("written by mechtol; --report may overwrite this folder\n")
         files = [*made, out / REPORT_MARK, *sorted(out.glob("*.png"))]
         for f in files:  # every target checked before the first is replaced
@@ -269,7 +270,7 @@ def write_report(result, out_dir: str | Path, *, force: bool = False) -> list[Pa
                     break
 
 
-def _write_report(result, out: Path) -> list[Path]:
+def _write_report(result, out: Path, holds: str | None = None) -> list[Path]:
     from ..study.workflow import Synthesis
 
     st = result.study
@@ -359,6 +360,7 @@ def _write_report(result, out: Path) -> list[Path]:
         "(full model); Monte Carlo "
         f"({mc.model}, {mc.samples:,} robots, {mc.distribution}): rejects {reject_text(mc)}, "
         f"yield {mc.yield_:.3%}. Verdict: {verdict}."
+        + ("" if holds is None else f" What holds: {holds}.")
     )
     figs = _figures(result, tol, mc, out)
     cls = "pass" if passed else "fail"

@@ -51,13 +51,18 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
     check_outputs(args)  # before anything is computed
     if args.command == "sweep":
         return _sweep(args, console, err, json_safe)
+    study = holds = None
+    if args.command == "synthesize" and not args.certify:
+        study = load_study(args.spec)
+        args.certify, holds = _by_default(args, study)
     if args.command == "certify" or getattr(args, "certify", False):
         from .certify import run_certify, run_synthesize_certified
 
         run_one = run_certify if args.command == "certify" else run_synthesize_certified
-        return run_one(args, console, json_safe, lambda: _progress(args.quiet or args.json, err))
+        return run_one(args, console, json_safe, lambda: _progress(args.quiet or args.json, err),
+                       study=study)  # fmt: skip
     with _progress(args.quiet or args.json, err) as step:
-        study = load_study(args.spec)
+        study = study or load_study(args.spec)
         loaded(args, study)
         paths = []
         if args.command == "analyze":
@@ -75,14 +80,16 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
             from .report import write_report
 
             step("report")
-            paths += write_report(result, args.report, force=args.force)
+            paths += write_report(result, args.report, force=args.force, holds=holds)
         if getattr(args, "output", None):
             from .table import write_table
 
-            paths.insert(0, write_table(result, args.output, force=args.force))
+            paths.insert(0, write_table(result, args.output, force=args.force, holds=holds))
         poses = poses_out(args, study)
     if args.json:
         doc = {"command": args.command, **result.to_dict()}
+        if holds is not None:
+            doc["guarantee"] = {"certified": False, "holds": holds}
         if paths:
             doc["report"] = [str(p) for p in paths]
         poses_line(poses, doc)
@@ -90,6 +97,8 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
     else:
         for table in tables(result):
             console.print(table)
+        if holds is not None:
+            console.print(f"what holds: {_e(holds)}")
         for p in paths:
             console.print(f"{'report' if p.suffix in ('.html', '.md') else 'table'}: {_e(str(p))}")
         if poses is not None:
@@ -99,6 +108,40 @@ def run(args: argparse.Namespace, console: Console, err: Console, json_safe) -> 
     if args.command == "synthesize" and not result.validation.passed:
         return EXIT_REJECTS  # a heuristic's box with rejects: printed, and flagged
     return 0
+
+
+def _by_default(args, study) -> tuple[bool, str | None]:
+    """Whether ``synthesize`` certifies over the study's region by default, and else what
+    its table holds (None for a study without a region: its poses are the task)."""
+    if study.region is None:
+        if args.budget_given:
+            name = args.budget_given[0].replace("_", "-")
+            raise InputError(f"--{name}: {study.path} has no [poses] region (nor sample "
+                             "ranges) to certify over")  # fmt: skip
+        return False, None
+    n = len(study.mechanism.poses)
+    why = "--no-certify" if args.no_certify else _obstacle(args, study)
+    if why is None:
+        return True, None
+    return False, (f"verified at the {n} sampled postures only; not certified over the region "
+                   f"({why}; `mechtol certify --tolerances` judges a written table there)")
+
+
+def _obstacle(args, study) -> str | None:
+    """What keeps the default certification from a synthesis (None: nothing)."""
+    method = args.method or study.method
+    for given, why in (
+        (method != "exact", f"the {method} method's table"),
+        (study.statistical is not None, "a statistical table, [synthesis.statistical]"),
+        (args.compare, "--compare"),
+        (getattr(args, "report", None) is not None, "--report"),
+        (bool(study.blocks) or study.mechanism.orientation_scale is not None,
+         "certify bounds the tool position only"),
+        (study.accuracy.per_axis, "certify bounds the Euclidean norm, not accuracy.per_axis"),
+    ):  # fmt: skip
+        if given:
+            return why
+    return None
 
 
 def _sweep(args, console: Console, err: Console, json_safe) -> int:

@@ -63,13 +63,15 @@ def _view(result):
     return _Statistical(result) if getattr(result, "statistical", None) is not None else result
 
 
-def table_toml(result) -> str:
+def table_toml(result, holds: str | None = None) -> str:
     """The ``[tolerances]`` table of a synthesis, one ``name = "value unit"`` per line (the
     statistical table when the study sets a reject-rate target)."""
     result = _view(result)
     st, t = result.study, result.issued
     what = getattr(t, "header", None) or (f"({result.box.method}); "
                                           f"{'verified: no rejects' if t.passed else 'REJECTS'}")
+    if holds is not None:
+        what = f"{what}; {holds}"
     lines = [f"# issued tolerance table of {_string(st.name)} {what}",
              "[tolerances]"]  # fmt: skip
     for name, text, grade in zip(st.variables, t.texts, t.grades):  # not a calibration's noise
@@ -105,11 +107,13 @@ def table_csv(result) -> str:
     return buf.getvalue()
 
 
-def write_table(result, path: str | Path, *, force: bool = False) -> Path:
+def write_table(result, path: str | Path, *, force: bool = False, holds: str | None = None
+                ) -> Path:  # fmt: skip
     """Write the issued table of a synthesis to ``path`` (``.toml`` or ``.csv``): anything
     with its ``study``, ``issued`` table and ``box``.  Never over an input of the run, through
     a link, or over a file mechtol did not write unless ``force``
-    (:func:`mechtol._files.write_atomic`)."""
+    (:func:`mechtol._files.write_atomic`); ``holds`` says what the table holds when it is
+    less than the study's task (a region's sampled postures only)."""
     from .._files import write_atomic
 
     p = Path(path)
@@ -117,5 +121,5 @@ def write_table(result, path: str | Path, *, force: bool = False) -> Path:
         raise MechtolError("--output writes the table of synthesize")
     if p.suffix.lower() not in (".toml", ".csv"):
         raise MechtolError(f"--output {p}: give a .toml or .csv file name")
-    text = table_toml(result) if p.suffix.lower() == ".toml" else table_csv(result)
+    text = table_toml(result, holds) if p.suffix.lower() == ".toml" else table_csv(result)
     return write_atomic(p, text, "--output", force=force)

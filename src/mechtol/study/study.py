@@ -78,7 +78,8 @@ class Study:
     statistical : StatisticalSettings or None
         The ``[synthesis.statistical]`` section.
     region : ndarray or None
-        The ``[poses] region`` (SI), for certification.
+        The ``[poses] region`` (SI), or the box ``[poses] sample.ranges`` draws the poses
+        from: what certification covers (``synthesize`` certifies over it by default).
     poses_note : str
         How the poses were made.
     notes : tuple of str
@@ -515,6 +516,17 @@ def _warn_size(k: int, l: int, rows: int) -> None:
                       stacklevel=3)  # fmt: skip
 
 
+def _region(spec: StudySpec, chain: Chain, path, text) -> NDArray | None:
+    """The region the study's poses cover: ``[poses] region``, else the box that ``sample``'s
+    ``ranges`` draw the poses from (SI), else None."""
+    R = region_of(spec, chain, _angle(spec), path, text)
+    sample = spec.poses.sample
+    if R is not None or sample is None or sample.ranges is None:
+        return R
+    rev = np.array([t == "revolute" for t in chain.joint_types])
+    return np.array(sample.ranges, dtype=float) * np.where(rev, _angle(spec), 1.0)[:, None]
+
+
 def _poses(spec: StudySpec, chain: Chain, mech_for, path, text, keys=("poses",)
            ) -> tuple[NDArray, str]:  # fmt: skip
     """The joint values of ``[poses]`` (or of the section at ``keys``, e.g. the
@@ -829,7 +841,7 @@ def load_study(path: str | Path) -> Study:
         accuracy=Accuracy(bound) if accuracy is None else accuracy, constraints=constraints,
         method=syn.method, compare=tuple(syn.compare), reduce=tuple(syn.reduce),
         statistical=statistical_of(spec, names, p, text),
-        region=region_of(spec, chain, _angle(spec), p, text), poses_note=note,
+        region=_region(spec, chain, p, text), poses_note=note,
         notes=tuple(notes), calibration=_calibration(spec, mech, names, hi, mech_for, p, text),
         length_unit=spec.report.length_unit, angle_unit=spec.report.angle_unit,
     )  # fmt: skip
