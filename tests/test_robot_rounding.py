@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from mechtol import Accuracy, ToleranceProblem, monte_carlo
 from mechtol.tolerancing.statistical import ErrorDistribution, robot_rate
-from mechtol.tolerancing.statistical.grow import grow_rounded, max_rejects
+from mechtol.tolerancing.statistical.grow import GrowOptions, grow_rounded, max_rejects
 from mechtol.tolerancing.statistical.rate import clopper_pearson
 from mechtol.tolerancing.statistical.sample import RobotSample
 from mechtol.units import parse_quantity
@@ -78,7 +78,7 @@ def test_grown_tables_stay_on_their_steps_within_the_target_and_bounds(kind):
     texts = tuple(f"{v * 1e6:g} um" for v in d)
     target = 1e-2
     dist = ErrorDistribution(kind)
-    g = grow_rounded(p, d, texts, ("um",) * 4, target, dist, robots=100_000)
+    g = grow_rounded(p, d, texts, ("um",) * 4, target, dist, GrowOptions(robots=100_000))
     assert np.allclose([parse_quantity(x, "length") for x in g.texts], g.tolerances, rtol=0,
                        atol=1e-18)  # fmt: skip
     assert np.all(g.tolerances >= d) and g.tolerances[0] == g.tolerances[1]

@@ -600,7 +600,7 @@ def _printed_gap(stat, problem: ToleranceProblem, values: NDArray) -> float | No
 def _grown(study: Study, problem: ToleranceProblem, values: NDArray, texts, dist):
     """The rounded-down statistical table stepped up again within the per-robot target
     (:func:`~mechtol.tolerancing.statistical.grow.grow_rounded`)."""
-    from ..tolerancing.statistical.grow import grow_rounded
+    from ..tolerancing.statistical.grow import GrowOptions, grow_rounded
 
     units = tuple(study.unit_of(n) if n in study.variables else study.length_unit
                   for n in problem.names)  # fmt: skip
@@ -615,9 +615,9 @@ def _grown(study: Study, problem: ToleranceProblem, values: NDArray, texts, dist
     seen: dict[bytes, float] = {}
     # the sample's count scaled to the sharper estimate (the same share of the same robots)
     room = (target - (first.interval[1] - first.estimate)) / max(first.estimate, 1e-300) - 1
-    return grow_rounded(problem, values, tuple(texts) + extra, units, target, dist,
-                        slack=max(room, 0.0), start_upper=first.interval[1],
-                        verify=lambda t: _upper(problem, t, dist, seen))
+    sharper = GrowOptions(slack=max(room, 0.0), start_upper=first.interval[1],
+                          verify=lambda t: _upper(problem, t, dist, seen))
+    return grow_rounded(problem, values, tuple(texts) + extra, units, target, dist, sharper)
 
 
 def _floor_text(study: Study, name: str, value: float) -> str:

@@ -26,7 +26,7 @@ from .distributions import ErrorDistribution
 from .rate import clopper_pearson
 from .sample import RobotSample
 
-__all__ = ["Grown", "grow_rounded", "max_rejects"]
+__all__ = ["GrowOptions", "Grown", "grow_rounded", "max_rejects"]
 
 GROWTH = 1.06  # the sample's range: each tolerance up to 1.06× (or one step) above its floor
 
@@ -76,6 +76,31 @@ def max_rejects(target: float, robots: int, level: float = 0.95) -> int:
     return hi if clopper_pearson(hi, robots, level)[1] <= target else lo
 
 
+@dataclass(frozen=True)
+class GrowOptions:
+    """How :func:`grow_rounded` judges its steps.
+
+    Attributes
+    ----------
+    robots, seed : int
+        The Monte Carlo's robots (those of :func:`~.robots.robot_rate` with that seed).
+    slack : float or None
+        With a sharper estimate (:mod:`.rare`): what it leaves between the rounded-down
+        table and the target, relative to its estimate; the sample may let that share more
+        of its robots fail instead of its own exact bound.
+    verify : callable or None
+        ``verify(table)``: that estimate's 95 % upper bound of a table.
+    start_upper : float
+        Its upper bound for the rounded-down table.
+    """
+
+    robots: int = 1_000_000
+    seed: int = 0
+    slack: float | None = None
+    verify: Callable[[NDArray], float] | None = None
+    start_upper: float = 0.0
+
+
 def grow_rounded(
     problem: ToleranceProblem,
     tolerances: ArrayLike,
@@ -83,24 +108,16 @@ def grow_rounded(
     units: tuple[str, ...],
     target: float,
     distribution: ErrorDistribution,
-    *,
-    robots: int = 1_000_000,
-    seed: int = 0,
-    slack: float | None = None,
-    verify: Callable[[NDArray], float] | None = None,
-    start_upper: float = 0.0,
+    options: GrowOptions = GrowOptions(),
 ) -> Grown:
     """Step the rounded table ``tolerances`` (printed as ``texts`` in ``units``, on the
     problem's ``constraints.steps``) up while the share of robots failing at one pose or more
     keeps its 95 % upper bound within ``target`` (module docstring).
 
-    Bounds (``maximum``), groups (stepped together) and fixed values are kept.  With
-    ``slack`` (a fraction: what a sharper estimate, :mod:`.rare`, leaves between the
-    rounded-down table and the target, relative to its estimate) the sample may let that
-    share more of its robots fail instead; ``verify(table)`` (that estimate's upper bound)
-    then judges the grown table: past the target, the greedy runs again with the room scaled
-    down (``start_upper``: the rounded-down table's upper bound), and at last the longest run
-    of the steps within the target is kept (by bisection).
+    Bounds (``maximum``), groups (stepped together) and fixed values are kept.  With a
+    sharper estimate (``options``: its ``slack`` and ``verify``) that estimate judges the
+    grown table: past the target, the greedy runs again with the room scaled down, and at
+    last the longest run of the steps within the target is kept (by bisection).
 
     Examples
     --------
@@ -110,7 +127,7 @@ def grow_rounded(
     >>> J = np.random.default_rng(0).normal(size=(8, 3, 3))
     >>> p = ToleranceProblem.of(J, 1e-3)
     >>> g = grow_rounded(p, [2e-4] * 3, ("200 um",) * 3, ("um",) * 3, 1e-2,
-    ...                  ErrorDistribution("normal"), robots=100_000)
+    ...                  ErrorDistribution("normal"), GrowOptions(robots=100_000))
     >>> g.before < g.rejects <= max_rejects(1e-2, 100_000), len(g.steps) > 0
     (True, True)
     """
@@ -132,9 +149,11 @@ def grow_rounded(
             continue
         ladders[i] = (lad, v)
         high[c] = min(float(st.hi[c].min()), max(GROWTH * d[i], lad.si(up)))
-    sample = RobotSample(problem, d, high, distribution, robots=robots, seed=seed)
+    o = options
+    robots, verify, start_upper = o.robots, o.verify, o.start_upper
+    sample = RobotSample(problem, d, high, distribution, robots=robots, seed=o.seed)
     before = sample.failing()
-    limit = max_rejects(target, robots) if slack is None else int(before * (1 + slack))
+    limit = max_rejects(target, robots) if o.slack is None else int(before * (1 + o.slack))
     run = _Run(st, problem, sample, ladders, high)
     live = [c for c in cells if int(c[0]) in ladders]
     history = run.greedy(live, limit)
