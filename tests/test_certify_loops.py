@@ -292,3 +292,18 @@ def test_a_millimetre_five_bars_counterexample_is_solved_to_its_own_scale():
     true = np.linalg.norm(circle_intersection(q, y0 + c.corner * d) - circle_intersection(q, y0))
     assert c.verdict == "violated"
     assert c.counterexample["error_m"] == pytest.approx(true, rel=1e-9)
+
+
+def test_tolerances_too_large_to_enclose_are_refused_at_once():
+    """1 cm on links of 0.2-0.3 m: the Krawczyk test cannot hold over the tolerance box at
+    the screen's grid (the box is never subdivided), so certify refuses before the branch and
+    bound instead of running its budget to an undecided bound of ∞ (issue 27, point 5)."""
+    import time
+
+    mech = five_bar(np.deg2rad([[120.0, 60.0]]))
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match="tolerances are too large"):
+        certify(mech, np.full(5, 1e-2), FIVE_BAR_REGION, 1.0, time_budget=60)
+    assert time.perf_counter() - t0 < 10  # the budget was 60 s
+    # a table just inside what the test can enclose is still certified
+    assert certify(mech, np.full(5, 1.5e-3), FIVE_BAR_REGION, 1.0).verdict == "certified"

@@ -163,6 +163,9 @@ def _screen(b: LoopBounds, region: Region, per_axis: int = 17) -> None:
         _refuse(b, Q[flip[0]], "det ∂g/∂X has the opposite sign to the region's centre's: "
                                "a Type 2 singularity (or another assembly mode) lies "
                                "between")  # fmt: skip
+    enclosed = _enclosable(b, X, Q)  # at once, not after the budget
+    if not enclosed.all():
+        raise _too_large(b, Q[np.flatnonzero(~enclosed)[0]])
 
 
 def _fmt(q) -> str:
@@ -434,16 +437,30 @@ def loop_error(b: LoopBounds, pose, corner, steps: int = 64) -> float:
     return float(_errors(b, q, s[None], x)[0])
 
 
+def _enclosable(b: LoopBounds, x, c) -> NDArray[np.bool_]:
+    """At each pose ``c`` alone (radius 0), whether the Krawczyk test holds over the whole
+    tolerance box for one of a few radii of the solution's ball (the box is never
+    subdivided: where this fails, no sub-box around ``c`` can pass)."""
+    Y, J, _, _ = _point(b, x, c)
+    base = (np.abs(J) @ b.tolerances[:, None])[..., 0]
+    ok = np.zeros(len(c), bool)
+    for f in (1.5, 2.0, 4.0, 8.0):
+        ok |= _krawczyk(b, x, Y, c, np.zeros_like(c), b.tolerances, f * base)[0]
+    return ok
+
+
+def _too_large(b: LoopBounds, c) -> InputError:
+    return InputError(f"{b.mechanism.name}: certify cannot enclose the loop over the whole "
+                      f"tolerance box at q = {_fmt(c)} (rad or m): the tolerances are too "
+                      "large for its linearisation there; certify smaller ones")  # fmt: skip
+
+
 def _stuck(b: LoopBounds, c, x) -> None:
     """:data:`SLOTS` failed tests in a row at ``c``: the tolerance box itself cannot be
     enclosed there (the same test on the pose alone fails; it is not subdivided), or the
     poses around ``c`` come too close to a singularity or the workspace's boundary."""
-    Y, J, _, _ = _point(b, x, c)
-    rho = 2 * np.abs(J) @ b.tolerances
-    if not _krawczyk(b, x, Y, c, np.zeros_like(c), b.tolerances, rho)[0][0]:
-        raise InputError(f"{b.mechanism.name}: certify cannot enclose the loop over the whole "
-                         f"tolerance box at q = {_fmt(c[0])} (rad or m): the tolerances are "
-                         "too large for its linearisation there; certify smaller ones")  # fmt: skip
+    if not _enclosable(b, x, c)[0]:
+        raise _too_large(b, c[0])
     _refuse(b, c[0], f"{SLOTS} bisections could not isolate the assembly mode: a Type 2 "
                      "singularity or the workspace's boundary is near")  # fmt: skip
 
