@@ -67,6 +67,8 @@ def test_the_share_of_robots_that_fail_is_near_the_target(tmp_path, capsys, kind
     assert printed["interval"][1] <= 1e-2 and abs(share - printed["estimate"]) < 0.3e-2
     gain = doc["statistical"]["gain_geometric_mean"]
     assert gain >= 1.5, gain
+    for row in doc["statistical"]["tolerances"].values():  # each against the issued table
+        assert row["gain"] == pytest.approx(row["si"] / row["worst_case_si"], rel=1e-12)
 
     # the printed table's share is recounted after rounding: the robots of its steps up
     steps = doc["statistical"]["rounding"]

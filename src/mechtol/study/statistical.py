@@ -16,6 +16,7 @@ from ..errors import InputError
 from ..model import Poses
 from ..tolerancing.box import ToleranceBox
 from ..tolerancing.problem import ToleranceProblem
+from ..tolerancing.rounding import IssuedTable
 from ..tolerancing.statistical import (
     ErrorDistribution,
     RejectRate,
@@ -136,7 +137,8 @@ class StatisticalSynthesis:
     """The statistical table of a study beside its worst-case (exact) table.
 
     ``table`` is the certified statistical table; ``worst_case`` the exact method's box under
-    the same bounds (None when not asked); ``gain`` the geometric mean of the tolerance ratio
+    the same bounds (``synthesize``: the issued worst-case table it is compared with; None
+    when not asked); ``gain`` the geometric mean of the tolerance ratio
     statistical / worst case, ``gains`` per tolerance; ``monte_carlo`` a full-model Monte Carlo
     at the worst poses of the table (when asked); ``robots`` the share of robots that fail at
     one pose or more (:func:`~mechtol.tolerancing.statistical.robot_rate`; the study's
@@ -149,7 +151,7 @@ class StatisticalSynthesis:
     problem: ToleranceProblem
     settings: StatisticalSettings
     table: StatisticalTable
-    worst_case: ToleranceBox | None = None
+    worst_case: ToleranceBox | IssuedTable | None = None
     monte_carlo: PoseMonteCarlo | None = None
     gains: NDArray[np.float64] | None = field(default=None)
     robots: RobotRate | None = None

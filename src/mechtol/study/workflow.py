@@ -561,7 +561,7 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
     robots_full = robot_rate(problem, values, dist, robots=full, seed=1, rate=rate,
                              model="nonlinear")  # fmt: skip
     return _replace(stat, table=table, gains=gains, monte_carlo=mc, robots=robots,
-                    robots_full=robots_full, grown=grown), texts  # fmt: skip
+                    robots_full=robots_full, grown=grown, worst_case=issued), texts  # fmt: skip
 
 
 def _objective(problem: ToleranceProblem, values: NDArray) -> float:
