@@ -126,7 +126,7 @@ def test_figures_follow_the_same_rules(study, capsys, tmp_path):
 def test_a_failed_report_leaves_no_folder(study, capsys, tmp_path, monkeypatch):
     from mechtol.cli import report
 
-    def broken(result, out):
+    def broken(result, out, *holds):
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(report, "_write_report", broken)

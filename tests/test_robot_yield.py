@@ -93,3 +93,10 @@ def test_over_a_region_the_share_says_it_covers_the_sampled_postures_only(tmp_pa
     assert result.statistical.to_dict()["task"] == said
     caption = " ".join(statistical_tables(result)[0].caption.split())
     assert f"fail at one of {said} or more" in caption
+    # beside it, the same robots at these and 2,000 more postures drawn from the region
+    dense, robots = result.statistical.robots_region, result.statistical.robots
+    assert dense.poses == 2040 and "at these and 2,000 more postures drawn from the region" \
+        in caption  # fmt: skip
+    if dense.method == robots.method == "monte carlo":  # the same draws: no fewer fail
+        assert dense.rejects >= robots.rejects
+    assert dense.interval[1] >= robots.interval[0]

@@ -131,12 +131,14 @@ def _statistical_parts(result) -> list[tuple[str, tuple[str, str]]]:
                     _table(["parameter", "worst case (issued)", "statistical", "gain"], rows)))
     robots = getattr(stat, "robots", None)
     if robots is not None:  # the yield a production manager reads: per robot, not per pose
+        rows = [[f"the {robots.poses} poses", *_robot_cells(robots)]]
+        dense = getattr(stat, "robots_region", None)
+        if dense is not None:
+            more = dense.poses - robots.poses
+            rows.append([f"these and {more:,} more drawn from the region", *_robot_cells(dense)])
         out.append(("Share of robots that fail at one pose or more (linear model)", _table(
-            ["estimate", "95 % interval", "robots sampled", "certified ≥ (worst pose)",
-             "certified ≤ (union of the poses)"],
-            [[rate_text(robots.estimate), f"[{rate_text(robots.interval[0])}, "
-              f"{rate_text(robots.interval[1])}]", robots.how,
-              rate_text(robots.lower), rate_text(robots.upper)]])))  # fmt: skip
+            ["task", "estimate", "95 % interval", "robots sampled", "certified ≥ (worst pose)",
+             "certified ≤ (union of the poses)"], rows)))  # fmt: skip
     order = np.argsort(-r.rates)[:20]
     mc = stat.monte_carlo
     checked = {} if mc is None else {p: (mc.rates[i], mc.intervals[i])
@@ -221,6 +223,14 @@ def _inputs(st) -> list[list[str]]:
             ]
         )
     return rows
+
+
+def _robot_cells(robots) -> list[str]:
+    from .texts import rate_text
+
+    return [rate_text(robots.estimate), f"[{rate_text(robots.interval[0])}, "
+            f"{rate_text(robots.interval[1])}]", robots.how, rate_text(robots.lower),
+            rate_text(robots.upper)]  # fmt: skip
 
 
 def write_report(result, out_dir: str | Path, *, force: bool = False, holds: str | None = None

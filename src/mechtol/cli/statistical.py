@@ -90,6 +90,7 @@ def _synthesis_table(result, stat) -> Table:
     full = getattr(stat, "robots_full", None)
     full = "" if full is None else (f"; full model: {full.text()} ({full.robots:,} robots, "
                                     "95 %)")  # fmt: skip
+    full += _region_text(stat)
     t_.caption = (f"{lead}{full}; gain {stat.gain:.3g}× (geometric mean){gap}"
                   f"{_mc_text(stat.monte_carlo)}")  # fmt: skip
     return t_
@@ -104,6 +105,16 @@ def variance_shares(problem, table) -> np.ndarray:
     v = table.distribution.variance(d, list(problem.names))
     part = (problem.normalized[k] ** 2).sum(axis=0) * v
     return 100.0 * part / part.sum() if part.sum() > 0 else np.zeros_like(part)
+
+
+def _region_text(stat) -> str:
+    """The share of robots over a dense draw of the study's region, when it has one."""
+    dense = getattr(stat, "robots_region", None)
+    if dense is None:
+        return ""
+    return (f"; at these and {dense.poses - len(stat.problem.poses):,} more postures drawn "
+            f"from the region: {dense.text()} fail at one or more (95 %, {dense.how}, linear "
+            "model)")
 
 
 def robots_verdict(robots, settings, study=None) -> str:
@@ -136,6 +147,7 @@ def _validation_table(result, stat) -> Table:
         verdict = {None: "no target given", True: "within the target at each pose alone",
                    False: "ABOVE the target at the worst pose"}[stat.passed]  # fmt: skip
         verdict += _robots_text(stat.robots, stat.study)
+    verdict += _region_text(stat)
     t.caption = (f"the 5 worst poses{_e(_blocks_text(r))}; {verdict}"
                  f"{_mc_text(stat.monte_carlo)}")  # fmt: skip
     return t

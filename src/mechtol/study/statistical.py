@@ -40,7 +40,8 @@ from .study import Study
 
 __all__ = ["PoseMonteCarlo", "StatisticalSettings", "StatisticalSynthesis",
            "StatisticalValidation", "parse_reject_rate", "pose_monte_carlo",
-           "statistical_synthesis", "statistical_validation", "task_text"]  # fmt: skip
+           "region_robot_rate", "statistical_synthesis", "statistical_validation",
+           "task_text"]  # fmt: skip
 
 Progress = Callable[[str], None]
 
@@ -158,6 +159,7 @@ class StatisticalSynthesis:
     robots_full: RobotRate | None = None
     grown: Grown | None = None
     found: RobotTable | None = None
+    robots_region: RobotRate | None = None
 
     @property
     def gain(self) -> float | None:
@@ -188,6 +190,8 @@ class StatisticalSynthesis:
             "rate": {"per": "pose", **t.rate.to_dict()},
             "robots": None if self.robots is None else self.robots.to_dict(),
             "task": task_text(self.study, len(self.problem.poses)),
+            "robots_region": None if self.robots_region is None
+            else self.robots_region.to_dict(),
             "robots_full_model": None if self.robots_full is None
             else self.robots_full.to_dict(),
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
@@ -274,6 +278,7 @@ class StatisticalValidation:
     rate: RejectRate
     monte_carlo: PoseMonteCarlo | None = None
     robots: RobotRate | None = None
+    robots_region: RobotRate | None = None
 
     @property
     def passed(self) -> bool | None:
@@ -299,6 +304,8 @@ class StatisticalValidation:
             "rate": {"per": "pose", **r.to_dict()},
             "robots": None if self.robots is None else self.robots.to_dict(),
             "task": task_text(self.study, len(self.problem.poses)),
+            "robots_region": None if self.robots_region is None
+            else self.robots_region.to_dict(),
             "worst_cpk": float(r.cpk.min()),
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
         }
@@ -335,7 +342,8 @@ def statistical_validation(
         mc = pose_monte_carlo(problem, tolerances, dist, worst, samples=int(samples), rng=seed)
     progress(f"share of robots that fail at one pose or more ({ROBOTS:,} robots, linear)")
     robots = robot_rate(problem, tolerances, dist, seed=seed, rate=rate)
-    return StatisticalValidation(study, problem, settings, rate, mc, robots)
+    dense = region_robot_rate(study, tolerances, dist, seed=seed)
+    return StatisticalValidation(study, problem, settings, rate, mc, robots, dense)
 
 
 def task_text(study, poses: int) -> str:
@@ -347,3 +355,31 @@ def task_text(study, poses: int) -> str:
     if not region:
         return f"the {poses} poses"
     return f"the {poses} sampled postures of the region (not the region between them)"
+
+
+REGION_POSTURES = 2_000  # postures drawn from a study's region for its share of robots
+
+
+def region_robot_rate(study: Study, tolerances: ArrayLike, distribution: ErrorDistribution,
+                      postures: int = REGION_POSTURES, seed: int = 0) -> RobotRate | None:
+    """The share of robots failing at one of the study's postures and ``postures`` more drawn
+    uniformly from its region (linear model): nearer the region's own share than its sampled
+    postures' (a lower estimate still: the region is a continuum); None without a region, or
+    for a calibrated study (each robot's calibration is identified at its measurement
+    postures, simulated per robot only by the full model).
+
+    The postures are drawn apart from the study's (seed ``seed``), and the same robots are
+    judged at all of them (:func:`~mechtol.tolerancing.statistical.robot_rate`, the study's
+    seed: with a plain Monte Carlo, the robots of the study's own share, so that no fewer
+    fail).
+    """
+    if study.region is None or study.calibration is not None:
+        return None
+    R = study.region
+    gen = np.random.default_rng(seed + 1)  # not the study's own draw of its postures
+    own = study.mechanism.poses
+    Q = np.vstack([own.values, R[:, 0] + gen.random((int(postures), len(R))) * (R[:, 1] - R[:, 0])])
+    labels = (*own.labels, *(f"R{i + 1}" for i in range(int(postures))))
+    mech = study.mechanism.with_poses(Poses(Q, labels))
+    dense = ToleranceProblem.of(sensitivity(mech), study.requirement, mechanism=mech)
+    return robot_rate(dense, study.problem.check_tolerances(tolerances), distribution)

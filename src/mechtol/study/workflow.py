@@ -531,7 +531,12 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
 
     from ..tolerancing.statistical import reject_rate
     from ..tolerancing.statistical.robots import ROBOTS, robot_rate
-    from .statistical import pose_monte_carlo, statistical_synthesis
+    from .statistical import (
+        REGION_POSTURES,
+        pose_monte_carlo,
+        region_robot_rate,
+        statistical_synthesis,
+    )
 
     stat = statistical_synthesis(study, study.statistical, worst_case=False, problem=problem,
                                  progress=progress)  # fmt: skip
@@ -560,8 +565,12 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
     progress(f"the same, full model ({full:,} robots)")
     robots_full = robot_rate(problem, values, dist, robots=full, seed=1, rate=rate,
                              model="nonlinear")  # fmt: skip
+    if study.region is not None and study.calibration is None:
+        progress(f"the same at {REGION_POSTURES:,} postures drawn from the region (linear)")
+    dense = region_robot_rate(study, values, dist)
     return _replace(stat, table=table, gains=gains, monte_carlo=mc, robots=robots,
-                    robots_full=robots_full, grown=grown, worst_case=issued), texts  # fmt: skip
+                    robots_full=robots_full, grown=grown, worst_case=issued,
+                    robots_region=dense), texts  # fmt: skip
 
 
 def _objective(problem: ToleranceProblem, values: NDArray) -> float:
