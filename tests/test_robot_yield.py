@@ -4,6 +4,7 @@ each robot's errors the same at every pose), is near the target for normal and u
 errors, and the table is much looser than the worst-case one."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -79,24 +80,26 @@ def test_the_share_of_robots_that_fail_is_near_the_target(tmp_path, capsys, kind
 
 def test_over_a_region_the_share_says_it_covers_the_sampled_postures_only(tmp_path):
     """A region study: the share of robots is that of its sampled postures, said literally in
-    the caption and the JSON (the region between them is certify's)."""
-    from pathlib import Path
+    the caption and the JSON (the region between them is certify's); beside it, the share at
+    those and 1,000 more postures drawn from the region."""
+    from types import SimpleNamespace
 
     from mechtol.cli.statistical import statistical_tables
-    from mechtol.study.workflow import synthesize
+    from mechtol.study.statistical import statistical_validation
+    from mechtol.tolerancing.synthesis import synthesize_tolerances
 
     text = (Path(__file__).parents[1] / "examples" / "puma560_region.toml").read_text()
     path = tmp_path / "region.toml"
     path.write_text(text + '\n[synthesis.statistical]\nreject_rate = "1 %"\n')
-    result = synthesize(load_study(path))
+    study = load_study(path)
+    table = 2.5 * synthesize_tolerances(study.problem).tolerances  # rejects about 1 %
+    stat = statistical_validation(study, table, study.statistical)
     said = "the 40 sampled postures of the region (not the region between them)"
-    assert result.statistical.to_dict()["task"] == said
+    assert stat.to_dict()["task"] == said
+    result = SimpleNamespace(study=study, statistical=stat)
     caption = " ".join(statistical_tables(result)[0].caption.split())
     assert f"fail at one of {said} or more" in caption
-    # beside it, the same robots at these and 2,000 more postures drawn from the region
-    dense, robots = result.statistical.robots_region, result.statistical.robots
-    assert dense.poses == 2040 and "at these and 2,000 more postures drawn from the region" \
+    dense, robots = stat.robots_region, stat.robots
+    assert dense.poses == 1040 and "at these and 1,000 more postures drawn from the region" \
         in caption  # fmt: skip
-    if dense.method == robots.method == "monte carlo":  # the same draws: no fewer fail
-        assert dense.rejects >= robots.rejects
-    assert dense.interval[1] >= robots.interval[0]
+    assert dense.interval[1] >= robots.interval[0] and robots.estimate > 1e-4

@@ -357,7 +357,8 @@ def task_text(study, poses: int) -> str:
     return f"the {poses} sampled postures of the region (not the region between them)"
 
 
-REGION_POSTURES = 2_000  # postures drawn from a study's region for its share of robots
+REGION_POSTURES = 1_000  # postures drawn from a study's region for its share of robots
+REGION_ROBOTS = 200_000  # robots judged there: ±14 % at 1,000 ppm, a few seconds
 
 
 def region_robot_rate(study: Study, tolerances: ArrayLike, distribution: ErrorDistribution,
@@ -369,9 +370,9 @@ def region_robot_rate(study: Study, tolerances: ArrayLike, distribution: ErrorDi
     postures, simulated per robot only by the full model).
 
     The postures are drawn apart from the study's (seed ``seed``), and the same robots are
-    judged at all of them (:func:`~mechtol.tolerancing.statistical.robot_rate`, the study's
-    seed: with a plain Monte Carlo, the robots of the study's own share, so that no fewer
-    fail).
+    judged at all of them (:func:`~mechtol.tolerancing.statistical.robot_rate`,
+    :data:`REGION_ROBOTS` robots of the study's seed: with a plain Monte Carlo, the first
+    robots of the study's own share).
     """
     if study.region is None or study.calibration is not None:
         return None
@@ -382,4 +383,5 @@ def region_robot_rate(study: Study, tolerances: ArrayLike, distribution: ErrorDi
     labels = (*own.labels, *(f"R{i + 1}" for i in range(int(postures))))
     mech = study.mechanism.with_poses(Poses(Q, labels))
     dense = ToleranceProblem.of(sensitivity(mech), study.requirement, mechanism=mech)
-    return robot_rate(dense, study.problem.check_tolerances(tolerances), distribution)
+    return robot_rate(dense, study.problem.check_tolerances(tolerances), distribution,
+                      robots=REGION_ROBOTS)

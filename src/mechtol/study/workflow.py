@@ -550,7 +550,8 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
     if study.statistical.per == "robot" and stat.robots is not None:
         progress("rounding: steps up within the per-robot target (the same robots)")
         grown = _grown(study, problem, values, texts, dist)
-        values, texts = grown.tolerances, grown.texts[: len(study.variables)]
+        if grown is not None:
+            values, texts = grown.tolerances, grown.texts[: len(study.variables)]
     rate = reject_rate(problem, values, dist)
     progress(f"Monte Carlo, full model ({STAT_SAMPLES} samples at the 3 worst poses)")
     mc = pose_monte_carlo(problem, values, dist, np.argsort(-rate.rates)[:3],
@@ -566,7 +567,8 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
     robots_full = robot_rate(problem, values, dist, robots=full, seed=1, rate=rate,
                              model="nonlinear")  # fmt: skip
     if study.region is not None and study.calibration is None:
-        progress(f"the same at {REGION_POSTURES:,} postures drawn from the region (linear)")
+        progress(f"the same at {REGION_POSTURES:,} more postures drawn from the region "
+                 "(linear)")
     dense = region_robot_rate(study, values, dist)
     return _replace(stat, table=table, gains=gains, monte_carlo=mc, robots=robots,
                     robots_full=robots_full, grown=grown, worst_case=issued,
@@ -606,6 +608,9 @@ def _printed_gap(stat, problem: ToleranceProblem, values: NDArray) -> float | No
     return t.optimality_gap + max(lost, 0.0) / float(setup(problem).weights.sum())
 
 
+GROW_FAILURES = 30  # failing robots of 10⁶ the rounding's steps need to be ranked by
+
+
 def _grown(study: Study, problem: ToleranceProblem, values: NDArray, texts, dist):
     """The rounded-down statistical table stepped up again within the per-robot target
     (:func:`~mechtol.tolerancing.statistical.grow.grow_rounded`)."""
@@ -620,6 +625,8 @@ def _grown(study: Study, problem: ToleranceProblem, values: NDArray, texts, dist
     first = robot_rate(problem, values, dist)
     if first.method == "monte carlo":  # the same robots: their own exact interval
         return grow_rounded(problem, values, tuple(texts) + extra, units, target, dist)
+    if first.estimate * 1_000_000 < GROW_FAILURES:
+        return None  # too rare for the plain sample to rank the steps: rounded down only
     # rare failures, sharper by importance sampling: its slack, its verdict on the steps
     seen: dict[bytes, float] = {}
     # the sample's count scaled to the sharper estimate (the same share of the same robots)
