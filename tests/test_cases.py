@@ -331,3 +331,33 @@ def test_par2_rows_computed_from_the_papers_own_numbers_are_info(reports):
     assert "truncates" in row(rep, "ΔC_mean change, Lb1 and Lb2 reduced (printed").note
     assert row(rep, "ΔC_mean change, Lb1").value == pytest.approx(
         (3.209646693 / 3.729385284 - 1) * 100, rel=1e-9)  # Table 3 as printed  # fmt: skip
+
+
+def test_zhu_tb_includes_rejects_on_both_arms_of_the_paper():
+    """Caro et al. 2005, sec. 4 (cf. Fig. 8): Zhu-TB includes some rejects — on the 2R and,
+    run without the minima it does not have, on the 3R. The worst corner error / C of each
+    box is recomputed here: the 2R from its closed-form Jacobian, the 3R from eq. 15."""
+    import itertools
+
+    from mechtol.cases import orthogonal3r as c3
+    from mechtol.cases import planar2r as c2
+
+    def worst(J, d):  # the largest corner error over the poses, every sign pattern
+        signs = np.array(list(itertools.product([-1.0, 1.0], repeat=len(d))))
+        return max(np.linalg.norm(signs * d @ Jk.T, axis=1).max() for Jk in J)
+
+    found = {}
+    for case in (c2, c3):
+        report = case.reproduce()
+        row = next(r for r in report.rows if r.quantity == "Zhu-TB includes some rejects")
+        zhu = next(r for r in report.data["comparison"] if r.method == "zhu")
+        assert row.status == "match" and zhu.rejects and zhu.box is not None
+        q = report.data["arm"].poses.values
+        if case is c2:
+            t1, t12 = q[:, 0], q[:, 0] + q[:, 1]
+            J = np.stack([np.stack([np.cos(t1), np.cos(t12)], 1),
+                          np.stack([np.sin(t1), np.sin(t12)], 1)], 1)  # fmt: skip
+        else:
+            J = c3.eq15(q[:, 0], q[:, 1])
+        found[case] = worst(J, zhu.tolerances) / c3.ACCURACY
+        assert found[case] == pytest.approx(row.value, rel=1e-6) and found[case] > 1.3

@@ -21,6 +21,7 @@ __all__ = [
     "compare_number",
     "explained",
     "info",
+    "zhu_rejects_row",
 ]
 
 Status = Literal["match", "explained", "differs", "info"]
@@ -197,3 +198,16 @@ class CaseReport:
             "reference": self.reference,
             "rows": [r.to_dict() for r in self.rows],
         }
+
+
+def zhu_rejects_row(zhu) -> Comparison:
+    """Caro et al. 2005, sec. 4: "this Tolerance Box, called Zhu-TB, includes some rejects,
+    cf Fig. 8" — the claim on one arm, from Zhu-TB's own row of the method comparison (its
+    box validated at every pose, linear and full model)."""
+    if zhu.box is None:
+        return compare_claim("Zhu-TB includes some rejects", "yes (cf. Fig. 8)",
+                             f"no box: {zhu.note}", False, source="sec. 4, fig. 8")  # fmt: skip
+    worst = max(zhu.worst_linear, zhu.worst_nonlinear)
+    return compare_claim("Zhu-TB includes some rejects", "yes (cf. Fig. 8)",
+                         f"worst error / C = {worst:.4f} at {zhu.worst_pose}", zhu.rejects,
+                         source="sec. 4, fig. 8", value=worst, unit="C")  # fmt: skip

@@ -30,7 +30,14 @@ from mechtol import (
 )
 from mechtol.models import orthogonal_3r, orthogonal_3r_chain, orthogonal_3r_inverse
 from mechtol.models.orthogonal3r import orthogonal_3r_postures
-from mechtol.reproduction import CaseReport, compare_claim, compare_number, explained, info
+from mechtol.reproduction import (
+    CaseReport,
+    compare_claim,
+    compare_number,
+    explained,
+    info,
+    zhu_rejects_row,
+)
 
 from .catalog import case_info
 
@@ -298,6 +305,11 @@ def _synthesis(arm, p1_arm) -> tuple[tuple, tuple]:
     lo = minimum_tolerances()
     # the comparison synthesises the same exact and Caro-TB boxes: computed once
     comparison = compare_methods(arm, ACCURACY, minimum=lo, options={"brahmia": {"reduce": ["r2"]}})
+    # Zhu-TB as published has no minimum tolerances: its row is run without them
+    zhu = compare_methods(arm, ACCURACY, methods=("zhu",))[0]
+    zhu = replace(zhu, note=(zhu.note + "; " if zhu.note else "") + "without the minima (the "
+                  "published method has none)")  # fmt: skip
+    comparison = tuple(zhu if r.method == "zhu" else r for r in comparison)
     exact, caro = (next(r.box for r in comparison if r.method == m) for m in ("exact", "caro"))
     caro_p1 = synthesize_tolerances(p1_arm, ACCURACY, method="caro", minimum=lo)
     # the assumption that recovers the printed box: the 3R Jacobian (eq. 15) with cos θ2 = 1
@@ -401,6 +413,7 @@ def _synthesis(arm, p1_arm) -> tuple[tuple, tuple]:
             note=f"worst error / C = {caro.worst_error:.6f} at {caro.worst_pose}",
         )
     )
+    rows.append(zhu_rejects_row(zhu))
     rows.append(
         info(
             "exact method, least-RI2 postures, all 4 reachable points",

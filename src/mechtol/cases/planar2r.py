@@ -31,7 +31,7 @@ from mechtol.models import (
     planar_2r_ri2,
 )
 from mechtol.models.planar2r import planar_2r_condition
-from mechtol.reproduction import CaseReport, compare_claim, compare_number, info
+from mechtol.reproduction import CaseReport, compare_claim, compare_number, info, zhu_rejects_row
 
 from .catalog import case_info
 
@@ -244,6 +244,7 @@ def _synthesis(arm) -> tuple[tuple, tuple]:
             not caro.has_rejects,
             source="sec. 5.1.2",
         ),
+        zhu_rejects_row(next(r for r in comparison if r.method == "zhu")),
         info(
             "exact method (certified global optimum, every pose)",
             f"Δl1 = {exact.tolerances[0] * 1e6:.4f}, Δl2 = {exact.tolerances[1] * 1e6:.4f}; "
