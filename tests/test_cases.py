@@ -333,7 +333,7 @@ def test_par2_rows_computed_from_the_papers_own_numbers_are_info(reports):
         (3.209646693 / 3.729385284 - 1) * 100, rel=1e-9)  # Table 3 as printed  # fmt: skip
 
 
-def test_zhu_tb_includes_rejects_on_both_arms_of_the_paper():
+def test_zhu_tb_includes_rejects_on_both_arms_of_the_paper(reports):
     """Caro et al. 2005, sec. 4 (cf. Fig. 8): Zhu-TB includes some rejects — on the 2R and,
     run without the minima it does not have, on the 3R. The worst corner error / C of each
     box is recomputed here: the 2R from its closed-form Jacobian, the 3R from eq. 15."""
@@ -347,11 +347,11 @@ def test_zhu_tb_includes_rejects_on_both_arms_of_the_paper():
         return max(np.linalg.norm(signs * d @ Jk.T, axis=1).max() for Jk in J)
 
     found = {}
-    for case in (c2, c3):
-        report = case.reproduce()
-        row = next(r for r in report.rows if r.quantity == "Zhu-TB includes some rejects")
+    for case, name in ((c2, "2r"), (c3, "3r")):
+        report = reports(name)
+        claim = row(report, "Zhu-TB includes some rejects")
         zhu = next(r for r in report.data["comparison"] if r.method == "zhu")
-        assert row.status == "match" and zhu.rejects and zhu.box is not None
+        assert claim.status == "match" and zhu.rejects and zhu.box is not None
         q = report.data["arm"].poses.values
         if case is c2:
             t1, t12 = q[:, 0], q[:, 0] + q[:, 1]
@@ -360,4 +360,25 @@ def test_zhu_tb_includes_rejects_on_both_arms_of_the_paper():
         else:
             J = c3.eq15(q[:, 0], q[:, 1])
         found[case] = worst(J, zhu.tolerances) / c3.ACCURACY
-        assert found[case] == pytest.approx(row.value, rel=1e-6) and found[case] > 1.3
+        assert found[case] == pytest.approx(claim.value, rel=1e-6) and found[case] > 1.3
+
+
+def test_table_2_box_at_the_symmetric_critical_posture_against_the_circle_model(reports):
+    """Table 2's box under the physical model at the posture it was designed for, the
+    symmetric one (q = (5.8140, 3.6108) rad): every corner of the box through the two-circle
+    forward model (no Newton), its worst error is the row's value — 17.38 µm, an independent
+    audit's figure, not the 10 µm the paper designs for."""
+    import itertools
+
+    from mechtol.cases.par2 import tables
+    from mechtol.cases.par2.constants import TABLE2_M, Y
+    from mechtol.models import par2_circle_fkm
+
+    q = tables.symmetric_posture()
+    assert np.allclose(q, [[5.8140, 3.6108]], atol=5e-5)
+    x0 = par2_circle_fkm(q, Y)[0]
+    worst = max(np.linalg.norm(par2_circle_fkm(q, Y + np.array(s) * TABLE2_M)[0] - x0)
+                for s in itertools.product([-1.0, 1.0], repeat=8))  # fmt: skip
+    found = row(reports("par2"), "Table 2 box: error ≤ 10 µm at the symmetric")
+    assert found.status == "differs" and found.value == pytest.approx(worst * 1e6, rel=1e-6)
+    assert round(worst * 1e6, 2) == 17.38 and np.allclose(x0, [0.0, -0.3462], atol=5e-5)

@@ -124,6 +124,7 @@ def reproduce() -> CaseReport:
     )
     # independent full-model validations: two processes, the same rows in the same order
     rows.extend(forked_map(lambda t: _validation_row(t[0], t[1], p13, p_dense, t[2]), boxes, 2))
+    rows.append(_symmetric_row())
     for label, b in (("13 postures", exact), (f"{len(dense.poses)} grid postures", exact_dense)):
         rows.append(
             info(
@@ -319,6 +320,29 @@ def _floor_rows(ws) -> list[Comparison]:
             )
         )
     return out
+
+
+def _symmetric_row() -> Comparison:
+    """Table 2's box at the critical posture it was designed for (sec. 4: the symmetric
+    posture of the printed eigenvalues' curve), under the closed-loop model."""
+    q = par2_tables.symmetric_posture()
+    mech = par2(q, labels=("symmetric",))
+    v = validate_box(ToleranceProblem.of(mech, ACCURACY), TABLE2_M)
+    x = mech.forward()[0]
+    cx, cy = (round(float(v), 4) + 0.0 for v in x)  # no "-0.0000"
+    where = f"q = ({q[0, 0]:.4f}, {q[0, 1]:.4f}) rad, C = ({cx:.4f}, {cy:.4f}) m"
+    return compare_claim(
+        "Table 2 box: error ≤ 10 µm at the symmetric critical posture (closed-loop model)",
+        "yes",
+        f"{v.linear.worst * 10:.3f} µm linear, {v.worst_nonlinear * 10:.3f} µm full model at "
+        f"{where}",
+        v.passed,
+        unit="µm",
+        source="sec. 4, Table 2",
+        value=float(v.worst_nonlinear * 10),
+        note="the box was made for eq. 18's Jacobian at that posture; the physical model's "
+        "closed-loop Jacobian differs there (docs/par2.md)",
+    )
 
 
 def _validation_row(name: str, box, p13, dense, source: str):
