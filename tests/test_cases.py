@@ -382,3 +382,21 @@ def test_table_2_box_at_the_symmetric_critical_posture_against_the_circle_model(
     found = row(reports("par2"), "Table 2 box: error ≤ 10 µm at the symmetric")
     assert found.status == "differs" and found.value == pytest.approx(worst * 1e6, rel=1e-6)
     assert round(worst * 1e6, 2) == 17.38 and np.allclose(x0, [0.0, -0.3462], atol=5e-5)
+
+
+def test_the_fitted_angles_give_table_2s_magnitudes_not_its_signs_nor_a_posture(reports):
+    """Eq. 18 written here from its printed form at the fitted (q1, q2, ψ1, ψ2): the worst
+    corner's signs, sign(V), are (−,−,−,+,+,−,−,−), not Table 2's (−,−,+,+,+,+,−,−); and
+    the note says why no posture has those columns (the loop closes nowhere with both)."""
+    from mechtol.cases.par2.tables import FIT_ANGLES
+
+    q1, q2, p1, p2 = FIT_ANGLES
+    J = np.array([[1, np.cos(q1), -np.cos(p1), -1, -1, -np.cos(q2), np.cos(p2), 1],
+                  [0, -np.sin(q1), -np.sin(p1), 0, 0, -np.sin(q2), -np.sin(p2), 0]])  # fmt: skip
+    v = np.linalg.svd(J)[2][0]
+    v = v * np.sign(v[0]) * -1  # Table 2 starts with −
+    signs = "(" + ",".join("+" if x > 0 else "−" for x in v) + ")"
+    found = row(reports("par2"), "Table 2's signs, sign(V), at the recovered angles")
+    assert found.mechtol == signs == "(−,−,−,+,+,−,−,−)" and found.status == "differs"
+    fit = row(reports("par2"), "Table 2: Caro-TB on Ŝ at the recovered angles")
+    assert "no posture has its columns" in fit.note and "not at (351.9°, 178.3°)" in fit.note

@@ -23,6 +23,7 @@ from mechtol.models import (
     par2_jy,
     par2_jy_eq18,
     par2_kappa,
+    par2_link_directions,
 )
 from mechtol.reproduction import Comparison, compare_claim, compare_number, explained, info
 
@@ -143,19 +144,72 @@ def _fit_row(quantity: str, printed: np.ndarray, mine: np.ndarray, possible: str
 
 
 def _fit_possibility() -> str:
-    """Can the fitted columns be real link directions of a posture of the sec. 3 ranges?"""
+    """Can the fitted columns be real link directions? Their La columns as arm directions,
+    whether the loop closes there (the two-circle model), and where the Lb columns point
+    beside the forearms of the symmetric posture."""
     J = par2_jy_eq18(FIT_ANGLES)[0]
     (a1, b1), (a2, b2) = PAR2_JOINT_RANGES
-    out = []
+    out, cands = [], []
     for col, name, (lo, hi) in ((J[:, 1], "q1", (a1, b1)), (J[:, 5], "q2", (a2, b2))):
         cand = sorted(np.mod(np.arctan2(s * col[1], s * col[0]), 2 * np.pi) for s in (1, -1))
+        cands.append(cand)
         inside = [c for c in cand if lo <= c <= hi]
         txt = " or ".join(f"{np.degrees(c):.1f}°" for c in cand)
         out.append(
             f"{name} = {txt}"
             + ("" if inside else f" (outside {np.degrees(lo):.0f}°-{np.degrees(hi):.0f}°)")
         )
-    return "as link directions its La columns need " + ", ".join(out)
+    pairs = np.array([[a, b] for a in cands[0] for b in cands[1]])
+    closes = np.isfinite(par2_circle_fkm(pairs, Y)).all(axis=1)
+    apart = [_line_angle(J[:, [2, 6]], par2_link_directions(p[None], Y)[0][:, [2, 6]])
+             for p in pairs[closes]]  # fmt: skip
+    where = ("the loop closes at none of them" if not closes.any() else
+             f"where the loop closes with those arms ({', '.join(_deg(p) for p in pairs[closes])}"
+             f"; not at {', '.join(_deg(p) for p in pairs[~closes]) or 'none'}) the forearms "
+             f"lie {min(apart):.0f}° or more from its Lb columns: no posture has its columns")
+    T = par2_link_directions(symmetric_posture(), Y)[0]
+    own = _line_angle(J[:, [2, 6]], T[:, [2, 6]], each=True)
+    swap = _line_angle(J[:, [2, 6]], T[:, [6, 2]], each=True)
+    return (f"as link directions its La columns need {', '.join(out)}; {where}. Beside the "
+            f"symmetric posture's forearms its Lb1 and Lb2 columns lie {swap[0]:.0f}° and "
+            f"{swap[1]:.0f}° from the other branch's (Lb2, Lb1) lines, {own[0]:.0f}° and "
+            f"{own[1]:.0f}° from their own: the fit exchanges the forearms' columns")
+
+
+def _line_angle(A: np.ndarray, B: np.ndarray, each: bool = False):
+    """Angles (°) between the lines of the columns of ``A`` and ``B`` (sign-free): each
+    pair, or the larger of them."""
+    c = np.clip(np.abs(np.sum(A * B, axis=0)) / np.linalg.norm(A, axis=0)
+                / np.linalg.norm(B, axis=0), 0.0, 1.0)  # fmt: skip
+    angles = np.degrees(np.arccos(c))
+    return angles if each else float(angles.max())
+
+
+def _signs_row(J: np.ndarray) -> Comparison:
+    """Table 2's signs, sign(V) of the worst corner (V the leading right singular vector),
+    against those of the fitted matrix: the fit matches the magnitudes, not the signs."""
+    V = np.linalg.svd(J)[2][0]
+    fit, printed = np.sign(V), np.sign(TABLE2_SIGNED)
+    same = bool(np.all(fit == printed) or np.all(fit == -printed))
+
+    def text(v) -> str:
+        return "(" + ",".join("+" if x > 0 else "−" for x in v) + ")"
+
+    differ = [NAMES[i] for i in np.flatnonzero(fit != printed * (1 if fit[0] == printed[0]
+                                                                   else -1))]  # fmt: skip
+    return compare_claim(
+        "Table 2's signs, sign(V), at the recovered angles (q1, q2, ψ1, ψ2)",
+        text(printed),
+        text(fit if fit[0] == printed[0] else -fit),
+        same,
+        source="sec. 4, Table 2",
+        note="" if same else f"the fit gives Table 2's magnitudes but not its signs: "
+        f"{', '.join(differ)} differ (sign(V) up to a global sign)",
+    )
+
+
+def _deg(q) -> str:
+    return "(" + ", ".join(f"{np.degrees(v):.1f}°" for v in q) + ")"
 
 
 def rows(J_closed: np.ndarray, Q: np.ndarray) -> tuple[list[Comparison], dict[str, object]]:
@@ -190,6 +244,7 @@ def rows(J_closed: np.ndarray, Q: np.ndarray) -> tuple[list[Comparison], dict[st
             possible,
         )
     )
+    out.append(_signs_row(J_fit[0]))
     x_cols = np.abs(TABLE2_SIGNED[[0, 3, 4, 7]])
     out.append(
         compare_claim(
