@@ -246,7 +246,7 @@ def test_par2_published_boxes_break_10_um_under_the_closed_loop(reports):
     rep = reports("par2")
     # regression (mechtol, docs/par2.md): worst full-model error on the 328 grid postures
     published = (
-        ("Table 2 box", 23.398),
+        ("Table 2 box (Caro-TB, modified)", 23.398),
         ("Table 3 box (Lb1", 22.972),
         ("Table 3 box (D1", 23.419),
         ("paper method on eq. 18", 23.106),
@@ -400,3 +400,33 @@ def test_the_fitted_angles_give_table_2s_magnitudes_not_its_signs_nor_a_posture(
     assert found.mechtol == signs == "(−,−,−,+,+,−,−,−)" and found.status == "differs"
     fit = row(reports("par2"), "Table 2: Caro-TB on Ŝ at the recovered angles")
     assert "no posture has its columns" in fit.note and "not at (351.9°, 178.3°)" in fit.note
+
+
+def test_the_printed_boxes_under_eq_18_at_the_symmetric_posture(reports):
+    """Eq. 18 written here from the link directions of the symmetric posture (its printed
+    form, no model of mechtol's): the worst corner of each printed box, against sec. 4's
+    "always less than or equal to 10 µm" — Table 2 10.057 µm, Table 3 Lb reduced 9.939 µm,
+    D reduced 10.055 µm."""
+    import itertools
+
+    from mechtol.cases.par2 import tables
+    from mechtol.cases.par2.constants import TABLE2_SIGNED, TABLE3_D, TABLE3_LB, Y
+    from mechtol.models.par2 import par2_circle_fkm
+
+    q = tables.symmetric_posture()[0]
+    c = par2_circle_fkm(q[None], Y)[0]  # C, from the two circles
+    ex = np.array([1.0, 0.0])
+    u1, u2 = np.array([np.cos(q[0]), np.sin(q[0])]), np.array([np.cos(q[1]), np.sin(q[1])])
+    a1, a2 = Y[0] * ex + Y[1] * u1, -Y[4] * ex + Y[5] * u2  # the elbows (motors at ±D_i)
+    b1, b2 = c + Y[3] * ex, c - Y[7] * ex  # the platform joints
+    v1, v2 = (b1 - a1) / np.linalg.norm(b1 - a1), (b2 - a2) / np.linalg.norm(b2 - a2)
+    # eq. 17-18 as the paper builds it: each branch's unit columns (D, La, Lb, d)
+    J = np.column_stack([ex, u1, v1, -ex, -ex, u2, v2, ex])
+    corners = np.array(list(itertools.product([-1.0, 1.0], repeat=8)))
+    for label, box, want in (("Table 2 box", np.abs(TABLE2_SIGNED), 10.057),
+                             ("Table 3 box, Lb1, Lb2 reduced", TABLE3_LB, 9.939),
+                             ("Table 3 box, D1, D2 reduced", TABLE3_D, 10.055)):  # fmt: skip
+        worst = np.linalg.norm((corners * box) @ J.T, axis=1).max()
+        found = row(reports("par2"), f"{label}: error ≤ 10 µm under eq. 18 at the symmetric")
+        assert round(worst, 3) == want and found.value == pytest.approx(worst, rel=1e-9)
+        assert found.status == ("match" if worst <= 10 else "differs")

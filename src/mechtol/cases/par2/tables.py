@@ -312,6 +312,7 @@ def rows(J_closed: np.ndarray, Q: np.ndarray) -> tuple[list[Comparison], dict[st
         )
     )
     out.extend(_dc_mean_rows(J_closed, Q))
+    out.extend(_eq18_rows())
     return out, {"fit_box": fit, "family": eigenvalue_family(), "symmetric": symmetric_posture()}
 
 
@@ -450,6 +451,32 @@ def _box_claim(quantity: str, table, box, source: str, why: str) -> Comparison:
                          source=source, value=dev, note=f"{dev:.4f} µm off: {why}")  # fmt: skip
 
 
+def _eq18_rows() -> list[Comparison]:
+    """The printed boxes under the paper's own model, eq. 18 at the symmetric posture it
+    designs at: every corner (2⁸) of each, against "the position error is always less than
+    or equal to 10 µm" (sec. 4.2, Fig. 11; sec. 4)."""
+    import itertools
+
+    J = par2_jy(symmetric_posture(), Y)[0]
+    corners = np.array(list(itertools.product([-1.0, 1.0], repeat=8)))
+    out = []
+    for label, box, source in (
+        ("Table 2 box", np.abs(TABLE2_SIGNED), "sec. 4"),
+        ("Table 3 box, Lb1, Lb2 reduced", TABLE3_LB, "sec. 4.2, Fig. 11"),
+        ("Table 3 box, D1, D2 reduced", TABLE3_D, "sec. 4.2, Fig. 11"),
+    ):
+        worst = float(np.linalg.norm((corners * box) @ J.T, axis=1).max())
+        ok = worst <= C * 1e6
+        out.append(compare_claim(
+            f"{label}: error ≤ 10 µm under eq. 18 at the symmetric posture", "≤ 10 µm",
+            f"{worst:.4f} µm at its worst corner", ok, unit="µm", source=source, value=worst,
+            note="" if ok else f"{worst / (C * 1e6) - 1:.2%} above C in the paper's own model "
+            "at the posture it designs at (mechtol's Caro-TB there, with or without the "
+            "printed floor, stays within 10 µm)",
+        ))  # fmt: skip
+    return out
+
+
 def _dc_mean_rows(J_closed: np.ndarray, Q: np.ndarray) -> list[Comparison]:
     dc = [float(v) for v in DC_MEAN]
     own = "arithmetic on the paper's own printed ΔC_mean values, not model output (info)"
@@ -469,6 +496,14 @@ def _dc_mean_rows(J_closed: np.ndarray, Q: np.ndarray) -> list[Comparison]:
     )
     for model, J in (("eq. 18", par2_jy(Q, Y)), ("closed loop", J_closed)):
         m = [_mean_error(J, b) for b in (TABLE3_FIRST, TABLE3_LB, TABLE3_D)]
+        if model == "eq. 18":  # the printed values themselves, in the paper's own model
+            for label, k in (("first optimisation", 0), ("Lb1, Lb2 reduced", 1),
+                             ("D1, D2 reduced", 2)):  # fmt: skip
+                out.append(compare_number(
+                    f"ΔC_mean of Table 3's box, {label} (eq. 18, 13 postures)", DC_MEAN[k],
+                    m[k], unit="µm", source="sec. 4.2, Table 3", why_differs=why,
+                    extra_digits=0,
+                ))  # fmt: skip
         for label, k, paper in (("Lb1, Lb2 reduced", 1, "-13.93"), ("D1, D2 reduced", 2, "10.07")):
             ch = (m[k] / m[0] - 1) * 100
             out.append(
