@@ -88,10 +88,11 @@ def test_kernel_is_the_norm_of_j_delta(seed, kind, k, l, m, keep, slice_values):
     keep = min(keep, m)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(validation, "_SLICE", slice_values)
-        worst, pose_max, kept = validation._linear_errors(problem, dx, keep)
+        worst, pose_max, kept, counts = validation._linear_errors(problem, dx, keep)
         full = validation._linear_errors(problem, dx)
     assert worst.shape == (m,) and pose_max.shape == (k,) and kept.shape == (keep, k)
     np.testing.assert_array_equal(worst > 1, E.max(axis=1) > 1)
+    np.testing.assert_array_equal(counts, (E > 1).sum(axis=0))  # each pose's own rejects
     # a small error from large terms that cancel is exact only to the terms' rounding
     scale = 1e-13 * _term_scale(problem, dx)
     np.testing.assert_allclose(worst, E.max(axis=1), rtol=1e-12, atol=scale.max())

@@ -86,3 +86,34 @@ def test_grown_tables_stay_on_their_steps_within_the_target_and_bounds(kind):
     r = robot_rate(p, g.tolerances, dist, robots=100_000, method="monte carlo")
     assert r.rejects == g.rejects and r.interval[1] <= target
     assert g.rejects >= g.before and len(g.steps) > 0
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**20), st.integers(1, 9), st.sampled_from(sorted(ACCURACIES)),
+       st.sampled_from(["normal", "uniform"]))
+def test_per_pose_the_kept_robots_count_the_worst_poses_rejects(seed, poses, acc, kind):
+    """Property: counted per pose, the sample gives the most robots failing at one pose —
+    monte_carlo's own per-pose counts, whose maximum it is."""
+    p = _problem(seed, poses, acc)
+    start = np.full(4, 0.3 if kind == "normal" else 0.12)
+    s = RobotSample(p, start, 1.2 * start, kind, robots=30_000, seed=seed)
+    s.per = "pose"
+    mc = monte_carlo(p, 1.1 * start, samples=30_000, distribution=kind, rng=seed)
+    assert s.failing(1.1 * start) == int(mc.pose_rejects.max())
+
+
+def test_a_per_pose_target_for_uniform_errors_is_met_tightly_by_simulation():
+    """Bounded errors per pose: the certified per-pose rate is an upper bound far above the
+    true one, so the target is met by the robots' own per-pose counts. An own Monte Carlo
+    (uniform errors, each pose apart) puts the worst pose near the target, not far below."""
+    from mechtol.tolerancing.statistical.robots import robot_tolerances
+
+    J = np.random.default_rng(4).normal(size=(10, 3, 5))
+    p = ToleranceProblem.of(J, 1.0)
+    found = robot_tolerances(p, 1e-3, "uniform", robots=200_000, per="pose")
+    assert found.met and found.robots.pose_upper() <= 1e-3
+    d = found.table.tolerances
+    x = np.random.default_rng(77).uniform(-1, 1, (400_000, 5)) * d
+    worst_pose = max(np.mean(np.linalg.norm(x @ Jk.T, axis=1) > 1.0) for Jk in J)
+    assert 0.5e-3 <= worst_pose <= 1.2e-3, worst_pose
+    assert found.table.rate.worst_rate > 3 * worst_pose  # the certified bound is far above

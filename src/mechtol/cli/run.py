@@ -366,7 +366,7 @@ def _statistical_verdict(stat) -> str:
     """The study's own criterion (the rate at the worst pose against the target) and the
     share of robots that fail at one pose or more."""
     from ..study.statistical import task_text
-    from .statistical import rate_text, robots_verdict
+    from .statistical import rate_text, robots_verdict, simulated_pose_text
 
     r, target = stat.rate, stat.settings.reject_rate
     if stat.settings.per == "robot" and stat.robots is not None:
@@ -374,6 +374,11 @@ def _statistical_verdict(stat) -> str:
         return (f"statistical: {verdict}; reject rate ≤ "
                 f"{rate_text(r.worst_rate)} at the worst pose ({_e(r.worst_pose)})")
     ok = "yes" if stat.passed else "NO"
+    sim = simulated_pose_text(stat.robots, r)
+    if sim:  # bounded errors: judged by the simulated worst pose
+        return (f"statistical: ≤ {rate_text(r.worst_rate)} at the worst pose "
+                f"({_e(r.worst_pose)}) (certified){sim} ≤ target {rate_text(target)} per "
+                f"pose? {ok}")
     robots = "" if stat.robots is None else (
         f"; {stat.robots.text()} fail at one of {task_text(stat.study, stat.robots.poses)} or "
         "more (95 %, "

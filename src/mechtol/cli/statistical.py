@@ -9,7 +9,7 @@ from rich.table import Table
 from .safety import escape_rich as _e
 from .texts import rate_text
 
-__all__ = ["rate_text", "robots_verdict", "statistical_tables"]
+__all__ = ["rate_text", "robots_verdict", "simulated_pose_text", "statistical_tables"]
 
 
 def _mc_text(mc) -> str:
@@ -78,10 +78,12 @@ def _synthesis_table(result, stat) -> Table:
     if grown is not None and grown.steps:
         gap += (f"; rounded down, then {len(grown.steps)} steps up within the target "
                 f"({rate_text(grown.before / grown.robots)} → "
-                f"{rate_text(grown.rejects / grown.robots)} of robots, the same robots)")
+                f"{rate_text(grown.rejects / grown.robots)} "
+                f"{'of robots' if stat.settings.per == 'robot' else 'at the worst pose'}, "
+                "the same robots)")
     pose = (f"reject rate ≤ {rate_text(r.worst_rate)} at the worst pose "
             f"({_e(r.worst_pose)}){_e(_blocks_text(r))} (certified, linear model, each pose "
-            "alone)")  # fmt: skip
+            f"alone){simulated_pose_text(stat.robots, r)}")  # fmt: skip
     if stat.settings.per == "robot" and stat.robots is not None and t.method == "target":
         verdict = robots_verdict(stat.robots, stat.settings, stat.study)
         lead = f"the printed table: {verdict}; {pose}"
@@ -105,6 +107,16 @@ def variance_shares(problem, table) -> np.ndarray:
     v = table.distribution.variance(d, list(problem.names))
     part = (problem.normalized[k] ** 2).sum(axis=0) * v
     return 100.0 * part / part.sum() if part.sum() > 0 else np.zeros_like(part)
+
+
+def simulated_pose_text(robots, rate) -> str:
+    """For bounded errors, whose certified per-pose rate is an upper bound only: the worst
+    pose's simulated rate (the robots' own counts at each pose, exact upper bound)."""
+    up = None if robots is None else robots.pose_upper()
+    if up is None or rate.distribution.kind == "normal":
+        return ""
+    return (f"; simulated: ≤ {rate_text(up)} at the worst pose (95 %, {robots.robots:,} "
+            "robots, linear model)")
 
 
 def _region_text(stat) -> str:
@@ -146,7 +158,7 @@ def _validation_table(result, stat) -> Table:
     else:
         verdict = {None: "no target given", True: "within the target at each pose alone",
                    False: "ABOVE the target at the worst pose"}[stat.passed]  # fmt: skip
-        verdict += _robots_text(stat.robots, stat.study)
+        verdict += simulated_pose_text(stat.robots, r) + _robots_text(stat.robots, stat.study)
     verdict += _region_text(stat)
     t.caption = (f"the 5 worst poses{_e(_blocks_text(r))}; {verdict}"
                  f"{_mc_text(stat.monte_carlo)}")  # fmt: skip

@@ -48,10 +48,15 @@ class _Statistical:
             f"; {stat.robots.text()} fail at one pose or more (95 %, linear model"
             + (f"; target {rate_text(stat.settings.reject_rate)} of robots)"
                if stat.settings.per == "robot" and stat.table.method == "target" else ")"))
+        from .statistical import simulated_pose_text
+
+        sim = simulated_pose_text(stat.robots, r)
+        if sim and stat.table.target is not None:  # bounded errors: the simulated worst pose
+            self.passed = stat.robots.pose_upper() <= stat.table.target
         self.header = (f"statistical tolerance table ({stat.table.method}, "
                        f"{r.distribution.describe()}); certified reject rate ≤ "
                        f"{rate_text(r.worst_rate)} at the worst pose ({r.worst_pose}), each "
-                       f"pose alone{robots}")  # fmt: skip
+                       f"pose alone{sim}{robots}")  # fmt: skip
         self.issued, self.box = self, _NoBox()
 
 

@@ -245,9 +245,12 @@ def statistical_synthesis(
     progress(f"statistical synthesis ({settings.method}, {dist.describe()})")
     robots = found = None
     with study_terms(study):
-        if settings.method == "target" and settings.per == "robot":
-            progress(f"per-pose target for the share of robots ({ROBOTS:,} robots a step)")
-            found = robot_tolerances(problem, settings.reject_rate, dist, seed=seed)
+        simulated = settings.per == "robot" or dist.kind != "normal"  # bounded: per pose too
+        if settings.method == "target" and simulated:
+            what = "the share of robots" if settings.per == "robot" else "each pose, simulated"
+            progress(f"per-pose target for {what} ({ROBOTS:,} robots a step)")
+            found = robot_tolerances(problem, settings.reject_rate, dist, seed=seed,
+                                     per=settings.per)  # fmt: skip
             table, robots = found.table, found.robots
         else:
             table = statistical_tolerances(problem, settings.reject_rate, dist,
@@ -284,12 +287,17 @@ class StatisticalValidation:
     def passed(self) -> bool | None:
         """The study's criterion (None without a target): the share of robots that fail at
         one pose or more within the target (``per = "robot"``: the Monte Carlo's estimate),
-        or the certified rate within it at every pose (``per = "pose"``)."""
+        or the rate within it at every pose (``per = "pose"``: certified for normal errors;
+        for bounded ones, whose certified rate is an upper bound only, the simulated worst
+        pose's exact upper bound)."""
         t = self.settings.reject_rate
         if t is None:
             return None
         if self.settings.per == "robot" and self.robots is not None:
             return bool(self.robots.estimate <= t)
+        simulated = None if self.robots is None else self.robots.pose_upper()
+        if self.rate.distribution.kind != "normal" and simulated is not None:
+            return bool(simulated <= t)  # a bounded error's certified rate is a loose bound
         return bool(self.rate.worst_rate <= t)
 
     def __repr__(self) -> str:

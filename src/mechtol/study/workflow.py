@@ -547,8 +547,10 @@ def _statistical(study: Study, problem: ToleranceProblem, issued: IssuedTable, p
                                          for n, t in zip(study.variables, texts)]))  # fmt: skip
     dist = stat.table.distribution
     grown = None
-    if study.statistical.per == "robot" and stat.robots is not None:
-        progress("rounding: steps up within the per-robot target (the same robots)")
+    per_pose_simulated = (study.statistical.per == "pose" and stat.found is not None)
+    if (study.statistical.per == "robot" and stat.robots is not None) or per_pose_simulated:
+        progress(f"rounding: steps up within the per-{study.statistical.per} target (the same "
+                 "robots)")  # fmt: skip
         grown = _grown(study, problem, values, texts, dist)
         if grown is not None:
             values, texts = grown.tolerances, grown.texts[: len(study.variables)]
@@ -622,6 +624,9 @@ def _grown(study: Study, problem: ToleranceProblem, values: NDArray, texts, dist
 
     extra = tuple(f"{v / 1e-6:g} um" for v in values[len(texts):])  # a calibration's noise
     target = study.statistical.reject_rate
+    if study.statistical.per == "pose":  # bounded errors: the worst pose's simulated rate
+        return grow_rounded(problem, values, tuple(texts) + extra, units, target, dist,
+                            GrowOptions(per="pose"))  # fmt: skip
     first = robot_rate(problem, values, dist)
     if first.method == "monte carlo":  # the same robots: their own exact interval
         return grow_rounded(problem, values, tuple(texts) + extra, units, target, dist)

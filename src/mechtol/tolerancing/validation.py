@@ -373,6 +373,8 @@ class MonteCarlo:
         :data:`KEEP_SAMPLES` of them when there are more: memory stays bounded).
     max_error : float
         Largest error / C over every sample (NaN if a sample was undefined).
+    pose_rejects : ndarray of int, shape (k,), optional
+        Sampled mechanisms above C (or undefined) at each pose: each pose's own rate.
     """
 
     sample_errors: NDArray[np.float32] = field(repr=False)
@@ -385,6 +387,7 @@ class MonteCarlo:
     undefined: int = 0
     total: int = 0
     max_error: float = float("nan")
+    pose_rejects: NDArray[np.int64] | None = field(default=None, repr=False)
 
     @property
     def yield_(self) -> float:
@@ -507,7 +510,9 @@ def monte_carlo(
     else:
         results = ((start, *_nonlinear_worst(problem, dx, max(0, keep - start)))
                    for start, dx in draws())  # fmt: skip
-    for start, worst, pm, E in results:
+    pose_rejects = None
+    for start, worst, pm, E, counts in results:
+        pose_rejects = counts if pose_rejects is None else pose_rejects + counts
         m = len(worst)
         rejects += int(np.sum(~(worst <= 1.0)))  # in float64, before the float32 store
         undefined += int(np.isnan(worst).sum())
@@ -533,6 +538,7 @@ def monte_carlo(
         undefined,
         samples,
         float("nan") if undefined else top,
+        pose_rejects,
     )
 
 
@@ -569,10 +575,10 @@ def _draw(gen, distribution: str, m: int, d: NDArray, k: NDArray | None) -> NDAr
 
 
 def _nonlinear_worst(problem: ToleranceProblem, dx: NDArray, keep: int):
-    """The full model's ``(worst, pose_max, E)`` of :func:`_linear_errors` (NaN where
-    undefined at some pose)."""
+    """The full model's ``(worst, pose_max, E, rejects)`` of :func:`_linear_errors` (NaN
+    where undefined at some pose)."""
     E = _nonlinear_batch(problem, dx, fast=True)
-    return E.max(axis=1), E.max(axis=0), E[:keep]
+    return E.max(axis=1), E.max(axis=0), E[:keep], np.count_nonzero(~(E <= 1.0), axis=0)
 
 
 def _pipelined(problem: ToleranceProblem, draws, keep: int):
@@ -591,7 +597,8 @@ def _pipelined(problem: ToleranceProblem, draws, keep: int):
         out = [j.result() for j in jobs]
         worst = np.concatenate([o[0] for o in out])
         pm = np.max([o[1] for o in out], axis=0)
-        return start, worst, pm, np.concatenate([o[2] for o in out])
+        counts = np.sum([o[3] for o in out], axis=0)
+        return start, worst, pm, np.concatenate([o[2] for o in out]), counts
 
     prev = None
     for start, dx in draws:
@@ -660,6 +667,7 @@ def _linear_errors(problem: ToleranceProblem, dx: NDArray, keep: int | None = No
     top = np.full((step, k), -np.inf)  # the running maximum over the slices
     worst = np.empty(m)
     kept = np.empty((keep, k))
+    rejects = np.zeros(k, np.int64)  # samples above C at each pose (squared or not: > 1)
     for i in range(0, m, step):
         s = min(step, m - i)
         P = F[:, :, :s]
@@ -677,13 +685,15 @@ def _linear_errors(problem: ToleranceProblem, dx: NDArray, keep: int | None = No
             np.maximum(E, P[0, j], out=E)
         np.max(E, axis=1, out=worst[i : i + s])
         np.maximum(top[:s], E, out=top[:s])
+        if not full:
+            rejects += np.count_nonzero(~(E <= 1.0), axis=0)
         if i < keep:
             kept[i : i + s] = E[: keep - i]
     pose_max = top.max(axis=0)
     if squared:
         for a in (worst, pose_max, kept):
             np.sqrt(a, out=a)
-    return kept if full else (worst, pose_max, kept)
+    return kept if full else (worst, pose_max, kept, rejects)
 
 
 def _rows_t(problem: ToleranceProblem) -> NDArray:

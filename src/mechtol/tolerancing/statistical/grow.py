@@ -92,6 +92,9 @@ class GrowOptions:
         ``verify(table)``: that estimate's 95 % upper bound of a table.
     start_upper : float
         Its upper bound for the rounded-down table.
+    per : {"robot", "pose"}
+        What the target counts: the robots that fail at one pose or more, or (bounded
+        errors per pose) the robots that fail at the worst pose.
     """
 
     robots: int = 1_000_000
@@ -99,6 +102,7 @@ class GrowOptions:
     slack: float | None = None
     verify: Callable[[NDArray], float] | None = None
     start_upper: float = 0.0
+    per: str = "robot"
 
 
 def grow_rounded(
@@ -152,6 +156,7 @@ def grow_rounded(
     o = options
     robots, verify, start_upper = o.robots, o.verify, o.start_upper
     sample = RobotSample(problem, d, high, distribution, robots=robots, seed=o.seed)
+    sample.per = o.per
     before = sample.failing()
     limit = max_rejects(target, robots) if o.slack is None else int(before * (1 + o.slack))
     run = _Run(st, problem, sample, ladders, high)

@@ -55,6 +55,9 @@ class RobotRate:
     method : str
         ``monte carlo`` (``rejects`` of ``robots``), or ``importance sampling`` (``robots``
         drawn from the mixture of the poses' failures, :mod:`.rare`; ``rejects`` is None).
+    pose_rejects : ndarray of int or None
+        The Monte Carlo's robots above C at each pose (each pose's own simulated rate; None
+        for importance sampling).
     """
 
     estimate: float
@@ -68,6 +71,14 @@ class RobotRate:
     distribution: ErrorDistribution
     model: str = "linear"
     method: str = "monte carlo"
+    pose_rejects: NDArray[np.int64] | None = field(default=None, repr=False)
+
+    def pose_upper(self, level: float = 0.95) -> float | None:
+        """The largest per-pose rate's exact upper bound (Clopper–Pearson, at ``level``):
+        what the Monte Carlo says of the worst pose alone (None without per-pose counts)."""
+        if self.pose_rejects is None or not len(self.pose_rejects):
+            return None
+        return clopper_pearson(int(np.max(self.pose_rejects)), self.robots, level)[1]
 
     @property
     def how(self) -> str:
@@ -90,6 +101,7 @@ class RobotRate:
                 "rejects": self.rejects, "robots": self.robots, "certified_lower": self.lower,
                 "certified_upper": self.upper, "poses": self.poses, "seed": self.seed,
                 "model": self.model, "method": self.method,
+                "worst_pose_simulated_upper": self.pose_upper(),
                 "distribution": self.distribution.to_dict()}  # fmt: skip
 
     def __repr__(self) -> str:
@@ -169,8 +181,8 @@ def robot_rate(
                      model=model, rng=seed)  # fmt: skip
     rejects = round(mc.reject_rate * mc.samples)
     return RobotRate(rejects / mc.samples, clopper_pearson(rejects, mc.samples), rejects,
-                     mc.samples, lower, upper, len(rate.poses), int(seed), dist,
-                     mc.model)  # fmt: skip
+                     mc.samples, lower, upper, len(rate.poses), int(seed), dist, mc.model,
+                     pose_rejects=mc.pose_rejects)  # fmt: skip
 
 
 def _narrower(rare, robots: int) -> bool:
@@ -215,6 +227,7 @@ class RobotTable:
     evaluations: int
     bound: float | None = None
     weights: NDArray[np.float64] | None = field(default=None, repr=False)
+    per: str = "robot"
 
     def gap(self, tolerances: ArrayLike) -> float | None:
         """``(bound − Σ w ln Δ) / Σ w`` of a table (the printed one): no table meeting the
@@ -226,7 +239,10 @@ class RobotTable:
 
     @property
     def met(self) -> bool:
-        """The Monte Carlo's 95 % upper bound is within the target."""
+        """The Monte Carlo's 95 % upper bound is within the target (of the share of robots,
+        or of the worst pose's rate with ``per="pose"``)."""
+        if self.per == "pose":
+            return float(self.robots.pose_upper()) <= self.target
         return self.robots.interval[1] <= self.target
 
 
@@ -238,6 +254,7 @@ def robot_tolerances(
     robots: int = ROBOTS,
     seed: int = 0,
     evaluations: int = 8,
+    per: str = "robot",
 ) -> RobotTable:
     """The largest table (the problem's constraints and objective) whose share of robots
     failing at one pose or more stays within ``target``, the Monte Carlo's 95 % upper bound.
@@ -250,6 +267,10 @@ def robot_tolerances(
     between the largest feasible and the smallest infeasible ``τ``, the same robots every time
     (seed ``seed``), until the share is within 3 % below the target; the per-pose synthesis's
     local step (``refine``) only on the table found, kept when the share still meets it.
+
+    ``per="pose"`` counts each pose apart instead (the worst pose's simulated rate, its exact
+    upper bound, within the target): for bounded errors, whose certified per-pose rates are
+    upper bounds only, the simulated table is as tight as a normal one's.
 
     Examples
     --------
@@ -267,11 +288,19 @@ def robot_tolerances(
         ErrorDistribution(distribution))  # fmt: skip
     seen: dict[float, tuple] = {}
 
+    if per not in ("robot", "pose"):
+        raise InputError(f"per {per!r}; use 'robot' or 'pose'")
+    how = "monte carlo" if per == "pose" else "auto"  # per pose: the plain sample's counts
+
+    def upper(r: RobotRate) -> float:
+        return r.interval[1] if per == "robot" else float(r.pose_upper())
+
     def at(log_tau: float, refine: bool = False) -> float:
         t = statistical_tolerances(problem, float(np.exp(log_tau)), dist, refine=refine)
-        r = robot_rate(problem, t.tolerances, dist, robots=robots, seed=seed, rate=t.rate)
+        r = robot_rate(problem, t.tolerances, dist, robots=robots, seed=seed, rate=t.rate,
+                       method=how)  # fmt: skip
         seen[log_tau] = (t, r)
-        return float(np.log(max(r.interval[1], 1e-300) / goal))  # ≤ 0: feasible
+        return float(np.log(max(upper(r), 1e-300) / goal))  # ≤ 0: feasible
 
     top = np.log(goal if dist.kind == "normal" else min(0.5, 1e3 * goal))
     ok, bad = _bracket(at, np.log(goal), top, np.log(goal / len(problem.poses)))
@@ -283,18 +312,19 @@ def robot_tolerances(
         x = min(max(x, a + 0.05 * (b - a)), b - 0.05 * (b - a))  # a step inside the bracket
         fx = at(x)
         ok, bad = ((x, fx), bad) if fx <= 0 else (ok, (x, fx))
-    best = max((k for k, (_, r) in seen.items() if r.interval[1] <= goal), default=None)
+    best = max((k for k, (_, r) in seen.items() if upper(r) <= goal), default=None)
     if best is None:
         best = min(seen)  # no sampled τ met it: the smallest tried, flagged by .met
     t, r = seen[best]
     count = len(seen)
-    if r.interval[1] <= goal:  # the local step the search skipped (3x its time), if it keeps
+    if upper(r) <= goal:  # the local step the search skipped (3x its time), if it keeps
         kept = seen.pop(best)
         if at(best, refine=True) > 0:
             seen[best] = kept  # the refined table lets more robots fail: the search's one
         t, r = seen[best]
         count += 1
-    return RobotTable(t, r, goal, count, *_bound(problem, seen[float(np.log(goal))][0]))
+    return RobotTable(t, r, goal, count, *_bound(problem, seen[float(np.log(goal))][0]),
+                      per=per)  # fmt: skip
 
 
 def _bound(problem: ToleranceProblem, at_target) -> tuple[float | None, NDArray | None]:

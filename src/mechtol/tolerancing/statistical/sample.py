@@ -153,11 +153,23 @@ class RobotSample:
         """Robots that can fail in the range (the others never do)."""
         return len(self.w)
 
+    per: str = "robot"  # what a count counts: failing robots, or the worst pose's failures
+
     def _bad(self, errors: list[NDArray]) -> NDArray:
         fail = np.zeros(self.kept, bool)
         for b, E in zip(self.blocks, errors):
             fail[b.robot[(E * E).sum(axis=1) > 1.0]] = True
         return fail
+
+    def _count(self, errors: list[NDArray]) -> int:
+        """Failing robots, or (``per = "pose"``) the most robots failing at one pose."""
+        if self.per == "robot":
+            return int(self._bad(errors).sum())
+        poses = len(self.problem.poses)
+        keys = [b.robot[bad] * poses + b.pose[bad] for b, E in zip(self.blocks, errors)
+                for bad in [(E * E).sum(axis=1) > 1.0]]  # fmt: skip
+        pairs = np.unique(np.concatenate(keys)) if keys else np.zeros(0, np.intp)
+        return int(np.bincount(pairs % poses, minlength=poses).max(initial=0))
 
     def _check(self, table: NDArray) -> None:
         if np.any(table < self.start * (1 - 1e-12)) or np.any(table > self.high * (1 + 1e-12)):
@@ -165,14 +177,14 @@ class RobotSample:
 
     def failing(self, table=None) -> int:
         """Robots (of all ``robots``) that fail at one pose or more with ``table`` (the
-        current one by default)."""
+        current one by default); with ``per = "pose"``, the most that fail at one pose."""
         if table is None:
-            return int(self._bad([b.E for b in self.blocks]).sum())
+            return self._count([b.E for b in self.blocks])
         t = np.asarray(table, float)
         self._check(t)
         cols = np.arange(len(t))
         dd = (t - self.current) / self.k
-        return int(self._bad([b.moved(self.w, cols, dd) for b in self.blocks]).sum())
+        return self._count([b.moved(self.w, cols, dd) for b in self.blocks])
 
     def trial(self, cols: NDArray, values: NDArray) -> tuple[int, list[NDArray]]:
         """Failing robots when the tolerances ``cols`` take ``values`` (the others as now),
@@ -182,7 +194,7 @@ class RobotSample:
         self._check(t)
         dd = (np.asarray(values, float) - self.current[cols]) / self.k[cols]
         errors = [b.moved(self.w, cols, dd) for b in self.blocks]
-        return int(self._bad(errors).sum()), errors
+        return self._count(errors), errors
 
     def accept(self, cols: NDArray, values: NDArray, errors: list[NDArray]) -> None:
         """Make :meth:`trial`'s table the current one."""
