@@ -430,3 +430,18 @@ def test_the_printed_boxes_under_eq_18_at_the_symmetric_posture(reports):
         found = row(reports("par2"), f"{label}: error ≤ 10 µm under eq. 18 at the symmetric")
         assert round(worst, 3) == want and found.value == pytest.approx(worst, rel=1e-9)
         assert found.status == ("match" if worst <= 10 else "differs")
+
+
+def test_the_printed_arithmetic_of_par2_is_info_with_its_figures(reports):
+    """Statements that are arithmetic on the paper's own numbers are rows, `info` (never
+    `match`): D_i, d_i against Table 1; Y_r²; the K1 range; 6 of 8 wider, volume 0.862."""
+    from mechtol.cases.par2.constants import TABLE3_FIRST, TABLE3_LB
+
+    rep = reports("par2")
+    for start in ("nominal D_i = 0.275 m", "Y_r² = (0.01)²", "0.7 ≤ K1 ≤ 0.9",
+                  "wider tolerances for 6 of the 8"):  # fmt: skip
+        assert row(rep, start).status == "info"
+    wide = row(rep, "wider tolerances for 6 of the 8")
+    assert int(np.sum(TABLE3_LB > TABLE3_FIRST)) == 6
+    assert wide.value == pytest.approx(np.prod(TABLE3_LB / TABLE3_FIRST), rel=1e-12)
+    assert wide.value < 1  # the box is smaller although six tolerances are wider

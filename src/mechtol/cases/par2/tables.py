@@ -313,6 +313,7 @@ def rows(J_closed: np.ndarray, Q: np.ndarray) -> tuple[list[Comparison], dict[st
     )
     out.extend(_dc_mean_rows(J_closed, Q))
     out.extend(_eq18_rows())
+    out.extend(_printed_rows())
     return out, {"fit_box": fit, "family": eigenvalue_family(), "symmetric": symmetric_posture()}
 
 
@@ -449,6 +450,33 @@ def _box_claim(quantity: str, table, box, source: str, why: str) -> Comparison:
     dev = _dev(box, table)
     return compare_claim(quantity, _fmt(table), _fmt(box), dev < 5e-5, unit="µm",
                          source=source, value=dev, note=f"{dev:.4f} µm off: {why}")  # fmt: skip
+
+
+def _printed_rows() -> list[Comparison]:
+    """Published statements that are arithmetic on the paper's own printed numbers: `info`
+    (docs/reproduction.md), each with the arithmetic."""
+    wider = int(np.sum(TABLE3_LB > TABLE3_FIRST))
+    ratio = float(np.prod(TABLE3_LB) / np.prod(TABLE3_FIRST))
+    d_i, dd_i = float(Y[0]), float(Y[3])
+    c_mm = C * 1e3
+    return [
+        info("nominal D_i = 0.275 m, d_i = 0.055 m (sec. 4) against Table 1's D − d",
+             f"2 (D_i − d_i) = {2 * (d_i - dd_i):.3f} m = Table 1's D − d = 0.440 m", unit="m",
+             source="sec. 4, eq. 17; Table 1", value=d_i,
+             note="D = 2 D_i, d = 2 d_i: the printed lengths agree (arithmetic, info)"),
+        info("Y_r² = (0.01)² = 0.0001 (eq. 25)",
+             f"C = 10 µm = {c_mm:g} mm: C² = {c_mm**2:g} mm²", source="sec. 4, eq. 25",
+             value=c_mm**2,
+             note="the imposed ‖δf‖² in mm²; eq. 26's floor is unit-free in it (λ̂ row)"),
+        info("0.7 ≤ K1 ≤ 0.9 (eq. 14), K1 = 0.7 for Table 3",
+             f"K1 = {K1:g}: the lower end of the range", source="sec. 3.3, eq. 14; sec. 4.1",
+             value=K1, note="the paper's own choice; mechtol uses it for Brahmia-TB"),
+        info("wider tolerances for 6 of the 8 parameters (75 %), Lb1 and Lb2 reduced",
+             f"{wider} of 8 entries of Table 3 above the first optimisation's; the box's "
+             f"volume is {ratio:.3f} of it", source="sec. 5", value=ratio,
+             note="arithmetic on Table 3: the count holds, yet the box is smaller in volume "
+             "(the two reduced tolerances weigh more)"),
+    ]  # fmt: skip
 
 
 def _eq18_rows() -> list[Comparison]:
