@@ -445,3 +445,23 @@ def test_the_printed_arithmetic_of_par2_is_info_with_its_figures(reports):
     assert int(np.sum(TABLE3_LB > TABLE3_FIRST)) == 6
     assert wide.value == pytest.approx(np.prod(TABLE3_LB / TABLE3_FIRST), rel=1e-12)
     assert wide.value < 1  # the box is smaller although six tolerances are wider
+
+
+def test_eq_11s_isocontours_are_the_printed_ellipses(reports):
+    """Sec. 5.1.1: on ε1 (a1 = 1/r, b1 = 1/√(2n − r²)) and ε2 (axes exchanged), in axes
+    turned by 45°, eq. 11 written here gives RI2 = r — where every target is reachable; the
+    row checks the same through the stacked Jacobian."""
+    from mechtol.cases.planar2r import TARGETS
+
+    n, c = len(TARGETS), float(np.sum(TARGETS**2))
+    t = np.linspace(0.05, np.pi / 2 - 0.05, 50)
+    for r in (2.2, 2.5):
+        for a, b in ((1 / r, 1 / np.sqrt(2 * n - r**2)), (1 / np.sqrt(2 * n - r**2), 1 / r)):
+            L1, L2 = a * np.sqrt(c) * np.cos(t), b * np.sqrt(c) * np.sin(t)
+            l1, l2 = (L1 - L2) / np.sqrt(2), (L1 + L2) / np.sqrt(2)
+            k = (l1 > 0) & (l2 > 0)
+            cos2 = (np.sum(TARGETS**2, 1)[None] - (l1[k]**2 + l2[k]**2)[:, None]) / (
+                2 * l1[k] * l2[k])[:, None]  # fmt: skip
+            assert np.allclose(np.sqrt(n + np.abs(cos2.sum(1))), r, rtol=0, atol=1e-12)
+    found = row(reports("2r"), "eq. 11: RI2 isocontours are the ellipses")
+    assert found.status == "match" and found.value < 1e-9

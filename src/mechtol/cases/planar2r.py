@@ -161,6 +161,7 @@ def reproduce() -> CaseReport:
             err11 < 1e-12 and err_engine < 1e-12,
             source="sec. 5.1.1, eq. 11",
         ),
+        _ellipse_row(),
         compare_claim(
             "the RI2 minimum is a set",
             "yes: circle C_rob (eq. 12)",
@@ -205,6 +206,36 @@ def reproduce() -> CaseReport:
         "comparison": comparison,
     }
     return CaseReport(NAME, TITLE, REFERENCE, rows + synth_rows, data)
+
+
+def _ellipse_row():
+    """Eq. 11's isocontours: RI2 = r on the ellipses ε1: L1²/a1² + L2²/b1² = c and
+    ε2: L1²/a2² + L2²/b2² = c, a1 = b2 = 1/r, a2 = b1 = 1/√(2n − r²), in axes turned by 45°
+    (c = Σ (x_i² + y_i²), which the paper does not print): points drawn on both, for three
+    values of r, judged by the stacked Jacobian's RI2 (eq. 10), where every target is
+    reachable."""
+    n, c = len(TARGETS), float(np.sum(TARGETS**2))
+    t = np.linspace(0.0, np.pi / 2, 2001)[1:-1]
+    worst, used = 0.0, 0
+    for r in (2.2, 2.5, 2.8):
+        for a, b in ((1 / r, 1 / np.sqrt(2 * n - r**2)), (1 / np.sqrt(2 * n - r**2), 1 / r)):
+            L1, L2 = a * np.sqrt(c) * np.cos(t), b * np.sqrt(c) * np.sin(t)
+            l1, l2 = (L1 - L2) / np.sqrt(2), (L1 + L2) / np.sqrt(2)
+            ok = (l1 > 0) & (l2 > 0)
+            d = np.column_stack([l1[ok], l2[ok]])
+            d = d[np.all(planar_2r_reach_margin(d[:, 0], d[:, 1], TARGETS) >= 0, axis=1)]
+            if len(d):
+                worst = max(worst, float(np.max(np.abs(ri2_batch(d) - r))))
+                used += len(d)
+    return compare_claim(
+        "eq. 11: RI2 isocontours are the ellipses with a1 = b2 = 1/RI2, a2 = b1 = 1/√(2n − RI2²)",
+        "ellipses ε1, ε2",
+        f"max |RI2 − r| = {worst:.1e} at {used} reachable points of both ellipses "
+        "(r = 2.2, 2.5, 2.8; c = Σ (x_i² + y_i²))",
+        used > 0 and worst < 1e-9,
+        source="sec. 5.1.1, eq. 11, fig. 11",
+        value=worst,
+    )
 
 
 def _synthesis(arm) -> tuple[tuple, tuple]:
