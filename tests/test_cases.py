@@ -465,3 +465,15 @@ def test_eq_11s_isocontours_are_the_printed_ellipses(reports):
             assert np.allclose(np.sqrt(n + np.abs(cos2.sum(1))), r, rtol=0, atol=1e-12)
     found = row(reports("2r"), "eq. 11: RI2 isocontours are the ellipses")
     assert found.status == "match" and found.value < 1e-9
+
+
+def test_the_printed_sign_of_u2_is_a_free_choice_under_the_recovered_assumption(reports):
+    """Sec. 5.2's u2 = −5.77: at cos θ2 = 1 the 3R Jacobian (eq. 15: columns (1, 0, 0),
+    (0, 1, 0), (1, 0, 0) written here) has V2 = 0 and a worst error even in u2."""
+    J = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
+    v = np.linalg.svd(J)[2][0]
+    u = np.array([4.08, 5.77, 4.08])
+    assert abs(v[1]) < 1e-15
+    assert np.linalg.norm(J @ u) == pytest.approx(np.linalg.norm(J @ (u * [1, -1, 1])))
+    found = row(reports("3r"), "the printed sign of u2 = −5.77")
+    assert found.status == "explained" and found.value == pytest.approx(0.0, abs=1e-12)

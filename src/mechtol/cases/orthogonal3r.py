@@ -289,6 +289,31 @@ def _p1_note(sub, counts, reach_ok) -> str:
     return f"P1 is most restrictive exactly when it uses IK solution {which}"
 
 
+def _u2_sign_row(J1: np.ndarray):
+    """Sec. 5.2 prints u2 = −5.77: under the recovered assumption (eq. 15 at cos θ2 = 1)
+    V2 = 0, so the problem constrains u1 and u3 only, and u2 = ±5.77 are two optima of the
+    same box (its worst error is even in u2)."""
+    V = np.linalg.svd(J1[0])[2][0]
+    V = V * np.sign(V[0])
+    u = np.array([float(v) for v in PAPER_BOX]) * 1e-6
+    e = [float(np.linalg.norm(J1[0] @ (u * [1, s, 1]))) * 1e6 for s in (1, -1)]
+    return explained(
+        compare_claim(
+            "the printed sign of u2 = −5.77 (u1, u3 ≥ 0)",
+            "u2 = −5.77 µm",
+            f"V = ({', '.join(f'{v:.4f}' for v in V)}): V2 = 0, u2 of either sign; "
+            f"‖J u‖ = {e[0]:.4f} / {e[1]:.4f} µm for u2 = +5.77 / −5.77",
+            abs(V[1]) < 1e-12 and abs(e[0] - e[1]) < 1e-9,
+            source="sec. 5.2",
+            value=float(V[1]),
+        ),
+        assumption="Caro-TB on eq. 15 with θ2 = 0 at P1",
+        possible=False,
+        why="the sign is a free choice there: the box, its volume and its worst error do "
+        "not depend on it (value: V2)",
+    )
+
+
 def arm_points(arm) -> list[int]:
     """Indices of the path points that ``arm`` reaches (its pose labels are ``P1``...)."""
     return [int(label[1:]) - 1 for label in arm.poses.labels]
@@ -385,6 +410,7 @@ def _synthesis(arm, p1_arm) -> tuple[tuple, tuple]:
             "recovered θ2 = 0 has (value: V3/V1)",
         )
     )
+    rows.append(_u2_sign_row(J1))
     printed = np.array([float(v) for v in PAPER_BOX]) * 1e-6
     w_p1 = worst_case(J_p1, printed, ACCURACY)
     w_all = worst_case(eq15(*np.concatenate(reach)[:, :2].T), printed, ACCURACY)
