@@ -477,3 +477,28 @@ def test_the_printed_sign_of_u2_is_a_free_choice_under_the_recovered_assumption(
     assert np.linalg.norm(J @ u) == pytest.approx(np.linalg.norm(J @ (u * [1, -1, 1])))
     found = row(reports("3r"), "the printed sign of u2 = −5.77")
     assert found.status == "explained" and found.value == pytest.approx(0.0, abs=1e-12)
+
+
+def test_eq_11s_jq22_and_jx_are_the_derivatives_of_eqs_2_and_3(reports):
+    """J_q22 and J_x as printed in eq. 11 are the derivatives of ½ eqs 2-3 (J_q11's typo
+    apart): at one posture, C from the two-circle model, the angles of the FKM section, the
+    derivatives taken here with complex steps."""
+    from mechtol.cases.par2.constants import Y
+    from mechtol.models import par2_circle_fkm, par2_fkm_angles
+
+    D, d, La, Lb = 2 * Y[0], 2 * Y[3], Y[1], Y[2]
+    q = np.array([[5.6, 3.8]])
+    x, z = par2_circle_fkm(q, Y)[0]
+    q2 = par2_fkm_angles(q)[0, 1]
+    k = (D - d) / 2
+
+    def g2(t, xx=x, zz=z):  # ½ eq. 3: x_A2 = -D/2 - La cos q2, z_A2 = -La sin q2, x_B2 = x - d/2
+        return 0.5 * ((xx + k + La * np.cos(t)) ** 2 + (zz + La * np.sin(t)) ** 2 - Lb**2)
+
+    h = 1e-20
+    jq22 = -(x + k + La * np.cos(q2)) * La * np.sin(q2) + (z + La * np.sin(q2)) * La * np.cos(q2)
+    assert jq22 == pytest.approx(g2(q2 + 1j * h).imag / h, rel=1e-12)
+    assert x + k + La * np.cos(q2) == pytest.approx(g2(q2, x + 1j * h).imag / h, rel=1e-12)
+    for name in ("J_q22 of eq. 11", "J_x of eq. 11"):
+        found = row(reports("par2"), name)
+        assert found.status == "match" and found.value < 1e-6

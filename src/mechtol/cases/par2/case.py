@@ -77,6 +77,7 @@ def reproduce() -> CaseReport:
         *design_rows,
         *_fkm_rows(Q, X),
         _jq11_row(Q, X),
+        *_jq22_jx_rows(Q, X),
         compare_claim(
             "eq. 18 is the sensitivity of the FKM",
             "J_y (eq. 18)",
@@ -281,6 +282,44 @@ def _jq11_row(Q: np.ndarray, X: np.ndarray) -> Comparison:
         value=err,
         note="a typo: cos q1 for sin q1; κ_J uses eq. 12, which is right",
     )
+
+
+def _jq22_jx_rows(Q: np.ndarray, X: np.ndarray) -> list[Comparison]:
+    """J_q22 and J_x of eq. 11, as printed, against central differences of ½ eqs 2-3 at
+    the 13 postures (the FKM section's angles: x_A1 = D/2 + La cos q1, x_A2 = -D/2 - La cos q2,
+    z_Ai = -La sin q_i; x_B1,2 = x ± d/2)."""
+    q = par2_fkm_angles(Q)
+    x, z, k = X[:, 0], X[:, 1], (D - d) / 2
+
+    def half_g(branch: int, qi: np.ndarray, xx: np.ndarray, zz: np.ndarray) -> np.ndarray:
+        sx = 1.0 if branch == 1 else -1.0  # branch 2 mirrored in x
+        return 0.5 * ((xx - sx * k - sx * LA * np.cos(qi)) ** 2 + (zz + LA * np.sin(qi)) ** 2
+                      - LB**2)  # fmt: skip
+
+    h = 1e-6
+    fd22 = (half_g(2, q[:, 1] + h, x, z) - half_g(2, q[:, 1] - h, x, z)) / (2 * h)
+    jq22 = (-(x + k + LA * np.cos(q[:, 1])) * LA * np.sin(q[:, 1])
+            + (z + LA * np.sin(q[:, 1])) * LA * np.cos(q[:, 1]))  # printed  # fmt: skip
+    jx = np.stack([np.stack([x - k - LA * np.cos(q[:, 0]), z + LA * np.sin(q[:, 0])], -1),
+                   np.stack([x + k + LA * np.cos(q[:, 1]), z + LA * np.sin(q[:, 1])], -1)],
+                  1)  # printed rows  # fmt: skip
+    fdx = np.stack([np.stack([(half_g(b, q[:, b - 1], x + h, z) - half_g(b, q[:, b - 1], x - h,
+                                                                          z)) / (2 * h),
+                              (half_g(b, q[:, b - 1], x, z + h) - half_g(b, q[:, b - 1], x,
+                                                                          z - h)) / (2 * h)],
+                             -1) for b in (1, 2)], 1)  # fmt: skip
+    e22 = float(np.abs(jq22 - fd22).max() / np.abs(fd22).max())
+    ex = float(np.abs(jx - fdx).max() / np.abs(fdx).max())
+    return [
+        compare_claim("J_q22 of eq. 11 = ∂(½ eq. 3)/∂q2 (central differences)",
+                      "-[(x + (D-d)/2) + La cos q2] La sin q2 + [z + La sin q2] La cos q2",
+                      f"{e22:.0e} off (of the largest |J_q22|)", e22 < 1e-6,
+                      source="sec. 2.4, eq. 11", value=e22),
+        compare_claim("J_x of eq. 11 = ∂(½ eqs 2-3)/∂(x, z) (central differences)",
+                      "rows [(x ∓ (D-d)/2) ∓ La cos q_i, z + La sin q_i]",
+                      f"{ex:.0e} off (of the largest |J_x| entry)", ex < 1e-6,
+                      source="sec. 2.4, eq. 11", value=ex),
+    ]  # fmt: skip
 
 
 def _floor_rows(ws) -> list[Comparison]:
