@@ -502,3 +502,27 @@ def test_eq_11s_jq22_and_jx_are_the_derivatives_of_eqs_2_and_3(reports):
     for name in ("J_q22 of eq. 11", "J_x of eq. 11"):
         found = row(reports("par2"), name)
         assert found.status == "match" and found.value < 1e-6
+
+
+def test_type_3_is_out_of_reach_because_no_arm_meets_its_forearm_in_the_ranges(reports):
+    """Sec. 2.5's Type 3 (J_q and J_x singular together) needs a Type 1 posture, an arm
+    parallel to its forearm: the closest, searched here on a finer grid with the two-circle
+    model's points, keeps a sine of 0.18 or more."""
+    from mechtol.cases.par2.constants import Y
+    from mechtol.models import PAR2_JOINT_RANGES, par2_circle_fkm
+
+    (a1, b1), (a2, b2) = PAR2_JOINT_RANGES
+    g = np.meshgrid(np.linspace(a1, b1, 601), np.linspace(a2, b2, 601), indexing="ij")
+    q = np.column_stack([g[0].ravel(), g[1].ravel()])
+    c = par2_circle_fkm(q, Y)
+    ok = np.isfinite(c).all(axis=1)
+    q, c = q[ok], c[ok]
+    low = np.inf
+    for i, sx in ((0, 1.0), (1, -1.0)):  # motors at ±D_i, platform joints at C ± d_i
+        u = np.column_stack([np.cos(q[:, i]), np.sin(q[:, i])])
+        a = np.column_stack([sx * Y[4 * i] + Y[4 * i + 1] * u[:, 0], Y[4 * i + 1] * u[:, 1]])
+        v = c + np.array([sx * Y[4 * i + 3], 0.0]) - a
+        low = min(low, np.min(np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
+                              / np.linalg.norm(v, axis=1)))  # fmt: skip
+    found = row(reports("par2"), "Type 3 singularity (J_q and J_x singular together)")
+    assert low > 0.18 and found.status == "match"

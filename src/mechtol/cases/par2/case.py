@@ -20,6 +20,7 @@ from mechtol import (
 )
 from mechtol.design.dimensioning import forked_map
 from mechtol.models import (
+    PAR2_JOINT_RANGES,
     par2,
     par2_circle_fkm,
     par2_closed_loop_jacobian,
@@ -29,6 +30,7 @@ from mechtol.models import (
     par2_jq11,
     par2_jy,
     par2_kappa,
+    par2_link_directions,
 )
 from mechtol.reproduction import CaseReport, Comparison, compare_claim, info
 
@@ -78,6 +80,7 @@ def reproduce() -> CaseReport:
         *_fkm_rows(Q, X),
         _jq11_row(Q, X),
         *_jq22_jx_rows(Q, X),
+        _type3_row(),
         compare_claim(
             "eq. 18 is the sensitivity of the FKM",
             "J_y (eq. 18)",
@@ -320,6 +323,36 @@ def _jq22_jx_rows(Q: np.ndarray, X: np.ndarray) -> list[Comparison]:
                       f"{ex:.0e} off (of the largest |J_x| entry)", ex < 1e-6,
                       source="sec. 2.4, eq. 11", value=ex),
     ]  # fmt: skip
+
+
+def _type3_row(n: int = 401) -> Comparison:
+    """Sec. 2.5: "this case [Type 3: J_q and J_x singular together] cannot be reached" with
+    Table 1's dimensions. J_q is singular where an arm is parallel to its forearm (Type 1),
+    J_x where the forearms are parallel (Type 2): over an n × n grid of the sec. 3 joint
+    ranges (the assembled postures of mechtol's assembly mode), the sines of both."""
+    (a1, b1), (a2, b2) = PAR2_JOINT_RANGES
+    g = np.meshgrid(np.linspace(a1, b1, n), np.linspace(a2, b2, n), indexing="ij")
+    q = np.column_stack([g[0].ravel(), g[1].ravel()])
+    q = q[np.isfinite(par2_circle_fkm(q, Y)).all(axis=1)]
+    T = par2_link_directions(q, Y)
+
+    def sine(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+
+    type1 = np.minimum(sine(T[:, :, 1], T[:, :, 2]), sine(T[:, :, 5], T[:, :, 6]))
+    type2 = sine(T[:, :, 2], T[:, :, 6])
+    both = float(np.maximum(type1, type2).min())
+    return compare_claim(
+        "Type 3 singularity (J_q and J_x singular together) cannot be reached",
+        "cannot be reached (Table 1's dimensions)",
+        f"within the sec. 3 joint ranges J_q is never singular: |sin(arm, forearm)| ≥ "
+        f"{type1.min():.3f} ({len(q):,} assembled postures of a {n} × {n} grid); the forearms "
+        f"come within {type2.min():.4f} of parallel (Type 2)",
+        bool(type1.min() > 0.05),
+        source="sec. 2.5",
+        value=both,
+        note="value: the least of max(Type 1 sine, Type 2 sine) over the grid",
+    )
 
 
 def _floor_rows(ws) -> list[Comparison]:
