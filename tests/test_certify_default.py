@@ -63,3 +63,34 @@ def test_sample_ranges_are_the_region_certify_covers(tmp_path):
     study = load_study(spec)
     assert study.region is not None and study.region.shape == (6, 2)
     assert abs(study.region[1, 1] - 0.5 * 3.141592653589793) < 1e-15
+
+
+def test_what_certify_cannot_take_is_said_not_failed(tmp_path, capsys):
+    """A coupled joint on the path (certify refuses it), a study method other than exact
+    under --method exact: synthesize issues its table and says it is not certified; budget
+    options for a certification the run skips are refused by name."""
+    shipped = Path(__file__).resolve().parent / "data" / "shipped" / "xarm6_with_gripper.urdf"
+    ranges = "[[0, 0], [0, 30], [-30, 0], [0, 20], [0, 20], [0, 0], [0, 10]]"
+    coupled = tmp_path / "xarm.toml"
+    coupled.write_text(f"""name = "xarm coupled"
+[mechanism]
+urdf = "{shipped}"
+tip = "left_finger"
+[tolerances]
+vary = ["joint2.x", "joint3.x", "left_finger_joint.x", "drive_joint.offset"]
+minimum = {{ "*" = "1 um", "*.offset" = "1 arcsec" }}
+[poses]
+region = {{ ranges = {ranges}, count = 20, seed = 1 }}
+[accuracy]
+bound = "50 um"
+""")
+    assert main(["synthesize", str(coupled), "--quiet"]) == 0
+    assert "(certification does not cover coupled joints" in " ".join(
+        capsys.readouterr().out.split())
+    sufficient = tmp_path / "s.toml"
+    sufficient.write_text(REGION.read_text().replace('method = "exact"', 'method = "sufficient"'))
+    assert main(["synthesize", str(sufficient), "--method", "exact", "--quiet"]) == 0
+    assert "synthesis.method = sufficient in the study" in capsys.readouterr().out
+    assert main(["synthesize", str(REGION), "--compare", "--time-budget", "5", "--quiet"]) == 1
+    assert "--time-budget applies to the certification, which this run skips (--compare" in (
+        capsys.readouterr().err)

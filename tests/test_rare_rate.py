@@ -67,3 +67,19 @@ def test_it_agrees_with_a_monte_carlo_written_here_and_is_sharper():
     assert a <= r.interval[1] and r.interval[0] <= b, (own / n, r.estimate)
     lo, hi = clopper_pearson(own, n)
     assert 3 * (r.interval[1] - r.interval[0]) <= hi - lo
+
+
+def test_blocks_whose_directions_are_rarely_accepted_fall_back_to_the_plain_sample():
+    """A 6-row Euclidean block with a spread spectrum: the direction draws would accept too
+    few of their proposals, so importance sampling steps aside (None) and robot_rate takes
+    the plain Monte Carlo, at once, instead of a minute of rejections."""
+    import time
+
+    J = np.zeros((1, 6, 6))
+    J[0] = np.diag([1.0] + [0.05**0.5] * 5)
+    p = ToleranceProblem.of(J, 1.0)
+    d = np.full(6, 0.45)
+    assert rare_robot_rate(p, d, NORMAL) is None
+    t0 = time.perf_counter()
+    r = robot_rate(p, d, NORMAL, robots=200_000)
+    assert r.method == "monte carlo" and time.perf_counter() - t0 < 10

@@ -123,6 +123,10 @@ def _by_default(args, study) -> tuple[bool, str | None]:
     why = "--no-certify" if args.no_certify else _obstacle(args, study)
     if why is None:
         return True, None
+    if args.budget_given:  # --no-certify with them is a usage error, refused before
+        name = args.budget_given[0].replace("_", "-")
+        raise InputError(f"--{name} applies to the certification, which this run skips "
+                         f"({why}); remove it, or what keeps the certification out")  # fmt: skip
     return False, (f"verified at the {n} sampled postures only; not certified over the region "
                    f"({why}; `mechtol certify --tolerances` judges a written table there)")
 
@@ -132,6 +136,9 @@ def _obstacle(args, study) -> str | None:
     method = args.method or study.method
     for given, why in (
         (method != "exact", f"the {method} method's table"),
+        (study.method != "exact", f"synthesis.method = {study.method} in the study"),
+        (bool(getattr(study.chain, "coupled", False)),
+         "certification does not cover coupled joints (a joint mimics another)"),
         (study.statistical is not None, "a statistical table, [synthesis.statistical]"),
         (args.compare, "--compare"),
         (getattr(args, "report", None) is not None, "--report"),

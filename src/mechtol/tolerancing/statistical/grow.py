@@ -116,7 +116,10 @@ def grow_rounded(
 ) -> Grown:
     """Step the rounded table ``tolerances`` (printed as ``texts`` in ``units``, on the
     problem's ``constraints.steps``) up while the share of robots failing at one pose or more
-    keeps its 95 % upper bound within ``target`` (module docstring).
+    keeps its 95 % upper bound within ``target`` (module docstring), each tolerance within
+    :data:`GROWTH` × (or one step above) its rounded-down value: the range the sample
+    screened, which rounding down leaves enough of (a table far below its target stops
+    there).
 
     Bounds (``maximum``), groups (stepped together) and fixed values are kept.  With a
     sharper estimate (``options``: its ``slack`` and ``verify``) that estimate judges the

@@ -69,6 +69,22 @@ def _events(problem: ToleranceProblem, d: NDArray, dist: ErrorDistribution):
     return out, var
 
 
+MIN_ACCEPTANCE = 0.01  # the direction draws' least acceptance (blocks of 4+ rows fall below)
+
+
+def _acceptance(M: NDArray, events, var: NDArray) -> float:
+    """The least acceptance of the direction draws over the events: ``p_j`` (its upper
+    bound) over ``P(χ²_r > 1/λmax)``, the proposals' envelope."""
+    worst = 1.0
+    for rows, k, _, hi in events:
+        N = M[k][rows]
+        lam = np.linalg.eigvalsh((N * var) @ N.T)
+        r = int(np.sum(lam > lam.max() * 1e-12))
+        envelope = chi2.sf(1.0 / lam.max(), r)
+        worst = min(worst, hi / envelope if envelope > 0 else 0.0)
+    return worst
+
+
 def _conditional(N: NDArray, var: NDArray, n: int, gen) -> NDArray:
     """``n`` draws of ``δ ~ N(0, diag var)`` given ``‖N δ‖ > 1`` (module docstring)."""
     S = (N * var) @ N.T
@@ -125,7 +141,10 @@ def rare_robot_rate(
     level: float = 0.95,
 ) -> RareRate | None:
     """The share of robots (normal errors) whose error exceeds 1 at one (pose, block) or
-    more, by importance sampling of the union (module docstring); None for other errors.
+    more, by importance sampling of the union (module docstring); None for other errors, for
+    rates that underflow, and where the direction draws would accept fewer than
+    :data:`MIN_ACCEPTANCE` of their proposals (blocks of four rows or more: a plain Monte
+    Carlo is then the faster estimate).
 
     Examples
     --------
@@ -141,10 +160,10 @@ def rare_robot_rate(
         return None
     d = problem.check_tolerances(tolerances)
     events, var = _events(problem, d, distribution)
-    if not events:
-        return RareRate(0.0, (0.0, 0.0), 0, 0.0)
-    gen = np.random.default_rng(seed)
     M = problem.normalized
+    if not events or _acceptance(M, events, var) < MIN_ACCEPTANCE:
+        return None  # no rate to weigh, or directions too rare to draw: the plain sample
+    gen = np.random.default_rng(seed)
     lo = np.array([e[2] for e in events])
     hi = np.array([e[3] for e in events])
     R = float(hi.sum())
