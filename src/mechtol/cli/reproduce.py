@@ -133,9 +133,10 @@ def _case_runs(names: list[str], args: argparse.Namespace, style: tuple) -> tupl
     from concurrent.futures import ProcessPoolExecutor
 
     from ..cases.catalog import CATALOG
+    from ..design.dimensioning import fork_is_safe
 
     workers = min(len(names), os.cpu_count() or 1, 2)
-    if workers < 2 or "fork" not in mp.get_all_start_methods():
+    if workers < 2 or not fork_is_safe():
         return [lambda n=n: _case_output(n, args, style) for n in names], lambda: None
     # its workers are not daemons, so a case can still fork its own (forked_map)
     pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"))

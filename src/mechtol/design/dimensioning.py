@@ -287,7 +287,7 @@ def forked_map(fn: Callable, items: Sequence, workers: int) -> list:
     the results are pickled).  For independent, deterministic calls: the same list."""
     global _JOB
     n = min(workers, len(items))
-    if n < 2 or "fork" not in mp.get_all_start_methods() or mp.current_process().daemon:
+    if n < 2 or not fork_is_safe() or mp.current_process().daemon:
         return [fn(x) for x in items]
     _JOB = fn
     try:
@@ -295,6 +295,15 @@ def forked_map(fn: Callable, items: Sequence, workers: int) -> list:
             return pool.map(_job, items, chunksize=1)
     finally:
         _JOB = None
+
+
+def fork_is_safe() -> bool:
+    """Fork exists here and this process runs one thread: a lock another thread holds at
+    the fork stays held in the child forever (a test runner's IO thread left a figure
+    process of ``reproduce`` waiting on one), so with other threads the work runs here."""
+    import threading
+
+    return "fork" in mp.get_all_start_methods() and threading.active_count() == 1
 
 
 def _job(x: object) -> object:
