@@ -526,3 +526,17 @@ def test_type_3_is_out_of_reach_because_no_arm_meets_its_forearm_in_the_ranges(r
                               / np.linalg.norm(v, axis=1)))  # fmt: skip
     found = row(reports("par2"), "Type 3 singularity (J_q and J_x singular together)")
     assert low > 0.18 and found.status == "match"
+
+
+def test_eq_18_clashes_with_eq_16_in_branch_2s_x_entries(reports):
+    """Eq. 16's u2 = cos q2 x − sin q2 z and v2 = −cos ψ2 x − sin ψ2 z against eq. 18's printed
+    columns (−cos q2, −sin q2) and (cos ψ2, −sin ψ2), both written here: only those two x
+    entries differ."""
+    q2, p2 = 0.7, 2.1
+    eq16 = {"La2": (np.cos(q2), -np.sin(q2)), "Lb2": (-np.cos(p2), -np.sin(p2))}
+    eq18 = {"La2": (-np.cos(q2), -np.sin(q2)), "Lb2": (np.cos(p2), -np.sin(p2))}
+    for name in ("La2", "Lb2"):
+        assert eq16[name][0] == -eq18[name][0] and eq16[name][1] == eq18[name][1]
+    found = row(reports("par2"), "eq. 18's columns are eq. 16's unit vectors")
+    assert found.status == "differs" and found.value == 2
+    assert "x of La2, x of Lb2" in found.mechtol

@@ -314,6 +314,7 @@ def rows(J_closed: np.ndarray, Q: np.ndarray) -> tuple[list[Comparison], dict[st
     out.extend(_dc_mean_rows(J_closed, Q))
     out.extend(_eq18_rows())
     out.extend(_printed_rows())
+    out.append(_sign_clash_row())
     return out, {"fit_box": fit, "family": eigenvalue_family(), "symmetric": symmetric_posture()}
 
 
@@ -450,6 +451,27 @@ def _box_claim(quantity: str, table, box, source: str, why: str) -> Comparison:
     dev = _dev(box, table)
     return compare_claim(quantity, _fmt(table), _fmt(box), dev < 5e-5, unit="µm",
                          source=source, value=dev, note=f"{dev:.4f} µm off: {why}")  # fmt: skip
+
+
+def _sign_clash_row() -> Comparison:
+    """Eq. 18 as printed against the unit vectors of eq. 16 it is built from (eq. 17:
+    columns h_i, u_i, v_i, g_i): at random angles, which entries differ."""
+    a = np.random.default_rng(0).uniform(0, 2 * np.pi, (50, 4))
+    q1, q2, p1, p2 = a.T
+    one, zero = np.ones(50), np.zeros(50)
+    eq16 = np.stack([np.stack([one, np.cos(q1), -np.cos(p1), -one, -one, np.cos(q2),
+                               -np.cos(p2), one], -1),
+                     np.stack([zero, -np.sin(q1), -np.sin(p1), zero, zero, -np.sin(q2),
+                               -np.sin(p2), zero], -1)], 1)  # fmt: skip
+    off = np.argwhere(np.any(np.abs(par2_jy_eq18(a) - eq16) > 1e-12, axis=0))
+    where = ", ".join(f"{'xz'[r]} of {NAMES[c]}" for r, c in off)
+    return compare_claim(
+        "eq. 18's columns are eq. 16's unit vectors (eq. 17)", "the same vectors",
+        f"{len(off)} entries differ in sign: {where} (eq. 18 measures branch 2's angles "
+        "from −x: q → π − q)", len(off) == 0, source="sec. 4, eqs 16-18", value=len(off),
+        note="the sign clash: eq. 16 has u2 = cos q2 x − sin q2 z and v2 = −cos ψ2 x − "
+        "sin ψ2 z; eq. 18 prints −cos q2 and +cos ψ2 in their x entries",
+    )  # fmt: skip
 
 
 def _printed_rows() -> list[Comparison]:
