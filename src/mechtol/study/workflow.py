@@ -321,12 +321,17 @@ def _problem(study: Study, progress: Progress) -> tuple[ToleranceProblem, Sensit
     return study.problem, study.sensitivity
 
 
+def _display_units(study: Study, problem: ToleranceProblem) -> tuple[str, ...]:
+    """The display unit of each of the problem's columns (a calibrated problem's noise
+    columns are lengths: the instrument's, fixed)."""
+    return tuple(study.unit_of(n) if n in study.variables else study.length_unit
+                 for n in problem.names)  # fmt: skip
+
+
 def issue(study: Study, problem: ToleranceProblem, tolerances: NDArray) -> IssuedTable:
     """The study's issued table of a box: its steps, bounds, fixed texts and groups (the
     problem's constraints), in the study's units."""
-    # a calibrated problem's noise columns are lengths (the instrument's, fixed)
-    units = [study.unit_of(n) if n in study.variables else study.length_unit
-             for n in problem.names]  # fmt: skip
+    units = list(_display_units(study, problem))
     try:
         return issue_table(problem, tolerances, units=units)
     except InputError as exc:
@@ -610,18 +615,16 @@ def _printed_gap(stat, problem: ToleranceProblem, values: NDArray) -> float | No
     return t.optimality_gap + max(lost, 0.0) / float(setup(problem).weights.sum())
 
 
-GROW_FAILURES = 30  # failing robots of 10⁶ the rounding's steps need to be ranked by
+GROW_FAILURES = 30  # failing robots of the sample the rounding's steps need to be ranked by
 
 
 def _grown(study: Study, problem: ToleranceProblem, values: NDArray, texts, dist):
     """The rounded-down statistical table stepped up again within the per-robot target
     (:func:`~mechtol.tolerancing.statistical.grow.grow_rounded`)."""
     from ..tolerancing.statistical.grow import GrowOptions, grow_rounded
+    from ..tolerancing.statistical.robots import ROBOTS, robot_rate
 
-    units = tuple(study.unit_of(n) if n in study.variables else study.length_unit
-                  for n in problem.names)  # fmt: skip
-    from ..tolerancing.statistical.robots import robot_rate
-
+    units = _display_units(study, problem)
     extra = tuple(f"{v / 1e-6:g} um" for v in values[len(texts):])  # a calibration's noise
     target = study.statistical.reject_rate
     if study.statistical.per == "pose":  # bounded errors: the worst pose's simulated rate
@@ -630,7 +633,7 @@ def _grown(study: Study, problem: ToleranceProblem, values: NDArray, texts, dist
     first = robot_rate(problem, values, dist)
     if first.method == "monte carlo":  # the same robots: their own exact interval
         return grow_rounded(problem, values, tuple(texts) + extra, units, target, dist)
-    if first.estimate * 1_000_000 < GROW_FAILURES:
+    if first.estimate * ROBOTS < GROW_FAILURES:
         return None  # too rare for the plain sample to rank the steps: rounded down only
     # rare failures, sharper by importance sampling: its slack, its verdict on the steps
     seen: dict[bytes, float] = {}
