@@ -137,6 +137,12 @@ def stop_executor(ex: Executor) -> None:
                 p.join(timeout=1)
         except (OSError, AttributeError, ValueError, AssertionError):
             pass
+    # the executor's manager thread closes its wake-up pipe once it sees the workers gone;
+    # wait for it, or the interpreter's exit hook can write to the pipe as it closes (a
+    # CPython 3.11 race: "Exception ignored … Bad file descriptor" after "terminated")
+    manager = getattr(ex, "_executor_manager_thread", None)
+    if manager is not None and manager.is_alive():
+        manager.join(timeout=5)
 
 
 @contextmanager
