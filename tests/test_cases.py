@@ -540,3 +540,24 @@ def test_eq_18_clashes_with_eq_16_in_branch_2s_x_entries(reports):
     found = row(reports("par2"), "eq. 18's columns are eq. 16's unit vectors")
     assert found.status == "differs" and found.value == 2
     assert "x of La2, x of Lb2" in found.mechtol
+
+
+def test_the_three_sets_of_sec_3_bounds_and_table_1(reports):
+    rep = reports("par2")
+    # sec. 3 prints (D - d, La, Lb) bounds three times (m): the multi-objective problem,
+    # the ε vector [5 -19π/12 2π -17π/12 π -0.07 0.18 -0.20 0.45 -0.20 0.45] and the
+    # single-objective problem; Table 1 gives 0.440, 0.400, 0.600 m
+    printed = {
+        "multi-objective problem": ((0.07, 0.18), (0.20, 0.6), (0.20, 1.0)),
+        "ε vector": ((0.07, 0.18), (0.20, 0.45), (0.20, 0.45)),
+        "single-objective problem": ((0.20, 0.70), (0.20, 0.60), (0.20, 1.00)),
+    }
+    table1 = (0.440, 0.400, 0.600)
+    for label, box in printed.items():
+        inside = all(lo <= v <= hi for v, (lo, hi) in zip(table1, box))
+        r = row(rep, f"Table 1's design inside the bounds of the {label}")
+        assert r.status == ("match" if inside else "differs"), label
+        for crit in ("numerical S_w", "eq. 6 S_w ('extremes')"):
+            d = rep.data["design"]["designs"][(label, crit)]
+            assert all(lo - 1e-9 <= v <= hi + 1e-9 for v, (lo, hi) in zip(d.x, box))
+    assert row(rep, "Table 1's design inside the bounds of the single-objective").status == "match"

@@ -14,10 +14,12 @@ FLOOR = 0.1021  # λ̂ of eq. 26
 K1, K2 = 0.7, 0.03  # Brahmia-TB's reduction and eq. 26's coefficient
 BRANCH_NAMES = ("D1", "La1", "Lb1", "d1", "D2", "La2", "Lb2", "d2")
 
-# Table 1: D - d, La, Lb (m) and S_w (m²); sec. 3: bounds of the problem and of the ε vector
+# Table 1: D - d, La, Lb (m) and S_w (m²).  Sec. 3 states the bounds on (D - d, La, Lb) three
+# times, differently: the multi-objective problem, the ε vector, the single-objective problem.
 TABLE1 = ("0.440", "0.400", "0.600", "0.7477")
 BOUNDS = {
-    "problem": ((0.20, 0.70), (0.20, 0.60), (0.20, 1.00)),
+    "single-objective problem": ((0.20, 0.70), (0.20, 0.60), (0.20, 1.00)),
+    "multi-objective problem": ((0.07, 0.18), (0.20, 0.60), (0.20, 1.00)),
     "ε vector": ((0.07, 0.18), (0.20, 0.45), (0.20, 0.45)),
 }
 KAPPA_MAX = 5.0  # sec. 3: the κ_J filter of the workspace

@@ -79,6 +79,7 @@ def rows() -> tuple[list[Comparison], dict[str, object]]:
             note=f"κ_J ≤ 5 holds on {ws5.area / ws.area:.1%} of it",
         )
     )
+    out += _bounds_rows()
     jobs = [(label, crit) for label in BOUNDS for crit in _CRITERIA]
     # four ε-constraint problems and the front, independent: two processes, same results
     front, *solved = forked_map(_solve, [None, *jobs], 2)  # the longest first
@@ -110,6 +111,30 @@ def rows() -> tuple[list[Comparison], dict[str, object]]:
     return out, {"front": front, "designs": designs, "workspace": ws}
 
 
+def _bounds_rows() -> list[Comparison]:
+    """Sec. 3 bounds (D - d, La, Lb) three times; Table 1 must satisfy the problem it solves."""
+    out = []
+    for label, box in BOUNDS.items():
+        inside = ", ".join(f"{n} ∈ [{lo:.2f}, {hi:.2f}] m" for n, (lo, hi) in zip(NAMES, box))
+        outside = [
+            f"{n} = {v:.2f} m ∉ [{lo:.2f}, {hi:.2f}]"
+            for n, v, (lo, hi) in zip(NAMES, TABLE1_DESIGN, box)
+            if not lo <= v <= hi
+        ]
+        out.append(
+            compare_claim(
+                f"Table 1's design inside the bounds of the {label}",
+                "implied (Table 1 solves the sec. 3 problem)",
+                "; ".join(outside) or f"inside: {inside}",
+                not outside,
+                source="sec. 3; Table 1",
+                note="sec. 3 states three different sets of bounds on (D - d, La, Lb); "
+                "only the single-objective problem's contains Table 1's design",
+            )
+        )
+    return out
+
+
 def _eq6(x) -> float:
     return par2_sw_eq6(*x, "extremes")
 
@@ -121,7 +146,7 @@ def _solve(job):
     """One ε-constraint problem ``(bounds label, criterion)``, or the front (``None``)."""
     if job is None:
         return pareto_front(
-            _area, _max_kappa, BOUNDS["problem"], EPSILONS, names=NAMES,
+            _area, _max_kappa, BOUNDS["single-objective problem"], EPSILONS, names=NAMES,
             labels=("S_w", "max κ_J"), workers=2,
         )  # fmt: skip
     label, crit = job
