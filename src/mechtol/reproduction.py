@@ -8,6 +8,7 @@ digit).  Claims that are not numbers are compared as statements.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from decimal import Decimal
 from typing import Literal
@@ -17,6 +18,7 @@ __all__ = [
     "CaseReport",
     "Comparison",
     "Status",
+    "below",
     "compare_claim",
     "compare_number",
     "explained",
@@ -91,6 +93,20 @@ class Comparison:
 def _decimals(printed: str) -> int:
     exp = Decimal(printed).as_tuple().exponent
     return -exp if isinstance(exp, int) and exp < 0 else 0
+
+
+def below(x: float) -> str:
+    """A roundoff- or truncation-level difference as a bound: the power of ten above twice it.
+
+    Its digits depend on the machine's floating-point paths, its order does not, so a row (and
+    the docs written from the rows) says ``< 1e-15`` rather than ``6.7e-16``.
+
+    >>> below(6.7e-16), below(3.2e-11), below(0.0)
+    ('< 1e-14', '< 1e-10', '0')
+    """
+    if not x:
+        return "0"
+    return f"< 1e{math.ceil(math.log10(2 * abs(x)))}"
 
 
 def compare_number(

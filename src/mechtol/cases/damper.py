@@ -14,7 +14,7 @@ from scipy.optimize import minimize_scalar
 
 from mechtol import robust_dimensions, robustness_indices, sensitivity
 from mechtol.models import damper, damper_max_mass
-from mechtol.reproduction import CaseReport, compare_claim, compare_number, explained, info
+from mechtol.reproduction import CaseReport, below, compare_claim, compare_number, explained, info
 
 from .catalog import case_info
 
@@ -104,7 +104,7 @@ def reproduce() -> CaseReport:
         compare_claim(
             "J_p from the model vs the printed matrix",
             "J = [[1, -1-α²], [0, α√(1-α²)]]",
-            f"max |ΔJ| = {jerr:.1e} over {alphas.size} masses",
+            f"max |ΔJ| {below(jerr)} over {alphas.size} masses",
             jerr < 1e-9,
             source="sec. 3, eq. 6",
             note="complex-step derivative of X0, φ with relative variations of F0, ω",

@@ -32,6 +32,7 @@ from mechtol.models import orthogonal_3r, orthogonal_3r_chain, orthogonal_3r_inv
 from mechtol.models.orthogonal3r import orthogonal_3r_postures
 from mechtol.reproduction import (
     CaseReport,
+    below,
     compare_claim,
     compare_number,
     explained,
@@ -166,7 +167,7 @@ def reproduce() -> CaseReport:
         compare_claim(
             "eq. 15 = analytic J = finite differences",
             "eq. 15",
-            f"|analytic - eq. 15| = {e15:.1e}; |analytic - central FD| = {chk.max_abs_error:.1e}",
+            f"|analytic - eq. 15| {below(e15)}; |analytic - central FD| {below(chk.max_abs_error)}",
             e15 < 1e-12 and chk.passed,
             source="sec. 5.2, eq. 15",
             note="modified DH: α2 = -90°, α3 = 90°, E at d4 along x3",
@@ -445,7 +446,7 @@ def _synthesis(arm, p1_arm) -> tuple[tuple, tuple]:
             "exact method, least-RI2 postures, all 4 reachable points",
             ", ".join(f"{v * 1e6:.4f}" for v in exact.tolerances),
             unit="µm",
-            note=f"{exact.status}, gap {exact.duality_gap:.1e}; binding "
+            note=f"{exact.status}, gap {below(exact.duality_gap)}; binding "
             f"{', '.join(exact.binding_poses)}; "
             f"volume ×{exact.volume / caro.volume:.3f} of Caro-TB",
         )

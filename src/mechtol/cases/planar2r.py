@@ -31,7 +31,14 @@ from mechtol.models import (
     planar_2r_ri2,
 )
 from mechtol.models.planar2r import planar_2r_condition
-from mechtol.reproduction import CaseReport, compare_claim, compare_number, info, zhu_rejects_row
+from mechtol.reproduction import (
+    CaseReport,
+    below,
+    compare_claim,
+    compare_number,
+    info,
+    zhu_rejects_row,
+)
 
 from .catalog import case_info
 
@@ -157,7 +164,8 @@ def reproduce() -> CaseReport:
         compare_claim(
             "eq. 11 closed form = σmax of stacked J (eq. 10)",
             "equal",
-            f"max |Δ| = {err11:.1e} on {len(samples)} designs; engine vs batch {err_engine:.1e}",
+            f"max |Δ| {below(err11)} on {len(samples)} designs; "
+            f"engine vs batch {below(err_engine)}",
             err11 < 1e-12 and err_engine < 1e-12,
             source="sec. 5.1.1, eq. 11",
         ),
@@ -230,7 +238,7 @@ def _ellipse_row():
     return compare_claim(
         "eq. 11: RI2 isocontours are the ellipses with a1 = b2 = 1/RI2, a2 = b1 = 1/√(2n − RI2²)",
         "ellipses ε1, ε2",
-        f"max |RI2 − r| = {worst:.1e} at {used} reachable points of both ellipses "
+        f"max |RI2 − r| {below(worst)} at {used} reachable points of both ellipses "
         "(r = 2.2, 2.5, 2.8; c = Σ (x_i² + y_i²))",
         used > 0 and worst < 1e-9,
         source="sec. 5.1.1, eq. 11, fig. 11",
@@ -279,7 +287,7 @@ def _synthesis(arm) -> tuple[tuple, tuple]:
         info(
             "exact method (certified global optimum, every pose)",
             f"Δl1 = {exact.tolerances[0] * 1e6:.4f}, Δl2 = {exact.tolerances[1] * 1e6:.4f}; "
-            f"{exact.status}, gap {exact.duality_gap:.1e}",
+            f"{exact.status}, gap {below(exact.duality_gap)}",
             unit="µm",
             note="equals Caro-TB here: with two variables the worst corner is sign(V)",
         ),

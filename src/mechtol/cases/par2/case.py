@@ -32,7 +32,7 @@ from mechtol.models import (
     par2_kappa,
     par2_link_directions,
 )
-from mechtol.reproduction import CaseReport, Comparison, compare_claim, info
+from mechtol.reproduction import CaseReport, Comparison, below, compare_claim, info
 
 from ..catalog import case_info
 from . import design as par2_design
@@ -85,7 +85,7 @@ def reproduce() -> CaseReport:
             "eq. 18 is the sensitivity of the FKM",
             "J_y (eq. 18)",
             f"no: {err_18:.0%} off finite differences of the FKM; the closed-loop "
-            f"-(∂g/∂X)⁻¹ ∂g/∂y is within {err_closed:.0e}",
+            f"-(∂g/∂X)⁻¹ ∂g/∂y is within {below(err_closed)[2:]}",
             False,
             source="sec. 4, eq. 18",
             value=err_18,
@@ -136,7 +136,7 @@ def reproduce() -> CaseReport:
                 ", ".join(f"{v * 1e6:.4f}" for v in b.tolerances),
                 unit="µm",
                 value=float(b.volume / np.prod(2 * TABLE2_M)),
-                note=f"{b.status}, gap {b.duality_gap:.1e}; value: volume ×"
+                note=f"{b.status}, gap {below(b.duality_gap)}; value: volume ×"
                 f"{b.volume / np.prod(2 * TABLE2_M):.3g} of Table 2's",
             )
         )
@@ -202,7 +202,7 @@ def _fkm_rows(Q: np.ndarray, X: np.ndarray) -> list[Comparison]:
         compare_claim(
             "FKM: a",
             "a = La(sin q1 - sin q2)/(D - d + La(cos q1 + cos q2))",
-            f"as printed (difference {rel(kp['a'], a):.0e} of the largest |a|)",
+            f"as printed (difference {below(rel(kp['a'], a))} of the largest |a|)",
             rel(kp["a"], a) < 1e-12,
             source=src,
             value=rel(kp["a"], a),
@@ -254,7 +254,7 @@ def _fkm_rows(Q: np.ndarray, X: np.ndarray) -> list[Comparison]:
         ),
         info(
             "eqs 4-5 with the derived coefficients reproduce the loop closure",
-            f"max |ΔC| = {np.abs(derived - X).max():.1e} m at the 13 postures",
+            f"max |ΔC| {below(np.abs(derived - X).max())} m at the 13 postures",
             source=src,
             unit="m",
             value=float(np.abs(derived - X).max()),
@@ -279,7 +279,7 @@ def _jq11_row(Q: np.ndarray, X: np.ndarray) -> Comparison:
         "J_q11 of eq. 11 = ∂(½ eq. 2)/∂q1 (central differences of the inverse model)",
         "[(x - (D-d)/2) - La cos q1] La sin q1 + [z + La cos q1] La cos q1",
         f"{err:.0%} off (of the largest |J_q11|); with z + La sin q1 in the second bracket "
-        f"(as J_q22 has) {fixed:.0e}",
+        f"(as J_q22 has) {below(fixed)}",
         err < 1e-6,
         source="sec. 2.4, eq. 11",
         value=err,
@@ -316,11 +316,11 @@ def _jq22_jx_rows(Q: np.ndarray, X: np.ndarray) -> list[Comparison]:
     return [
         compare_claim("J_q22 of eq. 11 = ∂(½ eq. 3)/∂q2 (central differences)",
                       "-[(x + (D-d)/2) + La cos q2] La sin q2 + [z + La sin q2] La cos q2",
-                      f"{e22:.0e} off (of the largest |J_q22|)", e22 < 1e-6,
+                      f"{below(e22)} off (of the largest |J_q22|)", e22 < 1e-6,
                       source="sec. 2.4, eq. 11", value=e22),
         compare_claim("J_x of eq. 11 = ∂(½ eqs 2-3)/∂(x, z) (central differences)",
                       "rows [(x ∓ (D-d)/2) ∓ La cos q_i, z + La sin q_i]",
-                      f"{ex:.0e} off (of the largest |J_x| entry)", ex < 1e-6,
+                      f"{below(ex)} off (of the largest |J_x| entry)", ex < 1e-6,
                       source="sec. 2.4, eq. 11", value=ex),
     ]  # fmt: skip
 

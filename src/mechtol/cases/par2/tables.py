@@ -25,7 +25,7 @@ from mechtol.models import (
     par2_kappa,
     par2_link_directions,
 )
-from mechtol.reproduction import Comparison, compare_claim, compare_number, explained, info
+from mechtol.reproduction import Comparison, below, compare_claim, compare_number, explained, info
 
 from .constants import (
     ACCURACY,
@@ -337,7 +337,7 @@ def _eigen_rows() -> list[Comparison]:
         compare_claim(
             "the eigenvalues of S = J_yᵀJ_y (eq. 21): λ1 = … = λ7 = 0.5607, λ8 = 7.4393",
             "λ1…λ7 = 0.5607, λ8 = 7.4393 (7 × 0.5607 + 7.4393 = 11.364)",
-            f"rank 2 (8 unit columns): six zeros (largest {abs(ev[:6]).max():.0e}), "
+            f"rank 2 (8 unit columns): six zeros (each {below(abs(ev[:6]).max())}), "
             f"λ7 + λ8 = tr S = {np.trace(S):.6f}",
             False,
             source="sec. 4 (eq. 21-23)",
