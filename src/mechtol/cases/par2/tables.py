@@ -9,6 +9,7 @@ by a fit (``docs/derivations/par2_table2_angles.py``).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
@@ -115,10 +116,15 @@ def _fmt(v: np.ndarray) -> str:
     return " ".join(f"{x:.4f}" for x in v)
 
 
-def _mean_error(J: np.ndarray, box_um: np.ndarray, samples: int = 20_000) -> float:
-    """Mean position error (µm) over the postures and uniform samples of the box."""
-    u = np.random.default_rng(0).uniform(-1, 1, (samples, box_um.size)) * box_um
-    return float(np.linalg.norm(np.einsum("kij,sj->ksi", J, u), axis=2).mean())
+SAMPLES = 20_000  # uniform samples of a box for ΔC_mean (the same at every posture)
+
+
+def _mean_error(J: np.ndarray, box_um: np.ndarray) -> tuple[float, float]:
+    """Mean position error (µm) over the postures and uniform samples of the box, and the
+    Monte Carlo standard error of that mean."""
+    u = np.random.default_rng(0).uniform(-1, 1, (SAMPLES, box_um.size)) * box_um
+    per_sample = np.linalg.norm(np.einsum("kij,sj->ksi", J, u), axis=2).mean(axis=0)
+    return float(per_sample.mean()), float(per_sample.std(ddof=1) / np.sqrt(SAMPLES))
 
 
 def _fit_row(quantity: str, printed: np.ndarray, mine: np.ndarray, possible: str) -> Comparison:
@@ -545,15 +551,17 @@ def _dc_mean_rows(J_closed: np.ndarray, Q: np.ndarray) -> list[Comparison]:
         "uniform samples of the box at mechtol's 13 postures)"
     )
     for model, J in (("eq. 18", par2_jy(Q, Y)), ("closed loop", J_closed)):
-        m = [_mean_error(J, b) for b in (TABLE3_FIRST, TABLE3_LB, TABLE3_D)]
+        m, se = zip(*(_mean_error(J, b) for b in (TABLE3_FIRST, TABLE3_LB, TABLE3_D)))
         if model == "eq. 18":  # the printed values themselves, in the paper's own model
             for label, k in (("first optimisation", 0), ("Lb1, Lb2 reduced", 1),
                              ("D1, D2 reduced", 2)):  # fmt: skip
-                out.append(compare_number(
+                r = compare_number(
                     f"ΔC_mean of Table 3's box, {label} (eq. 18, 13 postures)", DC_MEAN[k],
                     m[k], unit="µm", source="sec. 4.2, Table 3", why_differs=why,
-                    extra_digits=0,
-                ))  # fmt: skip
+                )  # fmt: skip
+                # a Monte Carlo mean: printed to its precision, not to the paper's 9 decimals
+                out.append(replace(r, mechtol=f"{m[k]:.4f}", note=f"{r.note}; {SAMPLES} "
+                                   f"samples: standard error {se[k]:.4f} µm"))  # fmt: skip
         for label, k, paper in (("Lb1, Lb2 reduced", 1, "-13.93"), ("D1, D2 reduced", 2, "10.07")):
             ch = (m[k] / m[0] - 1) * 100
             out.append(
