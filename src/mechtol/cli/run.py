@@ -127,8 +127,10 @@ def _by_default(args, study) -> tuple[bool, str | None]:
         name = args.budget_given[0].replace("_", "-")
         raise InputError(f"--{name} applies to the certification, which this run skips "
                          f"({why}); remove it, or what keeps the certification out")  # fmt: skip
+    judge = "" if "mechtol certify" in why else (
+        "; `mechtol certify --tolerances` judges a written table there")  # fmt: skip
     return False, (f"verified at the {n} sampled postures only; not certified over the region "
-                   f"({why}; `mechtol certify --tolerances` judges a written table there)")
+                   f"({why}{judge})")
 
 
 def _obstacle(args, study) -> str | None:
@@ -139,6 +141,9 @@ def _obstacle(args, study) -> str | None:
         (study.method != "exact", f"synthesis.method = {study.method} in the study"),
         (bool(getattr(study.chain, "coupled", False)),
          "certification does not cover coupled joints (a joint mimics another)"),
+        (not getattr(getattr(study.mechanism, "closure", None), "encloses", True),
+         "a platform on legs: its closure is not evaluated over enclosures, so neither this "
+         "run nor mechtol certify can certify it yet"),
         (study.statistical is not None, "a statistical table, [synthesis.statistical]"),
         (args.compare, "--compare"),
         (getattr(args, "report", None) is not None, "--report"),

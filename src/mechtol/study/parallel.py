@@ -19,6 +19,7 @@ from ..errors import InputError
 from ..kinematics.closedloop import LoopMechanism
 from ..models import delta as _delta
 from ..models import hexapod as _hexapod
+from ..models import legs as _legs
 from ..models import rpr as _rpr
 from .spec import SpecError, StudySpec, locate
 
@@ -30,12 +31,13 @@ _HEXAPOD = ("x", "y", "z", "roll", "pitch", "yaw")
 # per architecture: pose coordinates, their kinds, the sizes [mechanism] sizes takes (m)
 _COORDINATES = {"gough-stewart": _HEXAPOD, "delta": ("theta1", "theta2", "theta3"),
                 "five-bar": ("q1", "q2"), "par2": ("q1", "q2"),
-                "3-rpr": ("x", "y", "phi")}  # fmt: skip
-_PLATFORM = ("gough-stewart", "3-rpr")  # poses are the platform's, legs commanded by the IK
+                "3-rpr": ("x", "y", "phi"), "legs": _HEXAPOD}  # fmt: skip
+_PLATFORM = ("gough-stewart", "3-rpr", "legs")  # poses: the platform's, legs by the IK
 _SIZES = {"delta": tuple(_delta.DEFAULT), "five-bar": ("D", "La", "Lb"),
           "par2": ("D", "d", "La", "Lb")}  # fmt: skip
 _NAMES = {"gough-stewart": "Gough–Stewart platform", "delta": "Delta robot",
-          "five-bar": "five-bar", "par2": "PAR2", "3-rpr": "3-RPR"}  # fmt: skip
+          "five-bar": "five-bar", "par2": "PAR2", "3-rpr": "3-RPR",
+          "legs": "legged platform"}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -153,6 +155,10 @@ def _sizes(spec: StudySpec, path: Path, text: str) -> dict[str, float]:
 def _nominals(spec: StudySpec, path: Path, text: str, Q0) -> tuple[dict, frozenset]:
     """Every dimension's nominal value (SI) and the angles among them."""
     m = spec.mechanism
+    if m.parallel == "legs":
+        probe = _build(spec, {}, np.asarray(Q0, dtype=float)[None], None, home=Q0)
+        angles = frozenset(v.name for v in probe.variables if v.unit == "rad")
+        return {v.name: v.nominal for v in probe.variables}, angles
     if m.parallel in _PLATFORM:
         base, plat = np.array(m.base_joints, float), np.array(m.platform_joints, float)
         model = _hexapod if m.parallel == "gough-stewart" else _rpr
@@ -180,6 +186,9 @@ def _build(spec: StudySpec, sizes: dict, Q: NDArray, vary, scale=None, home=None
                                       np.array(m.platform_joints, float), Q, tool=tool,
                                       home=home, name=name, orientation_scale=scale,
                                       vary=vary)  # fmt: skip
+    if m.parallel == "legs":
+        return _legs.legged_platform(_leg_chains(spec), Q, tool=tool, home=home, name=name,
+                                     orientation_scale=scale, vary=vary)  # fmt: skip
     if m.parallel == "3-rpr":
         return _rpr.three_rpr(np.array(m.base_joints, float), np.array(m.platform_joints, float),
                               Q, tool=tool[:2], home=home, name=name, vary=vary)  # fmt: skip
@@ -187,6 +196,46 @@ def _build(spec: StudySpec, sizes: dict, Q: NDArray, vary, scale=None, home=None
         return _delta.delta(Q, sizes=sizes, tool=tool, name=name, vary=vary)
     mech = five_bar(Q, **sizes) if m.parallel == "five-bar" else par2(Q, **sizes)
     return replace(_subset(mech, vary), name=name)
+
+
+def _leg_chains(spec: StudySpec, where: tuple[Path, str] | None = None) -> list[_legs.Leg]:
+    """The legs of ``[[mechanism.legs]]`` (SI), each a chain from its DH table; a table the
+    chain refuses is named at its leg's line when ``where`` is given."""
+    from ..kinematics.chains import Chain, DHRow, Origin
+
+    k = _angle(spec)
+    out = []
+    for i, leg in enumerate(spec.mechanism.legs):
+        table = leg.dh if leg.dh is not None else leg.mdh
+        rows = [DHRow(r.theta * k, r.d, r.a, r.alpha * k, r.r, r.joint) for r in table]
+        origin = {key: None if o is None else Origin(tuple(o.xyz), tuple(v * k for v in o.rpy))
+                  for key, o in (("base", leg.base), ("tool", leg.tool))}  # fmt: skip
+        try:
+            chain = Chain.from_dh(rows, modified=leg.mdh is not None, name=f"leg {i + 1}",
+                                  **origin)  # fmt: skip
+            if leg.actuated > chain.dof:
+                raise InputError(f"actuated = {leg.actuated}: the leg has {chain.dof} joints")
+        except InputError as exc:
+            if where is None:
+                raise
+            raise SpecError(f"{_leg_line(where, i)}: mechanism.legs[{i}]: {exc}") from None
+        joints = None
+        if leg.joints is not None:
+            scale = [k if t == "revolute" else 1.0 for t in chain.joint_types]
+            if len(leg.joints) != chain.dof and where is not None:
+                raise SpecError(f"{_leg_line(where, i)}: mechanism.legs[{i}].joints: "
+                                f"{len(leg.joints)} values for {chain.dof} joints")
+            joints = tuple(float(v) * s for v, s in zip(leg.joints, scale))
+        out.append(_legs.Leg(chain, tuple(leg.attach), leg.actuated - 1, joints))
+    return out
+
+
+def _leg_line(where: tuple[Path, str], i: int) -> str:
+    """``file:line`` of the ``i``-th ``[[mechanism.legs]]`` table."""
+    path, text = where
+    heads = [n for n, line in enumerate(text.splitlines(), start=1)
+             if line.strip().replace(" ", "").startswith("[[mechanism.legs]]")]  # fmt: skip
+    return f"{path}:{heads[i]}" if i < len(heads) else locate(text, path, "mechanism", "legs")
 
 
 def _subset(mech: LoopMechanism, vary) -> LoopMechanism:
@@ -283,7 +332,7 @@ def _platform_poses(spec: StudySpec, sizes, path: Path, text: str) -> tuple[NDAr
     arch, k = spec.mechanism.parallel, _angle(spec)
     where = locate(text, path, "poses", "platform")
     P = spec.poses.platform
-    if arch == "gough-stewart":
+    if arch in ("gough-stewart", "legs"):
         Q = np.array([[*t.xyz, *(np.array(t.rpy) * k)] for t in P], dtype=float)
         return Q, f"{len(Q)} platform poses"
     if arch == "3-rpr":
@@ -321,8 +370,10 @@ def describe(spec: StudySpec, path: Path, text: str) -> tuple[ParallelRobot, NDA
     """The robot of ``[mechanism]`` (its dimensions, before the tolerances choose some), the
     study's poses (SI) and how they were made."""
     m = spec.mechanism
-    if m.parallel in _PLATFORM:
+    if m.parallel in _JOINTS:
         _joints(spec, path, text)
+    if m.parallel == "legs":
+        _leg_chains(spec, (path, text))
     sizes = {} if m.parallel in _PLATFORM else _sizes(spec, path, text)
     Q, note = _poses(spec, sizes, path, text)
     coords = _COORDINATES[m.parallel]
@@ -351,7 +402,7 @@ def mechanisms(
     """``mech_for(P)``: the mechanism at poses ``P``, the dimensions ``vary`` its design
     variables; the study's poses ``Q`` checked (the loop closes; no Type 2 singularity)."""
     path, text = where
-    if orientation_scale is not None and spec.mechanism.parallel != "gough-stewart":
+    if orientation_scale is not None and spec.mechanism.parallel not in ("gough-stewart", "legs"):
         key = "orientation_bound" if spec.accuracy.orientation_bound else "orientation_length"
         why = ("its orientation is not a performance yet" if spec.mechanism.parallel == "3-rpr"
                else "its platform does not turn")  # fmt: skip
@@ -407,6 +458,8 @@ def type2_conditions(mech: LoopMechanism) -> NDArray[np.float64]:
         A[:, :, 3:] *= max(radius, 1e-9) / closure.turn
     if isinstance(closure, _rpr.RPRClosure):
         A[:, :, 2:] /= max(float(np.linalg.norm(closure.platform, axis=1).max()), 1e-9)
+    if isinstance(closure, _legs.LegsClosure):  # lengths, rotations, joints: columns of one size
+        A /= np.maximum(np.linalg.norm(A, axis=1, keepdims=True), 1e-300)
     s = np.linalg.svd(A, compute_uv=False)
     with np.errstate(divide="ignore"):
         return np.where(s[:, -1] > s[:, 0] * 1e-15, s[:, 0] / s[:, -1], np.inf)
@@ -427,7 +480,7 @@ def _checked(mech: LoopMechanism, Q: NDArray, spec: StudySpec, robot, where: str
 # the sizes a [sweep] varies (m): a hexapod's joint circles are scaled to the swept radii
 SWEEPABLE = {"gough-stewart": ("base_radius", "platform_radius"), "delta": tuple(_SIZES["delta"]),
              "five-bar": _SIZES["five-bar"], "par2": _SIZES["par2"],
-             "3-rpr": ("base_radius", "platform_radius")}  # fmt: skip
+             "3-rpr": ("base_radius", "platform_radius"), "legs": ()}  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)

@@ -91,9 +91,27 @@ class DHSpec(_Strict):
     joint: Literal["revolute", "prismatic"] = "revolute"
 
 
-PARALLEL = ("gough-stewart", "delta", "five-bar", "par2", "3-rpr")  # docs/parallel.md
+PARALLEL = ("gough-stewart", "delta", "five-bar", "par2", "3-rpr", "legs")  # docs/parallel.md
 _JOINTS = {"gough-stewart": (6, 3), "3-rpr": (3, 2)}  # legs, coordinates of each joint
-_PARALLEL_KEYS = ("base_joints", "platform_joints", "home", "sizes")
+_PARALLEL_KEYS = ("base_joints", "platform_joints", "home", "sizes", "legs")
+
+
+class LegSpec(_Strict):
+    """One leg of ``parallel = "legs"``: a serial chain from the base to its platform joint."""
+
+    base: OriginSpec | None = None
+    dh: list[DHSpec] | None = None
+    mdh: list[DHSpec] | None = None
+    tool: OriginSpec | None = None
+    actuated: int = Field(ge=1)
+    attach: Vector3
+    joints: list[Coordinate] | None = None
+
+    @model_validator(mode="after")
+    def _one_table(self) -> LegSpec:
+        if (self.dh is None) == (self.mdh is None):
+            raise ValueError("give the leg's joints as exactly one of dh, mdh")
+        return self
 
 
 class MechanismSpec(_Strict):
@@ -103,6 +121,7 @@ class MechanismSpec(_Strict):
     platform_joints: list[Point] | None = None
     home: OriginSpec | None = None
     sizes: dict[str, Coordinate] | None = None
+    legs: list[LegSpec] | None = None
     dh: list[DHSpec] | None = None
     mdh: list[DHSpec] | None = None
     urdf: str | None = None
@@ -136,6 +155,15 @@ class MechanismSpec(_Strict):
         return self
 
     def _parallel(self) -> MechanismSpec:
+        if (self.legs is None) != (self.parallel != "legs"):
+            raise ValueError("parallel = 'legs' needs its legs: [[mechanism.legs]] tables, each "
+                             "with dh (or mdh), actuated and attach" if self.legs is None else
+                             f"legs has no effect with parallel = {self.parallel!r}: remove it"
+                             " (parallel = 'legs' takes them)")  # fmt: skip
+        if self.legs is not None and (self.sizes is not None or self.base_joints is not None
+                                      or self.platform_joints is not None):  # fmt: skip
+            raise ValueError("parallel = 'legs': the legs place the joints; remove sizes, "
+                             "base_joints and platform_joints")  # fmt: skip
         shape = _JOINTS.get(self.parallel)
         for key in ("base_joints", "platform_joints"):
             rows = getattr(self, key)

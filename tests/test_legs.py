@@ -1,0 +1,308 @@
+"""Platforms on generic legs (issue 28, point 2): each leg a serial chain ending at a spherical
+platform joint.  A 6-UPS written leg by leg is the Gough–Stewart model; a 6-RUS (rotary
+hexapod) against an own model (crank angles by an own closed-form inverse kinematics, the
+platform by its own least-squares solve of the rods' distance equations); the study file,
+its verbs and its refusals."""
+
+from __future__ import annotations
+
+import textwrap
+
+import numpy as np
+import pytest
+from scipy.optimize import least_squares
+
+from mechtol import sensitivity, synthesize_tolerances, validate_box
+from mechtol.cli import main
+from mechtol.errors import InputError
+from mechtol.kinematics.chains import Chain, DHRow, Origin
+from mechtol.models.hexapod import gough_stewart, hexagon, rpy_matrices
+from mechtol.models.legs import Leg, legged_platform, ups_leg
+from mechtol.study import load_study
+from mechtol.study.spec import SpecError
+
+B_UPS, A_UPS = hexagon(0.5, 20), hexagon(0.3, 10)
+POSES = np.array([[0, 0, 0.8, 0, 0, 0], [0.02, -0.01, 0.82, 0.03, -0.02, 0.05],
+                  [-0.03, 0.02, 0.77, -0.04, 0.02, -0.06]])  # fmt: skip
+
+
+def _ups_names(i: int) -> dict[str, str]:
+    """The Gough–Stewart dimension -> its leg-by-leg name (the U's centre is the leg's base;
+    the prismatic joint's offset d3 is the actuator's zero)."""
+    out = {f"leg{i}.length": f"leg{i}.d3"}
+    for ax in "xyz":
+        out[f"base{i}.{ax}"] = f"leg{i}.base.{ax}"
+        out[f"platform{i}.{ax}"] = f"platform{i}.{ax}"
+    return out
+
+
+def test_a_ups_platform_on_legs_is_the_gough_stewart_platform():
+    legs = [ups_leg(B_UPS[i], A_UPS[i], A_UPS[i] + [0, 0, 0.8]) for i in range(6)]
+    mech = legged_platform(legs, POSES, tool=[0, 0, 0.1])
+    hexa = gough_stewart(B_UPS, A_UPS, POSES, tool=[0, 0, 0.1])
+    names = [v.name for v in mech.variables]
+    pairs = {k: v for i in range(1, 7) for k, v in _ups_names(i).items()}
+    idx = [names.index(pairs[v.name]) for v in hexa.variables]
+    Jl, Jh = sensitivity(mech).jacobians, sensitivity(hexa).jacobians
+    assert Jl[:, :, idx] == pytest.approx(Jh, abs=1e-12)
+    rng = np.random.default_rng(0)
+    for size in (1e-6, 1e-4):
+        dy = rng.uniform(-size, size, len(idx))
+        yh = np.array([v.nominal for v in hexa.variables]) + dy
+        yl = np.array([v.nominal for v in mech.variables])
+        yl[idx] += dy
+        assert mech.forward(yl)[:, :6] == pytest.approx(hexa.forward(yh), abs=1e-13)
+    # the dimensions the hexapod model has not: a U offset moves the tool, a roll about the
+    # leg's own axis does not
+    assert np.abs(Jl[:, :, names.index("leg1.a1")]).max() > 0.1
+
+
+# --------------------------------------------------------------- 6-RUS (rotary hexapod)
+R_CRANK, ROD, TOOL = 0.1, 0.55, np.array([0.0, 0.0, 0.05])
+B_RUS, A_RUS = hexagon(0.35, 12), hexagon(0.22, 18)
+PSI = np.arctan2(B_RUS[:, 1], B_RUS[:, 0])
+HOME = np.array([0, 0, 0.5, 0, 0, 0])
+Q_RUS = np.array([HOME, [0.02, -0.01, 0.52, 0.03, -0.02, 0.05],
+                  [-0.03, 0.02, 0.48, -0.04, 0.02, -0.06]])  # fmt: skip
+
+
+def _frame(psi: float) -> np.ndarray:
+    """The crank's frame Rz(ψ) Rx(90°): its axis horizontal and tangent, the crank turning
+    in the vertical plane through the base joint."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ np.array([[1, 0, 0], [0, 0, -1],
+                                                                     [0, 1, 0]])  # fmt: skip
+
+
+def _crank(P, b, psi, r, rod):
+    """Own inverse kinematics: the crank angle whose tip is ``rod`` from ``P`` (the upper
+    of the two solutions)."""
+    p = _frame(psi).T @ (P - b)
+    K = (p @ p + r * r - rod * rod) / (2 * r)
+    return np.arctan2(p[1], p[0]) + np.arccos(K / np.hypot(p[0], p[1]))
+
+
+def _rus_legs() -> list[Leg]:
+    out = []
+    for i in range(6):
+        rows = [DHRow(0.0, 0.0, R_CRANK, np.pi / 2), DHRow(0.0, 0.0, 0.0, np.pi / 2),
+                DHRow(0.0, 0.0, 0.0, np.pi / 2)]  # fmt: skip
+        chain = Chain.from_dh(rows, base=Origin(tuple(B_RUS[i]), (np.pi / 2, 0.0, PSI[i])),
+                              tool=Origin((0.0, 0.0, ROD), (0.0, 0.0, 0.0)))  # fmt: skip
+        th = _crank(HOME[:3] + A_RUS[i], B_RUS[i], PSI[i], R_CRANK, ROD)
+        out.append(Leg(chain, tuple(A_RUS[i]), 0, (th, 0.0, 0.0)))  # U angles: from a gimbal
+    return out
+
+
+def _rotation(phi: np.ndarray) -> np.ndarray:
+    t = np.linalg.norm(phi)
+    if t == 0:
+        return np.eye(3)
+    k = phi / t
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(t) * K + (1 - np.cos(t)) * K @ K
+
+
+def _own_error(q: np.ndarray, d: dict) -> np.ndarray:
+    """The tool point's error of the RUS platform with deviations ``d``: the cranks at the
+    nominal inverse kinematics (plus their zero errors), the platform where every rod has
+    its length."""
+    R0 = rpy_matrices(q[None])[0]
+    P0 = q[:3] + A_RUS @ R0.T
+    th = [_crank(P0[i], B_RUS[i], PSI[i], R_CRANK, ROD) + d["zero"][i] for i in range(6)]
+    b, a, r, rod = B_RUS + d["b"], A_RUS + d["a"], R_CRANK + d["r"], ROD + d["rod"]
+    tips = np.array([b[i] + _frame(PSI[i]) @ (r[i] * np.array([np.cos(th[i]), np.sin(th[i]),
+                                                                0.0])) for i in range(6)])
+
+    def rods(z):
+        R = _rotation(z[3:]) @ R0
+        return np.linalg.norm(z[:3] + a @ R.T - tips, axis=1) - rod
+
+    z = least_squares(rods, np.r_[q[:3], 0, 0, 0], xtol=1e-15, ftol=1e-15, gtol=1e-15).x
+    return z[:3] + _rotation(z[3:]) @ R0 @ TOOL - (q[:3] + R0 @ TOOL)
+
+
+def test_a_rus_platform_on_legs_against_an_own_model():
+    mech = legged_platform(_rus_legs(), Q_RUS, tool=TOOL)
+    th = mech.closure.postures(Q_RUS)
+    for k, q in enumerate(Q_RUS):
+        P = q[:3] + A_RUS @ rpy_matrices(q[None])[0].T
+        own = [_crank(P[i], B_RUS[i], PSI[i], R_CRANK, ROD) for i in range(6)]
+        assert np.angle(np.exp(1j * (th[k, :, 0] - own))) == pytest.approx(0, abs=1e-12)
+    names = [v.name for v in mech.variables]
+    rng = np.random.default_rng(2)
+    for size in (1e-6, 2e-5):
+        d = {key: rng.uniform(-size, size, shape) for key, shape in
+             (("r", 6), ("rod", 6), ("zero", 6), ("b", (6, 3)), ("a", (6, 3)))}  # fmt: skip
+        y = np.array([v.nominal for v in mech.variables])
+        for i in range(6):
+            for key, name in (("r", "a1"), ("rod", "tool.z"), ("zero", "theta1")):
+                y[names.index(f"leg{i + 1}.{name}")] += d[key][i]
+            for j, ax in enumerate("xyz"):
+                y[names.index(f"leg{i + 1}.base.{ax}")] += d["b"][i, j]
+                y[names.index(f"platform{i + 1}.{ax}")] += d["a"][i, j]
+        own = np.array([_own_error(q, d) for q in Q_RUS])
+        assert mech.forward(y)[:, :3] == pytest.approx(own, abs=1e-13)
+
+
+def test_a_table_for_the_rus_platform_holds_in_the_own_model():
+    vary = tuple(f"leg{i}.{n}" for i in range(1, 7) for n in ("a1", "tool.z", "theta1",
+                                                                "base.x", "base.y", "base.z"))
+    vary += tuple(f"platform{i}.{ax}" for i in range(1, 7) for ax in "xyz")
+    mech = legged_platform(_rus_legs(), Q_RUS, tool=TOOL, vary=vary)
+    box = synthesize_tolerances(mech, 20e-6, minimum=0.1e-6)
+    check = validate_box(mech, box, 20e-6)
+    assert box.status == "optimal" and check.linear.worst <= 1 + 1e-9
+    assert check.worst_nonlinear < 1 + 1e-3  # second order: the cranks turn the rods
+    t = np.array(box.tolerances)
+
+    def deviations(dy: np.ndarray) -> dict:
+        v = dict(zip(vary, dy))
+        return {"r": np.array([v[f"leg{i}.a1"] for i in range(1, 7)]),
+                "rod": np.array([v[f"leg{i}.tool.z"] for i in range(1, 7)]),
+                "zero": np.array([v[f"leg{i}.theta1"] for i in range(1, 7)]),
+                "b": np.array([[v[f"leg{i}.base.{ax}"] for ax in "xyz"] for i in range(1, 7)]),
+                "a": np.array([[v[f"platform{i}.{ax}"] for ax in "xyz"] for i in range(1, 7)])}
+
+    # adversarial corners in the own model: its own Jacobian (central differences) at each
+    # pose, the corner sign(Jᵀu) of many directions u, the best of them solved in full
+    rng = np.random.default_rng(5)
+    worst = 0.0
+    for q in Q_RUS:
+        h = 1e-7
+        J = np.column_stack([(_own_error(q, deviations(h * e)) - _own_error(q, deviations(-h * e)))
+                             / (2 * h) for e in np.eye(len(vary))])  # fmt: skip
+        u = rng.normal(size=(3, 4000))
+        S = np.sign(J.T @ u).T * t
+        best = S[np.argsort(np.linalg.norm(S @ J.T, axis=1))[-3:]]
+        worst = max(worst, *(np.linalg.norm(_own_error(q, deviations(c))) for c in best))
+    assert 20e-6 * (1 - 1e-3) < worst <= 20e-6 * check.worst_nonlinear * (1 + 1e-6)
+
+
+def test_the_home_posture_chooses_the_assembly_mode():
+    legs = _rus_legs()
+    down = []
+    for i, leg in enumerate(legs):  # the other crank solution: the lower one
+        P = HOME[:3] + A_RUS[i]
+        p = _frame(PSI[i]).T @ (P - B_RUS[i])
+        K = (p @ p + R_CRANK**2 - ROD**2) / (2 * R_CRANK)
+        th = np.arctan2(p[1], p[0]) - np.arccos(K / np.hypot(p[0], p[1]))
+        down.append(Leg(leg.chain, leg.attach, 0, (th, 0.0, 0.0)))
+    up = legged_platform(legs, Q_RUS, tool=TOOL).closure.postures(Q_RUS)
+    low = legged_platform(down, Q_RUS, tool=TOOL).closure.postures(Q_RUS)
+    assert np.abs(np.angle(np.exp(1j * (up[:, :, 0] - low[:, :, 0])))).min() > 0.1
+
+
+def test_legs_are_checked():
+    legs = [ups_leg(B_UPS[i], A_UPS[i], A_UPS[i] + [0, 0, 0.8]) for i in range(6)]
+    with pytest.raises(InputError, match=r"has 6 legs .* got 5"):
+        legged_platform(legs[:5], POSES)
+    two = Chain.from_dh([DHRow(0.0, 0.0, 0.0, np.pi / 2), DHRow(0.0, 0.0, 0.0, 0.0,
+                                                                 joint="prismatic")])
+    with pytest.raises(InputError, match="leg 2 has 2 joints"):
+        legged_platform([legs[0], Leg(two, (0, 0, 0), 1), *legs[2:]], POSES)
+    # a RUS leg's rod is rigid: 3 m up is out of reach
+    with pytest.raises(InputError, match="leg 1 cannot reach its platform joint at pose 2"):
+        legged_platform(_rus_legs(), [HOME, [0, 0, 3.0, 0, 0, 0]])
+
+
+# ------------------------------------------------------------------------- study file
+def _ups_study(legs: int = 6) -> str:
+    rows = []
+    for i in range(legs):
+        v = A_UPS[i] + [0, 0, 0.8] - B_UPS[i]
+        t1 = np.degrees(np.arctan2(v[1], v[0]))
+        t2 = np.degrees(np.arccos(-v[2] / np.linalg.norm(v)))
+        rows.append(textwrap.dedent(f"""\
+            [[mechanism.legs]]
+            base = {{ xyz = [{float(B_UPS[i][0])!r}, {float(B_UPS[i][1])!r}, 0] }}
+            dh = [{{ alpha = 90 }}, {{ alpha = 90 }}, {{ joint = "prismatic" }}]
+            actuated = 3
+            attach = [{float(A_UPS[i][0])!r}, {float(A_UPS[i][1])!r}, 0]
+            joints = [{t1:.4f}, {t2:.4f}, {np.linalg.norm(v):.4f}]
+            """))
+    every = ", ".join(f'"{n}"' for i in range(1, 7) for n in _ups_names(i).values())
+    poses = ", ".join(f"{{ xyz = {q[:3].tolist()}, rpy = {np.degrees(q[3:]).tolist()} }}"
+                      for q in POSES)  # fmt: skip
+    return textwrap.dedent("""\
+        name = "UPS on legs"
+        [mechanism]
+        parallel = "legs"
+        tool = { xyz = [0, 0, 0.1] }
+        home = { xyz = [0, 0, 0.8] }
+        """) + "".join(rows) + textwrap.dedent(f"""\
+        [tolerances]
+        vary = [{every}]
+        minimum = "0.1 um"
+        [poses]
+        platform = [{poses}]
+        [accuracy]
+        bound = "20 um"
+        """)
+
+
+def _hexapod_study() -> str:
+    poses = ", ".join(f"{{ xyz = {q[:3].tolist()}, rpy = {np.degrees(q[3:]).tolist()} }}"
+                      for q in POSES)  # fmt: skip
+    return textwrap.dedent(f"""\
+        name = "hexapod"
+        [mechanism]
+        parallel = "gough-stewart"
+        base_joints = {B_UPS.tolist()}
+        platform_joints = {A_UPS.tolist()}
+        tool = {{ xyz = [0, 0, 0.1] }}
+        home = {{ xyz = [0, 0, 0.8] }}
+        [tolerances]
+        vary = ["*"]
+        minimum = "0.1 um"
+        [poses]
+        platform = [{poses}]
+        [accuracy]
+        bound = "20 um"
+        """)
+
+
+def test_a_study_on_legs_issues_the_gough_stewart_table(tmp_path, capsys):
+    legs, hexa = tmp_path / "legs.toml", tmp_path / "hexa.toml"
+    legs.write_text(_ups_study())
+    hexa.write_text(_hexapod_study())
+    for path in (legs, hexa):
+        assert main(["synthesize", str(path), "--output", str(path.with_suffix(".out.toml")),
+                     "--json"]) == 0  # fmt: skip
+    capsys.readouterr()
+    import tomllib
+
+    t_legs = tomllib.loads(legs.with_suffix(".out.toml").read_text())["tolerances"]
+    t_hexa = tomllib.loads(hexa.with_suffix(".out.toml").read_text())["tolerances"]
+    pairs = {k: v for i in range(1, 7) for k, v in _ups_names(i).items()}
+    assert {pairs[k]: v for k, v in t_hexa.items()} == t_legs
+    out = legs.with_suffix(".out.toml")
+    assert main(["validate", str(legs), "--tolerances", str(out)]) == 0
+    assert main(["analyze", str(legs), "--json"]) == 0
+
+
+def test_a_study_on_legs_refuses_what_it_cannot_do(tmp_path, capsys):
+    path = tmp_path / "legs.toml"
+    path.write_text(_ups_study().replace("joints = [", "joints = [0, ", 1))
+    with pytest.raises(SpecError, match=r"legs\.toml:\d+: mechanism\.legs\[0\]\.joints: 4 "
+                                        "values for 3 joints"):
+        load_study(path)
+    path.write_text(_ups_study().replace("actuated = 3", "actuated = 4", 1))
+    with pytest.raises(SpecError, match=r"mechanism\.legs\[0\]: actuated = 4: the leg has 3"):
+        load_study(path)
+    path.write_text(_ups_study(legs=5))
+    with pytest.raises(SpecError, match="has 6 legs"):
+        load_study(path)
+    path.write_text(_ups_study().replace('parallel = "legs"', 'parallel = "gough-stewart"'))
+    with pytest.raises(SpecError, match="legs has no effect with parallel = 'gough-stewart'"):
+        load_study(path)
+    region = 'region = { ranges = [[-0.01, 0.01], [-0.01, 0.01], [0.79, 0.81], [-1, 1], ' \
+             '[-1, 1], [-1, 1]], count = 8, seed = 1 }'  # fmt: skip
+    text = _ups_study()
+    start = text.index("platform = [")
+    path.write_text(text[:start] + region + text[text.index("\n", start):])
+    table = tmp_path / "t.toml"
+    assert main(["synthesize", str(path), "--output", str(table)]) == 0
+    assert "not certified over the region (a platform on legs" in capsys.readouterr().out
+    assert main(["certify", str(path), "--tolerances", str(table)]) == 1  # an input error
+    assert "certification of a platform on legs is not available" in capsys.readouterr().err
