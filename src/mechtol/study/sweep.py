@@ -221,8 +221,10 @@ def sweep(
 
         bad = [n for n in names if n not in SWEEPABLE[parallel]]
         if bad:
+            known = (f"they are {', '.join(SWEEPABLE[parallel])} (m)" if SWEEPABLE[parallel]
+                     else "a sweep varies no size of a platform on legs yet")  # fmt: skip
             raise InputError(f"{bad[0]!r} is not a size of the {parallel} a sweep can vary; "
-                             f"they are {', '.join(SWEEPABLE[parallel])} (m)")  # fmt: skip
+                             f"{known}")  # fmt: skip
         chain = swept(study)
     else:
         chain._check_names(names)
@@ -329,9 +331,10 @@ def study_sweep(
 
             if name not in SWEEPABLE[sizes]:
                 where = locate(study.spec_text, study.path, "sweep", "parameters")
+                known = (f"they are {', '.join(SWEEPABLE[sizes])} (m)" if SWEEPABLE[sizes]
+                         else "a sweep varies no size of a platform on legs yet")  # fmt: skip
                 raise SpecError(f"{where}: sweep.parameters: {name!r} is not a size of the "
-                                f"{sizes} a sweep varies; they are "
-                                f"{', '.join(SWEEPABLE[sizes])} (m)")  # fmt: skip
+                                f"{sizes} a sweep varies; {known}")  # fmt: skip
             ranges[name] = (lo, hi)
             continue
         if name not in study.chain.values:
