@@ -467,3 +467,30 @@ def test_poses_out_and_rectangular_weights(tmp_path, capsys):
     assert "no rejects" in capsys.readouterr().out
     rows = out.read_text().splitlines()
     assert rows[1] == "pose,theta1 (deg),theta2 (deg),theta3 (deg)" and len(rows) == 5
+
+
+def test_a_loop_certificate_refused_at_a_pose_names_it_in_the_studys_units(tmp_path, capsys):
+    """Tolerances too large to enclose the five-bar's loop: refused at the region's line,
+    the pose in degrees (the study's angle unit), not in rad."""
+    from mechtol.cli import main
+
+    study = tmp_path / "fb.toml"
+    study.write_text(textwrap.dedent("""\
+        name = "five-bar"
+        [mechanism]
+        parallel = "five-bar"
+        sizes = { D = 0.2, La = 0.3, Lb = 0.35 }
+        [tolerances]
+        vary = ["*"]
+        [poses]
+        region = { ranges = [[100, 130], [50, 80]], count = 20, seed = 1 }
+        [accuracy]
+        bound = "20 um"
+        """))
+    table = tmp_path / "big.toml"
+    table.write_text("[tolerances]\n" + "".join(f'{n} = "10 mm"\n'
+                                                 for n in ("D", "La1", "Lb1", "La2", "Lb2")))
+    assert main(["certify", str(study), "--tolerances", str(table)]) == 1
+    err = capsys.readouterr().err
+    assert f"{study}:8: poses.region: five-bar: certify cannot enclose the loop" in err
+    assert "at (100, 50) deg: the tolerances are too large" in err and "rad or m" not in err

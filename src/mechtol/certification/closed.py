@@ -647,10 +647,20 @@ def _enclosable(b: LoopBounds, x, c) -> NDArray[np.bool_]:
     return ok
 
 
+class PoseRefusal(InputError):
+    """A certification refused at a pose: ``name``, what (``head``), the pose (SI) and why
+    (``tail``), so that a study can state the pose in its own units and place."""
+
+    def __init__(self, name: str, head: str, pose, tail: str) -> None:
+        self.name, self.head, self.tail = name, head, tail
+        self.pose = np.asarray(pose, dtype=float).ravel()
+        super().__init__(f"{name}: {head} at q = {_fmt(self.pose)} (rad or m){tail}")
+
+
 def _too_large(b: LoopBounds, c) -> InputError:
-    return InputError(f"{b.mechanism.name}: certify cannot enclose the loop over the whole "
-                      f"tolerance box at q = {_fmt(c)} (rad or m): the tolerances are too "
-                      "large for its linearisation there; certify smaller ones")  # fmt: skip
+    return PoseRefusal(b.mechanism.name, "certify cannot enclose the loop over the whole "
+                       "tolerance box", c, ": the tolerances are too large for its "
+                       "linearisation there; certify smaller ones")  # fmt: skip
 
 
 def _stuck(b: LoopBounds, c, x) -> None:
@@ -664,6 +674,6 @@ def _stuck(b: LoopBounds, c, x) -> None:
 
 
 def _refuse(b: LoopBounds, q, why: str) -> None:
-    raise InputError(f"{b.mechanism.name}: certify refuses the region: at q = {_fmt(q)} "
-                     f"(rad or m) {why}; give a region inside one assembly mode's "
-                     "singularity-free workspace")  # fmt: skip
+    raise PoseRefusal(b.mechanism.name, "certify refuses the region:", q,
+                      f" {why}; give a region inside one assembly mode's singularity-free "
+                      "workspace")  # fmt: skip

@@ -5,6 +5,7 @@ synthesis that certifies (``synthesize --certify``): study-level glue over
 from __future__ import annotations
 
 from concurrent.futures import Executor
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Unpack
 
@@ -14,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..certification import Certificate, CertifiedTable, Region, certify, synthesize_certified
 from ..certification.loop import RoundKeywords
 from ..errors import InputError
+from .spec import locate
 from .study import Study
 
 __all__ = ["StudyCertificate", "StudyCertifiedSynthesis", "certify_study", "study_region",
@@ -122,9 +124,25 @@ def certify_study(
         source = study.problem
         if len(tol) == len(study.variables):  # the drawing's table: the noise is declared
             tol = with_noise(study, tol)
-    c = certify(source, tol, region, study.requirement, rtol=rtol, max_boxes=max_boxes,
-                time_budget=time_budget, executor=executor, progress=progress)  # fmt: skip
+    with _study_poses(study):
+        c = certify(source, tol, region, study.requirement, rtol=rtol, max_boxes=max_boxes,
+                    time_budget=time_budget, executor=executor, progress=progress)  # fmt: skip
     return StudyCertificate(study, c)
+
+
+@contextmanager
+def _study_poses(study: Study):
+    """A loop certification's refusal at a pose, restated at the region's line with the pose
+    in the study's units."""
+    from ..certification.closed import PoseRefusal
+
+    try:
+        yield
+    except PoseRefusal as exc:
+        key = "region" if getattr(study.spec.poses, "region", None) is not None else "sample"
+        where = locate(study.spec_text, study.path, "poses", key)
+        raise InputError(f"{where}: poses.{key}: {exc.name}: {exc.head} at "
+                         f"{pose_text(study, exc.pose)}{exc.tail}") from None
 
 
 @dataclass(frozen=True, repr=False)
@@ -178,7 +196,7 @@ def synthesize_certified_study(
     from .messages import study_terms
     from .workflow import _absorbed_excess, issue
 
-    with study_terms(study):
+    with study_terms(study), _study_poses(study):
         try:
             t = synthesize_certified(
                 study.mechanism, study.requirement, region, poses=poses,
