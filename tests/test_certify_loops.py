@@ -223,6 +223,25 @@ def test_synthesize_certified_on_a_loop_returns_a_table_certify_confirms():
     assert sampled <= again.bound
 
 
+def test_a_certified_synthesis_issues_a_table_close_to_the_largest_that_holds():
+    """The rounds lower C by small margins (the poses added hold the excess they showed), so
+    the certified table's true worst, found by search in the closed form, is within a few
+    per cent of C: not the ratio of a loose round's bound (issue 27's audit: 26.6 µm for
+    C = 80 µm)."""
+    from mechtol.certification import synthesize_certified
+
+    mech = five_bar(np.deg2rad([[120.0, 60.0]]))
+    table = synthesize_certified(mech, 100e-6, FIVE_BAR_REGION, samples=10)
+    tight = certify(mech, table.tolerances, FIVE_BAR_REGION, 100e-6, rtol=0.005)
+    assert tight.verdict == "certified" and tight.bound <= 1.005 * tight.sampled_worst
+    w = search_worst(mech, table.tolerances, FIVE_BAR_REGION, samples=500, starts=2)
+    y0 = np.array([v.nominal for v in mech.variables])
+    own = np.linalg.norm(circle_intersection(w.pose[None], y0 + w.corner * table.tolerances)
+                         - circle_intersection(w.pose[None], y0))  # fmt: skip
+    assert own == pytest.approx(w.error, rel=1e-7)
+    assert 0.95 * 100e-6 <= own <= tight.bound <= 100e-6
+
+
 @settings(max_examples=6, deadline=None)
 @given(st.floats(100, 130), st.floats(1, 10), st.floats(40, 70), st.floats(1, 10),
        st.lists(st.floats(1e-6, 2e-4), min_size=5, max_size=5))  # fmt: skip

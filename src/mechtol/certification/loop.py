@@ -103,12 +103,15 @@ def synthesize_certified(
     """The exact tolerance box of ``mechanism`` for ``bound``, certified over ``region``.
 
     Each round synthesises on the current poses (first ``samples`` drawn uniformly in the
-    region), certifies the table over the region, and adds the poses where the full model
-    exceeds ``C``, and lowers the synthesis bound by the ratio of the requirement to the
-    error found (to the bound when the certificate is undecided): the excess between the
-    poses, of the non-linear model or of the rounding becomes a margin.  An undecided round
-    that bounded no sub-box (bound ∞) ends the loop with that certificate: lowering ``C``
-    would not decide it.
+    region), certifies the table over the region, adds the poses where the full model
+    exceeds ``C`` and lowers the synthesis bound by a margin that grows round by round
+    (0.5 %, 1 %, 2 %, 5 % … after violated rounds; 2 %, 5 %, 10 % … after undecided ones),
+    never beyond the excess found (or, undecided, the bound's): the poses added hold the
+    excess they showed, what is left (the error between poses, the non-linear part, the
+    rounding) is small, so the table stays within a few per cent of the largest the
+    certificate can prove.  An undecided round that bounded no
+    sub-box (bound ∞) ends the loop with that certificate: lowering ``C`` would not decide
+    it.
 
     Parameters
     ----------
@@ -189,7 +192,8 @@ def synthesize_certified(
         rounds.append(cert)
         if cert.certified or (cert.verdict == "undecided" and not np.isfinite(cert.bound)):
             break  # no sub-box bounded at all: a smaller C would not decide it either
-        Q, Cs = _next_round(Q, Cs, C, cert)
+        same = sum(r.verdict == cert.verdict for r in rounds)  # rounds that failed this way
+        Q, Cs = _next_round(Q, Cs, C, cert, same)
     return CertifiedTable(np.asarray(tol, float), cert, box, issued, Q, Cs, tuple(rounds))
 
 
@@ -202,10 +206,22 @@ def _first_poses(poses, samples, rng, region: Region) -> NDArray:
     return Q
 
 
-def _next_round(Q: NDArray, Cs: float, C: float, cert: Certificate) -> tuple[NDArray, float]:
+# the synthesis bound's margin after the 1st, 2nd … violated round, and after undecided ones
+MARGINS = {"violated": (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.4),
+           "undecided": (0.02, 0.05, 0.1, 0.2, 0.4)}  # fmt: skip
+
+
+def _next_round(
+    Q: NDArray, Cs: float, C: float, cert: Certificate, failed: int = 1
+) -> tuple[NDArray, float]:
     """The poses where the full model exceeds ``C`` join the set, and the synthesis bound is
-    lowered by the excess found (the error between the poses, the non-linear part, the
-    rounding), or by the bound's excess when nothing exceeded."""
+    lowered by a margin that grows with the rounds that failed so (``failed``;
+    :data:`MARGINS`), never beyond the excess found: the poses added already hold the excess
+    they showed, what is left of it (the error between poses, the non-linear part, the
+    rounding) is small; an undecided certificate's bound is only an upper bound of the
+    table's error (loose where the budget ran out), and a table closer to C is harder to
+    prove, so its margins start larger.  So the table issued stays within a few per cent of
+    the largest that holds."""
     new = cert.exceeding
     if cert.verdict == "violated" and not len(new):  # a calibrated robot's full model only
         new = cert.pose[None]
@@ -215,4 +231,6 @@ def _next_round(Q: NDArray, Cs: float, C: float, cert: Certificate) -> tuple[NDA
     worst = cert.sampled_worst if cert.verdict == "violated" else cert.bound
     if cert.full_model_worst is not None and cert.verdict == "violated":
         worst = max(worst, cert.full_model_worst)
-    return Q, Cs * min(C / worst, 1 - 1e-6)
+    steps = MARGINS["violated" if cert.verdict == "violated" else "undecided"]
+    margin = steps[min(max(failed, 1), len(steps)) - 1]
+    return Q, Cs * min(max(C / worst, 1 - margin), 1 - 1e-6)

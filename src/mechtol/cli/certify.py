@@ -83,7 +83,7 @@ def run_certify(args: argparse.Namespace, console: Console, json_safe,
     ex, own = _executor(args)
     try:
         with progress() as step:
-            result = certify_study(study, tol, region, max_boxes=args.max_boxes,
+            result = certify_study(study, tol, region, max_boxes=args.max_boxes, rtol=args.rtol,
                                    time_budget=args.time_budget, executor=ex,
                                    progress=lambda r: step(_round_text(study, r)))  # fmt: skip
     finally:

@@ -76,6 +76,9 @@ def add_certify(sub) -> None:
     c.add_argument("--tolerances", type=output_file_arg, required=True,
                    help="tolerance table (TOML, or the CSV of synthesize --output)")
     _budget(c)
+    c.add_argument("--rtol", type=positive_float,
+                   help="also refine until the bound is within this share of the worst error "
+                        "found (0.02: 2 %%): a tight worst case, not only a bound below C")
     c.add_argument("--json", action="store_true", help="print one JSON document")
     c.add_argument("--quiet", action="store_true", help="no progress output")
     c.add_argument("--force", action="store_true",
