@@ -109,7 +109,8 @@ def test_3r_minimiser_is_not_unique_and_reaches_sqrt5(reports):
     rep = reports("3r")
     u = row(rep, "RI2 minimiser is unique")
     # closed form: RI2 = √(n + |Σ cos θ2i|) ≥ √5, reached on the family Σ cos θ2i = 0
-    assert u.status == "differs" and u.value == pytest.approx(np.sqrt(5), abs=1e-7)
+    # (info: the paper claims no uniqueness)
+    assert u.status == "info" and u.value == pytest.approx(np.sqrt(5), abs=1e-7)
     # paper design over its 4 reachable points: best-posture RI2 = 2.0157334342
     # (independent computation, docs/derivations/orth3r_c.py)
     assert row(rep, "paper design minimises RI2").value == pytest.approx(2.0157334342, abs=1e-8)

@@ -41,6 +41,14 @@ CHECKS = {
     ("2r", "Δl2 (Caro-TB)"): "test_2r_caro_tb_from_its_closed_form",
     ("2r", "Δl1 + Δl2"): "test_2r_caro_tb_from_its_closed_form",
     ("2r", "Caro-TB box has no reject"): "test_2r_caro_tb_from_its_closed_form",
+    ("2r", "the design sensitivity ellipsoids intersect"): (
+        "test_the_ellipsoids_share_the_2l_unit_points_and_for_the_3r_whole_circles"
+    ),
+    ("3r", "the design sensitivity ellipsoids intersect"): (
+        "test_the_ellipsoids_share_the_2l_unit_points_and_for_the_3r_whole_circles"
+    ),
+    ("par2", "each cylindroid of eq. 23"): "test_par2_cylindroids_have_six_infinite_axes",
+    ("par2", "the ε vector's joint bounds"): "test_par2_epsilon_vector_reverses_q2s_bounds",
     ("2r", "Zhu-TB includes some rejects"): (
         "test_zhu_tb_includes_rejects_on_both_arms_of_the_paper"
     ),
@@ -627,3 +635,59 @@ def test_par2_fkm_coefficients_derived_from_eqs_2_and_3(reports):
     assert row(rep, "FKM, eqs 4-5 as printed").value == pytest.approx(np.mean(disc < 0))
     for start in ("FKM, eqs 4-5", "FKM: x_A2", "FKM: b", "FKM: α", "FKM: β", "FKM: γ"):
         assert row(rep, start).status == "differs"
+
+
+def test_the_ellipsoids_share_the_2l_unit_points_and_for_the_3r_whole_circles(reports):
+    """Caro et al. sec. 4: "the design sensitivity ellipsoids intersect at 2^l points" (unit
+    columns: a unit variation moves the end effector by one).  2R (own Jacobians at D_opt):
+    uᵀSᵢu = 1 for two poses gives 2 (c₁ − c₂) u1 u2 = 0, so u1 u2 = 0: the four ±e_i = 2^2
+    points.  3R (eq. 15 at the own-checked postures): JᵀJ = I + c (E13 + E31), so every
+    ellipsoid holds the circles |u| = 1 with u3 = 0 or u1 = 0: curves, 2l = 6 unit points."""
+    l1, l2 = np.sqrt(31.5), np.sqrt(15.75)
+    c2 = _cos_theta2(l1, l2)
+    t2 = np.arccos(c2)
+    t1 = np.arctan2(P2R[:, 1], P2R[:, 0]) - np.arctan2(l2 * np.sin(t2), l1 + l2 * np.cos(t2))
+    S = [np.array([[1.0, np.cos(b)], [np.cos(b), 1.0]]) for b in t2]  # JᵀJ of [[c1, c12], …]
+    J0 = np.array([[np.cos(t1[0]), np.cos(t1[0] + t2[0])], [np.sin(t1[0]), np.sin(t1[0] + t2[0])]])
+    assert J0.T @ J0 == pytest.approx(S[0], abs=1e-12)
+    assert len(set(np.round(c2, 9))) == 4  # distinct ellipses: they meet at u1 u2 = 0 only
+    r = row(reports("2r"), "the design sensitivity ellipsoids intersect")
+    assert r.status == "match" and r.value == 4
+    t = np.linspace(0, 2 * np.pi, 50)
+    for qs in _postures_3r().values():
+        for q in qs:
+            c = np.cos(q[1])
+            S3 = np.array([[1, 0, c], [0, 1, 0], [c, 0, 1]])
+            for u in (np.column_stack([np.cos(t), np.sin(t), 0 * t]),
+                      np.column_stack([0 * t, np.cos(t), np.sin(t)])):  # fmt: skip
+                assert np.einsum("ti,ij,tj->t", u, S3, u) == pytest.approx(1.0, abs=1e-12)
+    r = row(reports("3r"), "the design sensitivity ellipsoids intersect")
+    assert r.status == "differs" and r.value == 6 and "(u1, u2), (u2, u3)" in r.mechtol
+
+
+def test_par2_cylindroids_have_six_infinite_axes(reports):
+    """Sec. 4: "each cylindroid has two infinite principal axes".  S = J_yᵀJ_y (eq. 21) with
+    eq. 18's 2 × 8 matrix has rank 2: six zero eigenvalues, six infinite axes (the appendix's
+    own n − r)."""
+    from mechtol.cases.par2.tables import FIT_ANGLES
+
+    for angles in (FIT_ANGLES, (0.3, 2.0, 1.1, 4.0)):
+        J = _eq18_printed(*angles)
+        ev = np.linalg.eigvalsh(J.T @ J)
+        assert int(np.sum(np.abs(ev) < 1e-12)) == 6
+    r = row(reports("par2"), "each cylindroid of eq. 23")
+    assert r.paper == "two" and r.value == 6 and r.status == "differs"
+
+
+def test_par2_epsilon_vector_reverses_q2s_bounds(reports):
+    """Sec. 3's ε vector [5, -19π/12, 2π, -17π/12, π, -0.07, 0.18, -0.20, 0.45, -0.20, 0.45]
+    writes each range as (-low, high); its q2 pair gives 17π/12 ≤ q2 ≤ π, an empty range,
+    where the problem has π ≤ q2 ≤ 17π/12."""
+    eps = [5, -19 * np.pi / 12, 2 * np.pi, -17 * np.pi / 12, np.pi, -0.07, 0.18, -0.20, 0.45,
+           -0.20, 0.45]  # fmt: skip
+    pairs = [(-eps[i], eps[i + 1]) for i in range(1, len(eps), 2)]
+    assert pairs[0] == pytest.approx((19 * np.pi / 12, 2 * np.pi))  # q1: as the problem's
+    assert pairs[1][0] > pairs[1][1]  # q2: empty
+    assert all(lo < hi for lo, hi in pairs[2:])  # the lengths: as the ε-constraint rows use
+    r = row(reports("par2"), "the ε vector's joint bounds")
+    assert r.status == "differs" and "empty" in r.mechtol

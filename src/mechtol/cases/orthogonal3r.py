@@ -40,6 +40,7 @@ from mechtol.reproduction import (
     zhu_rejects_row,
 )
 
+from ._ellipsoids import intersection_row
 from .catalog import case_info
 
 NAME, TITLE, REFERENCE, COST = case_info("3r")
@@ -173,6 +174,7 @@ def reproduce() -> CaseReport:
             note="modified DH: α2 = -90°, α3 = 90°, E at d4 along x3",
         )
     )
+    rows.append(intersection_row(sensitivity(arm).jacobians))
     rows.append(
         compare_claim(
             "paper design (1.75, 2.5, 3.25, 2.5) reaches P1..P5",
@@ -212,15 +214,14 @@ def reproduce() -> CaseReport:
         workers=2,
     )  # fmt: skip
     rows.append(
-        compare_claim(
+        info(
             "RI2 minimiser is unique",
-            "one design reported",
             f"{'unique' if opt.unique else 'not unique'}: {len(opt.optimal_set)} distinct designs "
             f"with RI2 = {opt.minimum:.6f} (√5 = {np.sqrt(5):.6f})",
-            opt.unique,
             source="sec. 5.2",
             value=opt.minimum,
-            note="optimum is the 3-dimensional family Σ cos θ2i = 0 over (d2, r2, d3, d4)",
+            note="the paper reports one design (and claims no uniqueness); the optimum is the "
+            "3-dimensional family Σ cos θ2i = 0 over (d2, r2, d3, d4)",
         )
     )
     x = opt.x

@@ -40,6 +40,7 @@ from mechtol.reproduction import (
     zhu_rejects_row,
 )
 
+from ._ellipsoids import intersection_row
 from .catalog import case_info
 
 NAME, TITLE, REFERENCE, COST = case_info("2r")
@@ -180,7 +181,9 @@ def reproduce() -> CaseReport:
             value=float(radii.mean()),
             note=f"feasible part is the arc l1 ∈ [{lo:.3f}, {hi:.3f}] (|l1-l2| ≤ r)",
         ),
-        compare_number("minimum RI2", "2", opt.minimum, source="eq. 11 (√n, n = 4)"),
+        info("minimum RI2", f"{opt.minimum:.3f}", source="eq. 11", value=opt.minimum,
+             note="eq. 11 gives √n = 2 (n = 4) where Σ cos θ2i = 0; the paper prints no "
+             "value"),
         compare_number(
             "radius of C_rob",
             PAPER["C_rob_radius"],
@@ -263,6 +266,7 @@ def _synthesis(arm) -> tuple[tuple, tuple]:
             mr == s.poses.labels[int(np.argmax(theta2))],
             source="sec. 5.1.2",
         ),
+        intersection_row(s.jacobians),
         compare_number(
             "Δl1 (Caro-TB)", PAPER["dl1"], um[0], unit="µm", source="sec. 5.1.2, fig. 13"
         ),

@@ -379,7 +379,8 @@ def _floor_rows(ws) -> list[Comparison]:
                 f"the 0.5 µm floor alone meets 10 µm over the eq. 7 workspace, {label}",
                 "implied (|u_i| ≥ 0.5 µm is admissible)",
                 f"worst error {w.worst * 10:.3f} µm over {int(keep.sum())} cells "
-                f"(n = 160 joint grid, closed-loop model), at q = ({ws.q[at, 0]:.3f}, "
+                f"(n = 160 joint grid, closed-loop model; the grid's largest, below the "
+                f"maximum between cells), at q = ({ws.q[at, 0]:.3f}, "
                 f"{ws.q[at, 1]:.3f}) rad, κ_J = {ws.kappa[at]:.2f}",
                 bool(w.passed),
                 unit="µm",
@@ -412,8 +413,9 @@ def _symmetric_row() -> Comparison:
         unit="µm",
         source="sec. 4, Table 2",
         value=float(v.worst_nonlinear * 10),
-        note="the box was made for eq. 18's Jacobian at that posture; the physical model's "
-        "closed-loop Jacobian differs there (docs/par2.md)",
+        note="a posture with the printed eigenvalues (the paper does not give its own): the "
+        "box was made for eq. 18's Jacobian there, the physical model's closed-loop Jacobian "
+        "differs (docs/par2.md)",
     )
 
 

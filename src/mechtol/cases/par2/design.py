@@ -64,7 +64,8 @@ def rows() -> tuple[list[Comparison], dict[str, object]]:
             ws.area,
             unit="m²",
             source="secs 2.3 and 3; Table 1",
-            why_differs=f"the reachable area is a third of Table 1's; {ws5.area:.4f} m² "
+            why_differs=f"the reachable area is {ws.area / float(TABLE1[3]):.2f} of Table 1's; "
+            f"{ws5.area:.4f} m² "
             "of it has κ_J ≤ 5",
         )
     )
@@ -72,7 +73,8 @@ def rows() -> tuple[list[Comparison], dict[str, object]]:
         compare_claim(
             "Table 1's design meets κ_J ≤ 5 over its workspace",
             "κ_J ≤ 5",
-            f"max κ_J = {ws.max_kappa:.2f} over the eq. 7 workspace",
+            f"max κ_J = {ws.max_kappa:.2f} over the eq. 7 workspace (the n = 160 grid's "
+            "largest, below the maximum between cells)",
             ws.max_kappa <= KAPPA_MAX,
             source="sec. 3",
             value=ws.max_kappa,
@@ -111,9 +113,21 @@ def rows() -> tuple[list[Comparison], dict[str, object]]:
     return out, {"front": front, "designs": designs, "workspace": ws}
 
 
+EPSILON_JOINTS = ((-19 / 12, 2.0), (-17 / 12, 1.0))  # sec. 3's ε vector, q1 then q2 (× π)
+
+
 def _bounds_rows() -> list[Comparison]:
-    """Sec. 3 bounds (D - d, La, Lb) three times; Table 1 must satisfy the problem it solves."""
-    out = []
+    """Sec. 3 bounds (D - d, La, Lb) three times; Table 1 must satisfy the problem it solves.
+    The ε vector writes each joint's range as (-low, high): q2's pair is reversed."""
+    empty = [i + 1 for i, (neg, hi) in enumerate(EPSILON_JOINTS) if -neg > hi]
+    out = [compare_claim(
+        "the ε vector's joint bounds (-q ≤ -low, q ≤ high) are the problem's",
+        "q1: -19π/12, 2π; q2: -17π/12, π",
+        "q1: 19π/12 ≤ q1 ≤ 2π, as the problem's; q2: 17π/12 ≤ q2 ≤ π, empty: the problem's "
+        "π ≤ q2 ≤ 17π/12 with its ends exchanged" if empty == [2] else "as the problem's",
+        not empty, source="sec. 3 (ε vector)", value=float(len(empty)),
+        note="the pair (-17π/12, π) must read (-π, 17π/12)" if empty else "",
+    )]  # fmt: skip
     for label, box in BOUNDS.items():
         inside = ", ".join(f"{n} ∈ [{lo:.2f}, {hi:.2f}] m" for n, (lo, hi) in zip(NAMES, box))
         outside = [

@@ -310,7 +310,8 @@ def rows(J_closed: np.ndarray, Q: np.ndarray) -> tuple[list[Comparison], dict[st
     out.append(
         info(
             "volumes of the published boxes (µm⁸)",
-            f"Table 2: {vol2:.4g}; Table 3 Lb reduced: {np.prod(2 * TABLE3_LB):.4g} "
+            f"Table 2: {vol2:.4g} (Table 3's first column; {np.prod(2 * np.abs(TABLE2_SIGNED)):.4g}"
+            f" from Table 2's own digits); Table 3 Lb reduced: {np.prod(2 * TABLE3_LB):.4g} "
             f"(×{np.prod(TABLE3_LB / TABLE3_FIRST):.3f}); D reduced: "
             f"{np.prod(2 * TABLE3_D):.4g} (×{np.prod(TABLE3_D / TABLE3_FIRST):.3f})",
             source="Tables 2-3",
@@ -339,7 +340,15 @@ def _eigen_rows() -> list[Comparison]:
     in_eq7 = all(ELBOW[0] <= e <= ELBOW[1] for e in elbows)
     Jc = par2_closed_loop_jacobian(qs, Y)[0]
     lam_c = np.linalg.eigvalsh(Jc @ Jc.T)
+    zero = int(np.sum(np.abs(ev) <= 1e-12 * np.abs(ev).max()))
     return [
+        compare_claim(
+            "each cylindroid of eq. 23 has two infinite principal axes",
+            "two", f"{zero} (rank S = {8 - zero} of 8: one infinite axis per zero eigenvalue)",
+            zero == 2, source="sec. 4, eq. 23", value=float(zero),
+            note="the appendix's own count is n − r = 6 (after eq. 24); sec. 4 itself lists "
+            "λ1 … λ6 = 0",
+        ),
         compare_claim(
             "the eigenvalues of S = J_yᵀJ_y (eq. 21): λ1 = … = λ7 = 0.5607, λ8 = 7.4393",
             "λ1…λ7 = 0.5607, λ8 = 7.4393 (7 × 0.5607 + 7.4393 = 11.364)",
@@ -409,8 +418,10 @@ def _search_rows() -> list[Comparison]:
             unit="µm",
             source="sec. 4, Table 2",
             value=float(devs[i]),
-            note=f"closest of {len(fam)} postures of the curve: {devs.min():.3f} to "
-            f"{devs.max():.3f} µm off; no posture of the joint ranges gives Table 2",
+            note=f"closest of {len(fam)} postures sampled along the curve: {devs.min():.3f} "
+            f"to {devs.max():.3f} µm off (the symmetric posture, also on it, "
+            f"{np.abs(floored - t2).max():.4f} µm: rows above); no posture of the joint "
+            "ranges gives Table 2",
         )
     )
     return rows
@@ -497,7 +508,7 @@ def _printed_rows() -> list[Comparison]:
              value=c_mm**2,
              note="the imposed ‖δf‖² in mm²; eq. 26's floor is unit-free in it (λ̂ row)"),
         info("0.7 ≤ K1 ≤ 0.9 (eq. 14), K1 = 0.7 for Table 3",
-             f"K1 = {K1:g}: the lower end of the range", source="sec. 3.3, eq. 14; sec. 4.1",
+             f"K1 = {K1:g}: the lower end of the range", source="sec. 4, eq. 14 and after it",
              value=K1, note="the paper's own choice; mechtol uses it for Brahmia-TB"),
         info("wider tolerances for 6 of the 8 parameters (75 %), Lb1 and Lb2 reduced",
              f"{wider} of 8 entries of Table 3 above the first optimisation's; the box's "
@@ -508,9 +519,10 @@ def _printed_rows() -> list[Comparison]:
 
 
 def _eq18_rows() -> list[Comparison]:
-    """The printed boxes under the paper's own model, eq. 18 at the symmetric posture it
-    designs at: every corner (2⁸) of each, against "the position error is always less than
-    or equal to 10 µm" (sec. 4.2, Fig. 11; sec. 4)."""
+    """The printed boxes under the paper's own model, eq. 18 at the symmetric posture (one
+    with the printed eigenvalues; the paper's is not given): every corner (2⁸) of each,
+    against "the position error is always less than or equal to 10 µm" (sec. 4.2, Fig. 11;
+    sec. 4)."""
     import itertools
 
     J = par2_jy(symmetric_posture(), Y)[0]
@@ -527,10 +539,23 @@ def _eq18_rows() -> list[Comparison]:
             f"{label}: error ≤ 10 µm under eq. 18 at the symmetric posture", "≤ 10 µm",
             f"{worst:.4f} µm at its worst corner", ok, unit="µm", source=source, value=worst,
             note="" if ok else f"{worst / (C * 1e6) - 1:.2%} above C in the paper's own model "
-            "at the posture it designs at (mechtol's Caro-TB there, with or without the "
-            "printed floor, stays within 10 µm)",
+            "at the symmetric posture, one with the printed eigenvalues (the paper does not "
+            "give its posture; mechtol's Caro-TB there, with or without the printed floor, "
+            "stays within 10 µm)",
         ))  # fmt: skip
     return out
+
+
+def _truncated() -> str:
+    """How Table 3 writes its percentage columns: how many of the entries whose truncation
+    and rounding differ are truncated."""
+    pct = np.concatenate([TABLE3_LB / TABLE3_FIRST, TABLE3_D / TABLE3_FIRST]) * 100 - 100
+    printed = np.concatenate([PCT_LB, PCT_D])
+    trunc, rounded = np.trunc(pct * 100) / 100, np.round(pct, 2)
+    differ = np.abs(trunc - rounded) > 1e-9
+    cut = int(np.sum(differ & (np.abs(printed - trunc) < 1e-9)))
+    return (f"{cut} of the {int(differ.sum())} entries of Table 3's percentage columns whose "
+            "truncation and rounding differ")
 
 
 def _dc_mean_rows(J_closed: np.ndarray, Q: np.ndarray) -> list[Comparison]:
@@ -540,7 +565,7 @@ def _dc_mean_rows(J_closed: np.ndarray, Q: np.ndarray) -> list[Comparison]:
     out = [
         info("ΔC_mean change, Lb1 and Lb2 reduced (printed ΔC_mean values)",
              f"{lb:.3f} % (printed -13.93)", unit="%", source="sec. 4.2, Table 3", value=lb,
-             note=f"{own}; the paper truncates -13.936 % where it rounds elsewhere"),
+             note=f"{own}; the paper truncates -13.936 %, as it does {_truncated()}"),
         info("ΔC_mean change, D1 and D2 reduced (printed ΔC_mean values)",
              f"{d:.3f} % (printed 10.07)", unit="%", source="sec. 4.2, Table 3", value=d,
              note=own),
