@@ -48,7 +48,7 @@ from ..model import Output, Poses, Variable
 from ._dims import LegDimensions, chosen
 
 __all__ = ["GoughStewartClosure", "dimension_names", "gough_stewart", "hexagon", "leg_lengths",
-           "rpy_matrices"]
+           "platform_inputs", "rpy_matrices"]
 
 LEGS = 6
 POSE_COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -215,6 +215,20 @@ def _points(a: ArrayLike, what: str) -> NDArray:
     return p
 
 
+def platform_inputs(poses, tool, home):
+    """A platform's nominal poses (k, 6), their labels, the tool point (3,) and the home
+    pose (the first pose by default), checked."""
+    c = finite_array(np.asarray(tool, dtype=float).reshape(-1), "tool", 1)
+    labels = poses.labels if isinstance(poses, Poses) else ()
+    raw = poses.values if isinstance(poses, Poses) else poses
+    Q = finite_array(np.atleast_2d(np.asarray(raw, dtype=float)), "poses", 2)
+    if Q.shape[1] != 6 or c.shape != (3,):
+        raise InputError(f"poses need 6 values (x, y, z, roll, pitch, yaw), got {Q.shape[1]}; "
+                         f"tool needs 3, got {c.size}")  # fmt: skip
+    h = Q[0] if home is None else finite_array(np.asarray(home, dtype=float), "home", 1)
+    return Q, labels, c, h
+
+
 def gough_stewart(
     base_joints: ArrayLike,
     platform_joints: ArrayLike,
@@ -256,14 +270,7 @@ def gough_stewart(
         m); outputs the tool point's error ``Ex, Ey, Ez`` (then ``Lωx, Lωy, Lωz``).
     """
     b, a = _points(base_joints, "base_joints"), _points(platform_joints, "platform_joints")
-    c = finite_array(np.asarray(tool, dtype=float).reshape(-1), "tool", 1)
-    labels = poses.labels if isinstance(poses, Poses) else ()
-    raw = poses.values if isinstance(poses, Poses) else poses
-    Q = finite_array(np.atleast_2d(np.asarray(raw, dtype=float)), "poses", 2)
-    if Q.shape[1] != 6 or c.shape != (3,):
-        raise InputError(f"poses need 6 values (x, y, z, roll, pitch, yaw), got {Q.shape[1]}; "
-                         f"tool needs 3, got {c.size}")  # fmt: skip
-    h = Q[0] if home is None else finite_array(np.asarray(home, dtype=float), "home", 1)
+    Q, labels, c, h = platform_inputs(poses, tool, home)
     L0 = leg_lengths(b, a, h[None])[0]
     ell = leg_lengths(b, a, Q)
     short = np.argwhere(ell <= 1e-6 * max(1.0, float(np.abs(b).max())))

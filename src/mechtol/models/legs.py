@@ -38,13 +38,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import finite_array
 from ..errors import InputError
 from ..kinematics.chains import Chain, DHRow, Origin
 from ..kinematics.closedloop import LoopMechanism, _fd_batched
 from ..model import Output, Poses, Variable
 from ._dims import chosen, positions
-from .hexapod import POSE_COORDINATES, rpy_matrices
+from .hexapod import POSE_COORDINATES, platform_inputs, rpy_matrices
 
 __all__ = ["Leg", "LegsClosure", "leg_postures", "legged_platform", "ups_leg"]
 
@@ -349,14 +348,7 @@ def legged_platform(
                              f"{leg.actuated + 1}; a leg has {JOINTS} joints (one actuated, "
                              "two passive) ending at the centre of its spherical platform "
                              "joint")  # fmt: skip
-    c = finite_array(np.asarray(tool, dtype=float).reshape(-1), "tool", 1)
-    labels = poses.labels if isinstance(poses, Poses) else ()
-    raw = poses.values if isinstance(poses, Poses) else poses
-    Q = finite_array(np.atleast_2d(np.asarray(raw, dtype=float)), "poses", 2)
-    if Q.shape[1] != 6 or c.shape != (3,):
-        raise InputError(f"poses need 6 values (x, y, z, roll, pitch, yaw), got {Q.shape[1]}; "
-                         f"tool needs 3, got {c.size}")  # fmt: skip
-    h = Q[0] if home is None else finite_array(np.asarray(home, dtype=float), "home", 1)
+    Q, labels, c, h = platform_inputs(poses, tool, home)
     turn = 1.0 if orientation_scale is None else float(orientation_scale)
     probe = LegsClosure(legs, c, h, (), turn)
     picked = chosen(probe.names, vary, "legged platform")
