@@ -421,8 +421,7 @@ def _branch_and_bound(b, region, C, rtol, run: _Limits, t0: float) -> dict:
     best = {"error": -1.0, "pose": region.center, "corner": None, "exceeding": None}
     boxes, stopped, covered = 0, False, 0.0
     while True:
-        up, low, pose, corner, split, kids = _run(_aimed(b, C, rtol, best["error"]), lo, hi,
-                                                  state, executor, t0 + budget)  # fmt: skip
+        up, low, pose, corner, split, kids = _run(b, lo, hi, state, executor, t0 + budget)
         up = np.minimum(up, parent[: len(up)])  # a parent's bound holds in its halves too
         boxes += len(up)
         if len(up) < len(lo):  # out of time within the round: the parents' bounds hold
@@ -460,15 +459,6 @@ def _branch_and_bound(b, region, C, rtol, run: _Limits, t0: float) -> dict:
     return {"bound": float(np.concatenate(done).max()), "best": best, "boxes": boxes,
             "stopped": stopped, "exceeding": exceeding,
             "covered": min(covered, 1.0)}  # fmt: skip
-
-
-def _aimed(b, C: float, rtol, worst: float):
-    """A loop's bounds aimed at what this round must prove: ``C``, or with ``rtol`` the
-    tight bound ``(1 + rtol) × worst found`` (the costlier vertex bound then also runs on
-    the sub-boxes already within C)."""
-    if rtol is None or not isinstance(b, LoopBounds) or not worst > 0:
-        return b
-    return replace(b, target=min(C, (1 + rtol) * worst))
 
 
 def _share(lo: NDArray, hi: NDArray, within: NDArray, region: Region) -> float:
