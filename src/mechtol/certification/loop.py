@@ -105,8 +105,8 @@ def synthesize_certified(
     Each round synthesises on the current poses (first ``samples`` drawn uniformly in the
     region), certifies the table over the region, adds the poses where the full model
     exceeds ``C`` and lowers the synthesis bound by a margin that grows round by round
-    (0.5 %, 1 %, 2 %, 5 % … after violated rounds; 10 %, 25 %, 50 % and then the bound's
-    whole excess after undecided ones),
+    (0.5 %, 1 %, 2 %, 5 % … after violated rounds; at most half, then the bound's whole
+    excess, after undecided ones),
     never beyond the excess found (or, undecided, the bound's): the poses added hold the
     excess they showed, what is left (the error between poses, the non-linear part, the
     rounding) is small, so the table stays within a few per cent of the largest the
@@ -209,7 +209,7 @@ def _first_poses(poses, samples, rng, region: Region) -> NDArray:
 
 # the synthesis bound's margin after the 1st, 2nd … violated round, and after undecided ones
 MARGINS = {"violated": (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.4),
-           "undecided": (0.1, 0.25, 0.5, 1.0)}  # 1: then the bound's whole excess  # fmt: skip
+           "undecided": (0.5, 1.0)}  # at most halved once, then the bound's excess  # fmt: skip
 
 
 def _next_round(
