@@ -306,3 +306,43 @@ def test_a_study_on_legs_refuses_what_it_cannot_do(tmp_path, capsys):
     assert "not certified over the region (a platform on legs" in capsys.readouterr().out
     assert main(["certify", str(path), "--tolerances", str(table)]) == 1  # an input error
     assert "certification of a platform on legs is not available" in capsys.readouterr().err
+
+
+def test_the_continuation_keeps_the_home_posture_s_branch():
+    """Every accepted pose of a wide region keeps each crank on the home posture's branch
+    (the own closed form's upper solution) and lies on a reachable path from home, whatever
+    the batch it is solved in."""
+    rng = np.random.default_rng(11)
+    span = np.array([0.06, 0.06, 0.06, 0.2, 0.2, 0.3])
+    Q = HOME + rng.uniform(-1, 1, (18, 6)) * span
+    mech_legs = _rus_legs()
+
+    def upper(q):
+        P = q[:3] + A_RUS @ rpy_matrices(q[None])[0].T
+        return np.array([_crank(P[i], B_RUS[i], PSI[i], R_CRANK, ROD) for i in range(6)])
+
+    accepted = 0
+    for q in Q:
+        path = HOME + (q - HOME) * np.linspace(0, 1, 60)[:, None]
+        with np.errstate(invalid="ignore"):
+            reachable = np.all(np.isfinite([upper(p) for p in path]))
+        try:
+            th = legged_platform(mech_legs, [HOME, q], tool=TOOL).closure.postures(q[None])
+        except InputError:  # refused: out of reach on the way, or near a singular leg
+            continue
+        accepted += 1
+        assert reachable
+        assert np.angle(np.exp(1j * (th[0, :, 0] - upper(q)))) == pytest.approx(0, abs=1e-9)
+    assert accepted > 9
+    # the same poses solved in one batch give the same postures
+    ok = []
+    for q in Q[:5]:
+        try:
+            legged_platform(mech_legs, [HOME, q], tool=TOOL)
+            ok.append(q)
+        except InputError:
+            pass
+    batch = legged_platform(mech_legs, [HOME, *ok], tool=TOOL).closure.postures(np.array(ok))
+    alone = np.stack([legged_platform(mech_legs, [HOME, q], tool=TOOL).closure.postures(q[None])[0]
+                      for q in ok])  # fmt: skip
+    assert batch == pytest.approx(alone, abs=1e-9)

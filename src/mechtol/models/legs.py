@@ -48,7 +48,9 @@ from .hexapod import POSE_COORDINATES, platform_inputs, rpy_matrices
 __all__ = ["Leg", "LegsClosure", "leg_postures", "legged_platform", "ups_leg"]
 
 LEGS, JOINTS = 6, 3
-_STEPS = 10  # continuation steps from the home pose to each pose
+_STEPS = 10  # continuation steps from the home pose to each pose, at least
+_STEP_LENGTH, _STEP_TURN = 0.01, 0.02  # per step at most: m (× the size), rad
+_JUMP = 0.25  # a joint that moves more in one step has jumped (rad; × the size for a length)
 
 
 @dataclass(frozen=True)
@@ -133,6 +135,32 @@ def _targets(legs: tuple[Leg, ...], Q: NDArray) -> NDArray:
     return Q[:, None, :3] + np.einsum("kij,lj->kli", R0, A)
 
 
+def _follow(leg: Leg, i: int, legs, path, start: NDArray, size: float):
+    """Leg ``i``'s postures along the straight paths from ``home`` to the poses ``Q``
+    (``path = (home, Q)``), from its home posture ``start``: a step that moves a joint by
+    more than :data:`_JUMP` is taken again in quarters (down to 1/64 of a step), so that a
+    posture follows its own branch near a universal joint's gimbal; a pose whose step still
+    jumps there, or does not converge, is marked failed."""
+    h, Q = path
+    d = Q - h
+    n = int(max(_STEPS, np.ceil(np.abs(d[:, :3]).max() / (_STEP_LENGTH * size)),
+                np.ceil(np.abs(d[:, 3:]).max() / _STEP_TURN)))  # fmt: skip
+    jump = np.array([_JUMP if t == "revolute" else _JUMP * size for t in leg.chain.joint_types])
+    th = np.repeat(start, len(Q), axis=0)
+    ok = np.ones(len(Q), bool)
+    at, step = 0.0, 1.0 / n
+    while at < 1.0 - 1e-12:
+        to = min(at + step, 1.0)
+        new, converged = _newton(leg, _targets(legs, h + d * to)[:, i], th, size)
+        calm = np.all(np.abs(new - th) <= jump, axis=1)
+        if not calm.all() and step > 1.0 / (64 * n):
+            step /= 4
+            continue
+        ok &= converged & calm
+        th, at, step = new, to, min(2 * step, 1.0 / n)
+    return th, ok
+
+
 def leg_postures(legs: tuple[Leg, ...], Q: ArrayLike, home: ArrayLike) -> NDArray[np.float64]:
     """The legs' nominal postures at the platform poses ``Q`` (k, 6): (k, 6, 3), by the
     inverse kinematics at ``home`` from each leg's ``joints``, then continuation along the
@@ -154,14 +182,12 @@ def leg_postures(legs: tuple[Leg, ...], Q: ArrayLike, home: ArrayLike) -> NDArra
         if not ok.all():
             raise InputError(f"leg {i + 1} does not reach its platform joint at the home pose "
                              "from its joints (a posture near it starts the inverse kinematics)")
-        th_i = np.repeat(th, len(Q), axis=0)
-        for s in range(1, _STEPS + 1):
-            P = _targets(legs, h + (Q - h) * (s / _STEPS))[:, i]
-            th_i, ok = _newton(leg, P, th_i, size)
+        th_i, ok = _follow(leg, i, legs, (h, Q), th, size)
         if not ok.all():
             k = int(np.flatnonzero(~ok)[0])
             raise InputError(f"leg {i + 1} cannot reach its platform joint at pose {k + 1} "
-                             "from the home pose (out of reach, or a singular leg on the way)")
+                             "from the home pose: out of reach, or a singular leg or a change "
+                             "of its assembly mode on the straight path from home")  # fmt: skip
         theta[:, i] = th_i
     return theta
 
