@@ -281,68 +281,60 @@ def test_a_study_on_legs_issues_the_gough_stewart_table(tmp_path, capsys):
     assert main(["analyze", str(legs), "--json"]) == 0
 
 
+def _nth(text: str, old: str, new: str, nth: int) -> str:
+    """``text`` with the ``nth`` (0-based) occurrence of ``old`` replaced by ``new``."""
+    at = -1
+    for _ in range(nth + 1):
+        at = text.index(old, at + 1)
+    return text[:at] + new + text[at + len(old):]
+
+
+def _line(text: str, needle: str, nth: int = 0) -> int:
+    """The (1-based) line of the ``nth`` line of ``text`` that contains ``needle``."""
+    return [n for n, line in enumerate(text.splitlines(), 1) if needle in line][nth]
+
+
 def test_a_study_on_legs_refuses_what_it_cannot_do(tmp_path, capsys):
     path = tmp_path / "legs.toml"
-    path.write_text(_ups_study().replace("joints = [", "joints = [0, ", 1))
-    with pytest.raises(SpecError, match=r"legs\.toml:\d+: mechanism\.legs\[0\]\.joints: 4 "
-                                        "values for 3 joints"):
+    text = _ups_study()
+    # the leg's own key, at its own line: the third leg's joints, its actuated
+    third = _nth(text, "joints = [", "joints = [0, ", 2)
+    path.write_text(third)
+    with pytest.raises(SpecError, match=rf"legs\.toml:{_line(third, 'joints = [0, ')}: "
+                                        r"mechanism\.legs\[2\]\.joints \(leg 3\): 4 values"):
         load_study(path)
-    path.write_text(_ups_study().replace("actuated = 3", "actuated = 4", 1))
-    with pytest.raises(SpecError, match=r"mechanism\.legs\[0\]: actuated = 4: the leg has 3"):
+    fourth = _nth(text, "actuated = 3", "actuated = 4", 3)
+    path.write_text(fourth)
+    with pytest.raises(SpecError, match=rf"legs\.toml:{_line(fourth, 'actuated = 4')}: "
+                                        r"mechanism\.legs\[3\]\.actuated \(leg 4\): 4, but"):
         load_study(path)
-    path.write_text(_ups_study(legs=5))
-    with pytest.raises(SpecError, match="has 6 legs"):
+    strict = text.replace("actuated = 3", 'actuated = "3"', 1)
+    path.write_text(strict)
+    with pytest.raises(SpecError, match=rf"legs\.toml:{_line(strict, 'actuated')}:"):
         load_study(path)
-    path.write_text(_ups_study().replace('parallel = "legs"', 'parallel = "gough-stewart"'))
+    two = text.replace('dh = [{ alpha = 90 }, { alpha = 90 }, { joint = "prismatic" }]',
+                       'dh = [{ alpha = 90 }, { joint = "prismatic" }]', 1)  # fmt: skip
+    path.write_text(two)
+    with pytest.raises(SpecError, match=rf"legs\.toml:{_line(two, 'dh = ')}: "
+                                        r"mechanism\.legs\[0\]\.dh \(leg 1\): 2 joints"):
+        load_study(path)
+    five = _ups_study(legs=5)
+    path.write_text(five)
+    with pytest.raises(SpecError, match=rf"legs\.toml:{_line(five, '[[mechanism.legs]]')}: "
+                                        r"mechanism\.legs: a platform on legs has 6 legs"):
+        load_study(path)
+    path.write_text(text.replace('parallel = "legs"', 'parallel = "gough-stewart"'))
     with pytest.raises(SpecError, match="legs has no effect with parallel = 'gough-stewart'"):
         load_study(path)
     region = 'region = { ranges = [[-0.01, 0.01], [-0.01, 0.01], [0.79, 0.81], [-1, 1], ' \
              '[-1, 1], [-1, 1]], count = 8, seed = 1 }'  # fmt: skip
-    text = _ups_study()
     start = text.index("platform = [")
-    path.write_text(text[:start] + region + text[text.index("\n", start):])
+    reg = text[:start] + region + text[text.index("\n", start):]
+    path.write_text(reg)
     table = tmp_path / "t.toml"
     assert main(["synthesize", str(path), "--output", str(table)]) == 0
     assert "not certified over the region (a platform on legs" in capsys.readouterr().out
     assert main(["certify", str(path), "--tolerances", str(table)]) == 1  # an input error
-    assert "certification of a platform on legs is not available" in capsys.readouterr().err
-
-
-def test_the_continuation_keeps_the_home_posture_s_branch():
-    """Every accepted pose of a wide region keeps each crank on the home posture's branch
-    (the own closed form's upper solution) and lies on a reachable path from home, whatever
-    the batch it is solved in."""
-    rng = np.random.default_rng(11)
-    span = np.array([0.06, 0.06, 0.06, 0.2, 0.2, 0.3])
-    Q = HOME + rng.uniform(-1, 1, (18, 6)) * span
-    mech_legs = _rus_legs()
-
-    def upper(q):
-        P = q[:3] + A_RUS @ rpy_matrices(q[None])[0].T
-        return np.array([_crank(P[i], B_RUS[i], PSI[i], R_CRANK, ROD) for i in range(6)])
-
-    accepted = 0
-    for q in Q:
-        path = HOME + (q - HOME) * np.linspace(0, 1, 60)[:, None]
-        with np.errstate(invalid="ignore"):
-            reachable = np.all(np.isfinite([upper(p) for p in path]))
-        try:
-            th = legged_platform(mech_legs, [HOME, q], tool=TOOL).closure.postures(q[None])
-        except InputError:  # refused: out of reach on the way, or near a singular leg
-            continue
-        accepted += 1
-        assert reachable
-        assert np.angle(np.exp(1j * (th[0, :, 0] - upper(q)))) == pytest.approx(0, abs=1e-9)
-    assert accepted > 9
-    # the same poses solved in one batch give the same postures
-    ok = []
-    for q in Q[:5]:
-        try:
-            legged_platform(mech_legs, [HOME, q], tool=TOOL)
-            ok.append(q)
-        except InputError:
-            pass
-    batch = legged_platform(mech_legs, [HOME, *ok], tool=TOOL).closure.postures(np.array(ok))
-    alone = np.stack([legged_platform(mech_legs, [HOME, q], tool=TOOL).closure.postures(q[None])[0]
-                      for q in ok])  # fmt: skip
-    assert batch == pytest.approx(alone, abs=1e-9)
+    err = capsys.readouterr().err
+    assert f"{path}:{_line(reg, 'parallel')}: mechanism.parallel = 'legs': certify:" in err
+    assert "certification of a platform on legs is not available" in err

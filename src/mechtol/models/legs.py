@@ -45,12 +45,21 @@ from ..model import Output, Poses, Variable
 from ._dims import chosen, positions
 from .hexapod import POSE_COORDINATES, platform_inputs, rpy_matrices
 
-__all__ = ["Leg", "LegsClosure", "leg_postures", "legged_platform", "ups_leg"]
+__all__ = ["Leg", "LegError", "LegsClosure", "leg_postures", "legged_platform", "ups_leg"]
 
 LEGS, JOINTS = 6, 3
 _STEPS = 10  # continuation steps from the home pose to each pose, at least
 _STEP_LENGTH, _STEP_TURN = 0.01, 0.02  # per step at most: m (× the size), rad
 _JUMP = 0.25  # a joint that moves more in one step has jumped (rad; × the size for a length)
+
+
+class LegError(InputError):
+    """A leg refused: ``leg`` (0-based), and whether at the home pose (its table is at
+    fault) or at a pose (``pose``, 0-based)."""
+
+    def __init__(self, text: str, leg: int, pose: int | None = None) -> None:
+        super().__init__(text)
+        self.leg, self.pose = leg, pose
 
 
 @dataclass(frozen=True)
@@ -180,14 +189,15 @@ def leg_postures(legs: tuple[Leg, ...], Q: ArrayLike, home: ArrayLike) -> NDArra
         start = np.zeros(JOINTS) if leg.joints is None else np.asarray(leg.joints, float)
         th, ok = _newton(leg, T_home[i][None], start[None], size, iters=200)
         if not ok.all():
-            raise InputError(f"leg {i + 1} does not reach its platform joint at the home pose "
-                             "from its joints (a posture near it starts the inverse kinematics)")
+            raise LegError(f"leg {i + 1} does not reach its platform joint at the home pose "
+                           "from its joints (a posture near it starts the inverse kinematics)",
+                           i)  # fmt: skip
         th_i, ok = _follow(leg, i, legs, (h, Q), th, size)
         if not ok.all():
             k = int(np.flatnonzero(~ok)[0])
-            raise InputError(f"leg {i + 1} cannot reach its platform joint at pose {k + 1} "
-                             "from the home pose: out of reach, or a singular leg or a change "
-                             "of its assembly mode on the straight path from home")  # fmt: skip
+            raise LegError(f"leg {i + 1} cannot reach its platform joint at pose {k + 1} "
+                           "from the home pose: out of reach, or a singular leg or a change "
+                           "of its assembly mode on the straight path from home", i, k)  # fmt: skip
         theta[:, i] = th_i
     return theta
 
@@ -230,17 +240,25 @@ class LegsClosure:
         return sum(len(leg.chain.parameter_names) for leg in self.legs[:i])
 
     def postures(self, q: NDArray) -> NDArray:
-        """The legs' nominal postures at the rows of ``q`` (k, 6, 3), solved once per row."""
-        keys = [row.tobytes() for row in np.asarray(q, dtype=float)]
-        new = [j for j, key in enumerate(dict.fromkeys(keys)) if key not in self._cache]
-        if new:
-            if len(self._cache) > 200_000:  # a bound on what repeated sub-batches keep
-                self._cache.clear()
-            fresh = list(dict.fromkeys(keys))
-            rows = np.array([np.frombuffer(fresh[j]) for j in new])
-            for key, th in zip((fresh[j] for j in new), leg_postures(self.legs, rows, self.home)):
+        """The legs' nominal postures at the rows of ``q`` (k, 6, 3), solved once per row
+        (Newton's iterations ask for the same rows again and again: the last answer is kept
+        as it is)."""
+        q = np.ascontiguousarray(q, dtype=float)
+        last = self._cache.get("last")
+        if last is not None and last[0].shape == q.shape and np.array_equal(last[0], q):
+            return last[1]
+        keys = [row.tobytes() for row in q]
+        if len(self._cache) > 200_000:  # a bound on what repeated sub-batches keep
+            self._cache.clear()
+        fresh = [key for key in dict.fromkeys(keys) if key not in self._cache]
+        if fresh:
+            rows = np.array([np.frombuffer(key) for key in fresh])
+            for key, th in zip(fresh, leg_postures(self.legs, rows, self.home)):
                 self._cache[key] = th
-        return np.stack([self._cache[key] for key in keys])
+        out = np.stack([self._cache[key] for key in keys])
+        out.flags.writeable = False
+        self._cache["last"] = (q.copy(), out)
+        return out
 
     def _parts(self, y, i: int):
         """Leg ``i``'s chain parameters that are design variables (``{name: value}``) and its
@@ -327,6 +345,23 @@ class LegsClosure:
         return gX, gq, gy
 
 
+SINGULAR_LEG = 1e8  # a leg whose joints' Jacobian is worse conditioned is refused
+
+
+def _regular(legs: tuple[Leg, ...], theta: NDArray) -> None:
+    """Refuse a leg at (or near) a singular posture of its own at a pose: its three joints'
+    Jacobian (a universal joint's gimbal, a crank along its rod) not of full rank."""
+    for i, leg in enumerate(legs):
+        with np.errstate(divide="ignore"):
+            cond = np.linalg.cond(leg.chain.kinematic_jacobian(theta[:, i]))
+        bad = np.flatnonzero(~(cond <= SINGULAR_LEG))
+        if bad.size:
+            k = int(bad[0])
+            raise LegError(f"leg {i + 1} is at a singular posture at pose {k + 1}: its "
+                           f"joints' Jacobian has cond {cond[k]:.3g} (above {SINGULAR_LEG:g}): "
+                           "the leg cannot hold the platform there", i, k)
+
+
 def legged_platform(
     legs: list[Leg] | tuple[Leg, ...],
     poses: ArrayLike,
@@ -379,7 +414,7 @@ def legged_platform(
     probe = LegsClosure(legs, c, h, (), turn)
     picked = chosen(probe.names, vary, "legged platform")
     closure = LegsClosure(legs, c, h, picked, turn)
-    closure.postures(Q)  # every leg reaches every pose, or the error names the first that fails
+    _regular(legs, closure.postures(Q))  # every leg reaches every pose, not at a singularity
     variables = []
     for j in picked:
         n = closure.names[j]

@@ -116,6 +116,7 @@ def certify_study(
     ``region`` (see :func:`study_region`) for the study's requirement, with the full model;
     a calibrated study's with the linear model of its calibration (the robot of the worst
     found calibrated with the full model: :class:`~mechtol.certification.Certificate`)."""
+    _enclosable(study)
     tol = np.asarray(getattr(tolerances, "tolerances", tolerances), dtype=float)
     source = study.mechanism
     if study.calibration is not None:
@@ -128,6 +129,16 @@ def certify_study(
         c = certify(source, tol, region, study.requirement, rtol=rtol, max_boxes=max_boxes,
                     time_budget=time_budget, executor=executor, progress=progress)  # fmt: skip
     return StudyCertificate(study, c)
+
+
+def _enclosable(study: Study) -> None:
+    """Refuse, at the study's line, a mechanism whose closure certify cannot enclose."""
+    closure = getattr(study.mechanism, "closure", None)
+    if not getattr(closure, "encloses", True):
+        where = locate(study.spec_text, study.path, "mechanism", "parallel")
+        raise InputError(f"{where}: mechanism.parallel = {study.spec.mechanism.parallel!r}: "
+                         f"certify: the closure {closure.why_not_enclosed}; validate the table "
+                         "at sampled poses (mechtol validate)")  # fmt: skip
 
 
 @contextmanager
@@ -196,6 +207,7 @@ def synthesize_certified_study(
     from .messages import study_terms
     from .workflow import _absorbed_excess, issue
 
+    _enclosable(study)
     with study_terms(study), _study_poses(study):
         try:
             t = synthesize_certified(

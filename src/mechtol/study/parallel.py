@@ -199,43 +199,54 @@ def _build(spec: StudySpec, sizes: dict, Q: NDArray, vary, scale=None, home=None
 
 
 def _leg_chains(spec: StudySpec, where: tuple[Path, str] | None = None) -> list[_legs.Leg]:
-    """The legs of ``[[mechanism.legs]]`` (SI), each a chain from its DH table; a table the
-    chain refuses is named at its leg's line when ``where`` is given."""
+    """The legs of ``[[mechanism.legs]]`` (SI), each a chain from its DH table; with
+    ``where`` (the file and its text) a table that cannot be a leg is named at its line."""
+    count = len(spec.mechanism.legs)
+    if count != _legs.LEGS and where is not None:
+        raise SpecError(f"{locate(where[1], where[0], 'mechanism', 'legs')}: mechanism.legs: "
+                        f"a platform on legs has {_legs.LEGS} legs (one actuated joint each, "
+                        f"six degrees of freedom); got {count}")  # fmt: skip
+    return [_one_leg(leg, i, _angle(spec), where) for i, leg in enumerate(spec.mechanism.legs)]
+
+
+def _one_leg(leg, i: int, k: float, where: tuple[Path, str] | None) -> _legs.Leg:
+    """Leg ``i`` of the study (angles in the study's unit, ``k`` rad each)."""
     from ..kinematics.chains import Chain, DHRow, Origin
 
-    k = _angle(spec)
-    out = []
-    for i, leg in enumerate(spec.mechanism.legs):
-        table = leg.dh if leg.dh is not None else leg.mdh
-        rows = [DHRow(r.theta * k, r.d, r.a, r.alpha * k, r.r, r.joint) for r in table]
-        origin = {key: None if o is None else Origin(tuple(o.xyz), tuple(v * k for v in o.rpy))
-                  for key, o in (("base", leg.base), ("tool", leg.tool))}  # fmt: skip
-        try:
-            chain = Chain.from_dh(rows, modified=leg.mdh is not None, name=f"leg {i + 1}",
-                                  **origin)  # fmt: skip
-            if leg.actuated > chain.dof:
-                raise InputError(f"actuated = {leg.actuated}: the leg has {chain.dof} joints")
-        except InputError as exc:
-            if where is None:
-                raise
-            raise SpecError(f"{_leg_line(where, i)}: mechanism.legs[{i}]: {exc}") from None
-        joints = None
-        if leg.joints is not None:
-            scale = [k if t == "revolute" else 1.0 for t in chain.joint_types]
-            if len(leg.joints) != chain.dof and where is not None:
-                raise SpecError(f"{_leg_line(where, i)}: mechanism.legs[{i}].joints: "
-                                f"{len(leg.joints)} values for {chain.dof} joints")
-            joints = tuple(float(v) * s for v, s in zip(leg.joints, scale))
-        out.append(_legs.Leg(chain, tuple(leg.attach), leg.actuated - 1, joints))
-    return out
+    table, key = (leg.dh, "dh") if leg.dh is not None else (leg.mdh, "mdh")
+    rows = [DHRow(r.theta * k, r.d, r.a, r.alpha * k, r.r, r.joint) for r in table]
+    origin = {name: None if o is None else Origin(tuple(o.xyz), tuple(v * k for v in o.rpy))
+              for name, o in (("base", leg.base), ("tool", leg.tool))}  # fmt: skip
+
+    def refuse(at: str, why: str) -> SpecError:
+        return SpecError(f"{_leg_line(where, i, at)}: mechanism.legs[{i}].{at} (leg {i + 1}): "
+                         f"{why}")  # fmt: skip
+
+    try:
+        chain = Chain.from_dh(rows, modified=leg.mdh is not None, name=f"leg {i + 1}", **origin)
+    except InputError as exc:
+        if where is None:
+            raise
+        raise refuse(key, str(exc)) from None
+    n = chain.dof
+    if where is not None and n != _legs.JOINTS:
+        raise refuse(key, f"{n} joints; a leg has {_legs.JOINTS} (one actuated, two passive) "
+                          "ending at the centre of its spherical platform joint")  # fmt: skip
+    if where is not None and leg.actuated > n:
+        raise refuse("actuated", f"{leg.actuated}, but the leg has {n} joints")
+    joints = None
+    if leg.joints is not None:
+        if len(leg.joints) != n and where is not None:
+            raise refuse("joints", f"{len(leg.joints)} values for {n} joints")
+        scale = [k if t == "revolute" else 1.0 for t in chain.joint_types]
+        joints = tuple(float(v) * s for v, s in zip(leg.joints, scale))
+    return _legs.Leg(chain, tuple(leg.attach), leg.actuated - 1, joints)
 
 
-def _leg_line(where: tuple[Path, str], i: int) -> str:
-    """``file:line`` of the ``i``-th ``[[mechanism.legs]]`` table."""
+def _leg_line(where: tuple[Path, str], i: int, *key: str) -> str:
+    """``file:line`` of the ``i``-th ``[[mechanism.legs]]`` table (or of its ``key``)."""
     path, text = where
-    heads = [n for n, line in enumerate(text.splitlines(), start=1)
-             if line.strip().replace(" ", "").startswith("[[mechanism.legs]]")]  # fmt: skip
-    return f"{path}:{heads[i]}" if i < len(heads) else locate(text, path, "mechanism", "legs")
+    return locate(text, path, "mechanism", "legs", i, *key)
 
 
 def _subset(mech: LoopMechanism, vary) -> LoopMechanism:
@@ -388,6 +399,9 @@ def describe(spec: StudySpec, path: Path, text: str) -> tuple[ParallelRobot, NDA
             home = home[[0, 1, 5]]
     try:
         values, angles = _nominals(spec, path, text, home)
+    except _legs.LegError as exc:  # a leg's table cannot reach the home pose
+        raise SpecError(f"{_leg_line((path, text), exc.leg)}: mechanism.legs[{exc.leg}] (leg "
+                        f"{exc.leg + 1}): {exc}") from None
     except InputError as exc:  # the robot cannot be built at its first pose
         raise SpecError(f"{_poses_key(spec, path, text)}: {exc}") from None
     robot = ParallelRobot(m.name or _NAMES[m.parallel], m.parallel, values, angles, kinds,

@@ -103,7 +103,7 @@ class LegSpec(_Strict):
     dh: list[DHSpec] | None = None
     mdh: list[DHSpec] | None = None
     tool: OriginSpec | None = None
-    actuated: int = Field(ge=1)
+    actuated: int = Field(ge=1, strict=True)
     attach: Vector3
     joints: list[Coordinate] | None = None
 
@@ -484,8 +484,34 @@ class StudySpec(_Strict):
     sweep: SweepSpec | None = None
 
 
+def _in_array_table(text: str, loc: tuple) -> int | None:
+    """Line of ``loc`` inside the ``i``-th table of an array of tables (``("mechanism",
+    "legs", 2, "actuated")``: the key in the third ``[[mechanism.legs]]``, or that header)."""
+    at = next((j for j, k in enumerate(loc) if isinstance(k, int)), None)
+    if at is None or at == 0:
+        return None
+    path, index = ".".join(str(k) for k in loc[:at]), loc[at]
+    lines = text.splitlines()
+    heads = [n for n, line in enumerate(lines)
+             if re.match(rf"^\[\[\s*{re.escape(path)}\s*\]\]", line.strip().replace(" ", ""))]
+    if index >= len(heads):
+        return None
+    start = heads[index]
+    key = next((str(k) for k in loc[at + 1 :] if not isinstance(k, int)), None)
+    for n in range(start + 1, len(lines)):
+        s = lines[n].strip()
+        if s.startswith("["):
+            break
+        if key is not None and re.match(rf'^"?{re.escape(key)}"?\s*=', s):
+            return n + 1
+    return start + 1
+
+
 def _line_of(text: str, loc: tuple) -> int | None:
     """Line of the key at ``loc`` (best effort: TOML keeps no positions)."""
+    inside = _in_array_table(text, loc)
+    if inside is not None:
+        return inside
     keys = [str(k) for k in loc if not isinstance(k, int)]
     lines = text.splitlines()
     for depth in range(len(keys), 0, -1):
