@@ -23,8 +23,17 @@ from ..models import legs as _legs
 from ..models import rpr as _rpr
 from .spec import SpecError, StudySpec, locate
 
-__all__ = ["SWEEPABLE", "ParallelRobot", "SweptDesign", "describe", "mechanisms", "region", "swept",
-           "type2_conditions"]
+__all__ = [
+    "SWEEPABLE",
+    "ParallelRobot",
+    "SweptDesign",
+    "describe",
+    "mechanisms",
+    "region",
+    "sweepable_text",
+    "swept",
+    "type2_conditions",
+]
 
 NEAR_TYPE2 = 1e4  # a pose whose (scaled) ∂g/∂X is worse conditioned is refused
 _HEXAPOD = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -495,6 +504,13 @@ def _checked(mech: LoopMechanism, Q: NDArray, spec: StudySpec, robot, where: str
 SWEEPABLE = {"gough-stewart": ("base_radius", "platform_radius"), "delta": tuple(_SIZES["delta"]),
              "five-bar": _SIZES["five-bar"], "par2": _SIZES["par2"],
              "3-rpr": ("base_radius", "platform_radius"), "legs": ()}  # fmt: skip
+
+
+def sweepable_text(arch: str) -> str:
+    """What a sweep of a parallel robot ``arch`` can vary, for a refusal."""
+    names = SWEEPABLE[arch]
+    return (f"they are {', '.join(names)} (m)" if names
+            else "a sweep varies no size of a platform on legs yet")  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)

@@ -217,12 +217,11 @@ def sweep(
         raise InputError("give at least one parameter to sweep")
     parallel = getattr(chain, "architecture", None)
     if parallel is not None:
-        from .parallel import SWEEPABLE, swept
+        from .parallel import SWEEPABLE, sweepable_text, swept
 
         bad = [n for n in names if n not in SWEEPABLE[parallel]]
         if bad:
-            known = (f"they are {', '.join(SWEEPABLE[parallel])} (m)" if SWEEPABLE[parallel]
-                     else "a sweep varies no size of a platform on legs yet")  # fmt: skip
+            known = sweepable_text(parallel)
             raise InputError(f"{bad[0]!r} is not a size of the {parallel} a sweep can vary; "
                              f"{known}")  # fmt: skip
         chain = swept(study)
@@ -327,12 +326,11 @@ def study_sweep(
     sizes = getattr(study.chain, "architecture", None)
     for name, (lo, hi) in sw.parameters.items():
         if sizes is not None:  # a parallel robot's sizes, in m
-            from .parallel import SWEEPABLE
+            from .parallel import SWEEPABLE, sweepable_text
 
             if name not in SWEEPABLE[sizes]:
                 where = locate(study.spec_text, study.path, "sweep", "parameters")
-                known = (f"they are {', '.join(SWEEPABLE[sizes])} (m)" if SWEEPABLE[sizes]
-                         else "a sweep varies no size of a platform on legs yet")  # fmt: skip
+                known = sweepable_text(sizes)
                 raise SpecError(f"{where}: sweep.parameters: {name!r} is not a size of the "
                                 f"{sizes} a sweep varies; {known}")  # fmt: skip
             ranges[name] = (lo, hi)
