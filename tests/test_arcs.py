@@ -7,16 +7,24 @@ from hypothesis import strategies as st
 from random_chains import random_chain
 
 from mechtol import Chain, DHRow, robot
-from mechtol.certification import Region
+from mechtol.certification import Region, arcs
 from mechtol.certification.arcs import ARC_JOINTS, ARC_LIMIT, _corner_values, arc_upper
-from mechtol.certification.bounds import ChainBounds, evaluate_boxes, full_errors, worst_corners
+from mechtol.certification.bounds import (
+    ROUNDING,
+    ChainBounds,
+    _jacobians,
+    evaluate_boxes,
+    full_errors,
+    worst_corners,
+)
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.floats(1e-3, ARC_LIMIT), st.integers(0, 2**31))
-def test_the_corners_enclose_every_point_of_the_arc(r, seed):
-    """Eq. 3: ``a + b cos τ + c sin τ`` over ``|τ| ≤ r`` lies in the hull of the four corner
-    values (every linear functional peaks at a corner), from its samples at −r, 0, r."""
+@given(st.floats(1e-3, ARC_LIMIT), st.integers(0, 2**31), st.integers(2, 4))
+def test_the_corners_enclose_every_point_of_the_arc(r, seed, k):
+    """Eq. 3: ``a + b cos τ + c sin τ`` over ``|τ| ≤ r`` lies in the hull of the corner
+    values of the trapezoid (``k = 2``) or of the polygon of ``k`` tangent sides (every
+    linear functional peaks at a corner), from its samples at −r, 0, r."""
     gen = np.random.default_rng(seed)
     a, b, c = gen.normal(size=(3, 4))
 
@@ -24,7 +32,8 @@ def test_the_corners_enclose_every_point_of_the_arc(r, seed):
         return a + b * np.cos(t)[..., None] + c * np.sin(t)[..., None]
 
     T = f(np.array([-r, 0.0, r]))[None, :, :, None]  # (1 box, 3 samples, n = 4, l = 1)
-    corners = _corner_values(T, np.array([[r]]), np.array([True]))[0, :, :, 0]  # (4, n)
+    corners = _corner_values(T, np.array([[r]]), np.array([True]), np.array([k]))[0, :, :, 0]
+    assert corners.shape == (k + 2, 4)
     arc = f(np.linspace(-r, r, 2001))
     U = gen.normal(size=(64, 4))
     assert np.all((arc @ U.T).max(0) <= (corners @ U.T).max(0) + 1e-12)
@@ -70,11 +79,15 @@ def _puma_boxes(scale):
     return b, c - h, c + h
 
 
-def test_the_slack_is_second_order_and_far_below_eq2_on_wide_boxes():
-    """Property: the excess of eq. 4 over the worst found by a dense search of the box falls
-    by a factor near 4 each time the box is halved (the trapezoid's slack is ~r²/8), and on a
-    box half the region's size it is a small fraction of eq. 2's."""
-    excess, taylor = [], []
+def test_the_slack_is_second_order_and_far_below_eq2_on_wide_boxes(monkeypatch):
+    """Property: with trapezoids only, the excess of eq. 4 over the worst found by a dense
+    search of the box falls by a factor near 4 each time the box is halved (the trapezoid's
+    slack is ~r²/8), and on a box half the region's size it is a small fraction of eq. 2's.
+    The polygons of up to 4 sides (the default) are a third of the trapezoids' at most."""
+    b, lo, hi = _puma_boxes(1.0)
+    polygons = arc_upper(b, lo[None], hi[None])[0]
+    monkeypatch.setattr(arcs, "ARC_SPAN", np.inf)  # 2 sides everywhere
+    excess, taylor, dense = [], [], []
     gen = np.random.default_rng(5)
     for scale in (1.0, 0.5, 0.25):
         b, lo, hi = _puma_boxes(scale)
@@ -83,12 +96,14 @@ def test_the_slack_is_second_order_and_far_below_eq2_on_wide_boxes():
         from mechtol.certification.bounds import _jacobians
 
         found = worst_corners(_jacobians(b, Q, first_only=True), b.tolerances)[0].max()
+        dense.append(found)
         up = arc_upper(b, lo[None], hi[None])[0]
         assert found <= up
         excess.append(up / found - 1)
         taylor.append(evaluate_boxes(b, lo[None], hi[None]).upper[0] / found - 1)
     assert excess[0] / excess[1] > 2.5 and excess[1] / excess[2] > 2.5
     assert excess[1] < 0.2 * taylor[1]
+    assert 0 < polygons / dense[0] - 1 < excess[0] / 3
 
 
 def test_beyond_six_varying_joints_or_too_wide_a_joint_eq2_alone_bounds():
@@ -129,3 +144,59 @@ def test_skipping_products_keeps_every_sub_box_maximum(boxes, g, l, level, seed)
     above = exact > enough
     assert np.array_equal(got[above], exact[above])
     assert np.all(got[~above] <= enough) and np.all(got[~above] >= exact[~above] * (1 - 1e-12))
+
+
+def _margins(b, worst):
+    """Eq. 4's value for a product whose exact worst is ``worst``: the remainder in ``δ`` and
+    the rounding margins added."""
+    return (worst + b.remainder) * (1 + ROUNDING) + b.margin
+
+
+def _kr6_turn(names, base=()):
+    chain = robot("kr6r900")
+    fixed = np.deg2rad([-80.0, -20.0, 30.0, 45.0, 60.0])
+    region = Region(np.r_[np.deg2rad(-60.0), fixed], np.r_[np.deg2rad(60.0), fixed])
+    d = np.r_[np.full(len(names), 5e-6), np.full(len(base), 1e-6)]
+    b = ChainBounds.build(chain, [*names, *base], (0, 1, 2), d, region)
+    return b, region
+
+
+def test_turning_the_first_joint_back_leaves_its_slack_to_the_base_columns(monkeypatch):
+    """The KR 6's joint 1 over ±60°, the others fixed: without a base parameter toleranced the
+    error's norm does not depend on it, and the turned Jacobian makes eq. 4 exact (the
+    unturned one is the polygon's slack above); with the base's ``a0, alpha0`` too (1 µm,
+    1 µrad), the bound stays above the full model at dense poses and corners, and below the
+    unturned one."""
+    post = ["a2", "d5", "alpha3", "theta4", "alpha6"]
+    b, region = _kr6_turn(post)
+    exact = worst_corners(_jacobians(b, region.center[None], first_only=True),
+                          b.tolerances)[0][0]  # fmt: skip
+    turned = arc_upper(b, region.lo[None], region.hi[None])[0]
+    assert exact <= turned <= _margins(b, exact) * (1 + 1e-9)
+    gen = np.random.default_rng(3)
+    b, region = _kr6_turn(post, ["a0", "alpha0"])
+    Q = region.sample(3000, gen)
+    S = np.where(gen.random((3000, len(b.names))) < 0.5, -1.0, 1.0)
+    found = max(full_errors(b, Q, S).max(),
+                worst_corners(_jacobians(b, Q, first_only=True), b.tolerances)[0].max())
+    with_base = arc_upper(b, region.lo[None], region.hi[None])[0]
+    assert found <= with_base < found * 1.01
+    monkeypatch.setattr(arcs, "_turning", lambda b, q: None)
+    assert arc_upper(b, region.lo[None], region.hi[None])[0] > with_base * 1.01
+    b, region = _kr6_turn(post)
+    assert arc_upper(b, region.lo[None], region.hi[None])[0] > exact * 1.01
+
+
+def test_a_planar_turn_only_where_the_weights_turn_with_it():
+    """A planar 2R arm's x, y error over joint 1 (±90°): with ``W ∝ I`` turned back (eq. 4
+    exact), with ``W = diag(2, 1)`` (a norm that turning changes) not, and sound either way."""
+    chain = Chain.from_dh([DHRow(a=0.5), DHRow(a=0.3)])
+    region = Region(np.array([-np.pi / 2, 0.4]), np.array([np.pi / 2, 0.4]))
+    ups = []
+    for W in (np.eye(2), np.diag([2.0, 1.0])):
+        b = ChainBounds.build(chain, ["a2", "theta2"], (0, 1), [1e-5, 2e-5], region, W)
+        Q = np.linspace(region.lo, region.hi, 2001)
+        found = worst_corners(_jacobians(b, Q, first_only=True), b.tolerances)[0].max()
+        ups.append(arc_upper(b, region.lo[None], region.hi[None])[0] / _margins(b, found) - 1)
+        assert ups[-1] >= -1e-9
+    assert ups[0] < 1e-9 < 1e-3 < ups[1]

@@ -77,17 +77,20 @@ def test_bad_budgets_are_usage_errors(option, capsys):
     assert code == 2 and option[1] in out.err
 
 
-def test_an_undecided_run_says_what_it_covered_and_exits_5(certified_table, capsys):
+def test_an_undecided_run_says_what_it_covered_and_exits_5(certified_table, capsys,
+                                                           monkeypatch):  # fmt: skip
     """A budget too small for the region: exit 5; the caption says what share of the region
-    is bounded within C and how long it took, and the JSON carries the share."""
+    is bounded within C and how long it took, and the JSON carries the share.  (Eq. 4 bounds
+    this region within C in its first sub-box: eq. 2 alone here, which needs more.)"""
+    monkeypatch.setattr("mechtol.certification.arcs.ARC_JOINTS", 0)
     code, out = _run(capsys, "certify", REGION, "--tolerances", certified_table,
-                     "--max-boxes", "3")  # fmt: skip
+                     "--max-boxes", "1")  # fmt: skip
     assert code == 5
     text = " ".join(out.out.split())
     assert re.search(r"UNDECIDED within the budget: \d+\.\d % of the region bounded within C "
                      r"after [\d.e+-]+ s", text)  # fmt: skip
     assert "raise --time-budget or --max-boxes" in text
     code, out = _run(capsys, "certify", REGION, "--tolerances", certified_table,
-                     "--max-boxes", "3", "--json")  # fmt: skip
+                     "--max-boxes", "1", "--json")  # fmt: skip
     doc = json.loads(out.out)
     assert code == 5 and doc["verdict"] == "undecided" and 0 <= doc["covered"] < 1

@@ -22,6 +22,19 @@ Nothing of the joints is left to a remainder (eq. 2's ``N`` and ``T``); the only
 the trapezoid's, ``1/cos(r/2) − 1`` of each joint's change (0.5 % at r = 0.2 rad).  A
 KUKA KR 6 R900 sub-box of a quarter of its 6-D front work-cell region is bounded 1.9 % above
 its samples, where eq. 2 is 103 % above; at an eighth, 0.4 % against 15 %.
+
+Two refinements cut the slack where it costs sub-boxes:
+
+* A wide joint gets a polygon of ``k`` tangent sides (up to 4, :data:`ARC_SPAN`): the arc's
+  ends and ``k`` points ``(cos φ, sin φ) / cos(r/k)``, slack ``1/cos(r/k) − 1`` (a quarter of
+  the trapezoid's at ``k = 4``) for ``k + 2`` corners where halving the joint doubles the
+  sub-boxes.
+* The chain's first varying joint, when revolute and the weighted norm is unchanged by
+  turning about its axis: the Jacobian is turned back by that joint's rotation, ``R(u, τ)ᵀ
+  W J`` (same norms).  Every column of a variable after the joint no longer depends on it;
+  those before it (a base's) change as a rigid turn of the error, still affine in ``cos τ,
+  sin τ``.  So only they carry that joint's slack.  (On the KR 6 with its base toleranced,
+  its first joint was a third of all splits.)
 """
 
 from __future__ import annotations
@@ -49,6 +62,9 @@ __all__ = ["ARC_JOINTS", "ARC_LIMIT", "arc_upper", "evaluate_chain_boxes"]
 ARC_LIMIT = 0.6 * np.pi
 #: Varying joints up to which eq. 4 is used (its 4^d corner searches: 4,096 per sub-box at 6).
 ARC_JOINTS = 6
+#: Half the arc between two tangent points of a joint's polygon (rad), as far as 2 … 4 sides
+#: reach: its slack ``1/cos(r/k) − 1`` is then at most 0.125 % (eq. 3 with ``k`` sides).
+ARC_SPAN = 0.05
 _FLOATS = 1 << 22  # floats of vertex matrices per step (32 MiB): bounded memory
 
 
@@ -61,19 +77,46 @@ def _grid(rev: NDArray[np.bool_]) -> NDArray:
     return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(axes))
 
 
-def _corner_values(T: NDArray, r: NDArray, rev: NDArray[np.bool_]) -> NDArray:
+def _corner_values(T: NDArray, r: NDArray, rev: NDArray[np.bool_],
+                   sides: NDArray | None = None) -> NDArray:  # fmt: skip
     """Eq. 3 along every joint: ``T`` ``(m, 3|2, …, n, l)`` sampled at the offsets of
-    :func:`_grid` becomes the values at the trapezoids' (segments') corners."""
+    :func:`_grid` becomes the values at the trapezoids' corners (a prismatic joint's ends
+    stay); with
+    ``sides[a] = k > 2``, at the corners of the polygon of ``k`` tangent sides
+    (:func:`_polygon`)."""
     m = len(T)
     for a, revolute in enumerate(rev):
         if not revolute:
             continue
         T = np.moveaxis(T, a + 1, 1)
         fm, f0, fp = T[:, 0], T[:, 1], T[:, 2]
-        k = (1.0 / (4.0 * np.cos(r[:, a] / 2) ** 2)).reshape((m,) + (1,) * (T.ndim - 2))
-        D = k * (fp - fm)
-        T = np.moveaxis(np.stack([fm, fp, f0 + D, f0 - D], axis=1), 1, a + 1)
+        k = 2 if sides is None else int(sides[a])
+        if k == 2:
+            c = (1.0 / (4.0 * np.cos(r[:, a] / 2) ** 2)).reshape((m,) + (1,) * (T.ndim - 2))
+            D = c * (fp - fm)
+            T = np.moveaxis(np.stack([fm, fp, f0 + D, f0 - D], axis=1), 1, a + 1)
+            continue
+        al, be = _polygon(r[:, a], k)
+        shape = (m, k) + (1,) * (T.ndim - 2)
+        even, odd = ((fp + fm) / 2 - f0)[:, None], ((fp - fm) / 2)[:, None]
+        inner = f0[:, None] + even * al.reshape(shape) + odd * be.reshape(shape)
+        T = np.moveaxis(np.concatenate([fm[:, None], fp[:, None], inner], axis=1), 1, a + 1)
     return T
+
+
+def _polygon(r: NDArray, k: int) -> tuple[NDArray, NDArray]:
+    """The inner corners of the polygon about the arc ``|τ| ≤ r`` whose sides touch it at
+    ``k + 1`` equally spaced points (its ends among them): ``k`` points ``ρ (cos φ, sin φ)``,
+    ``φ = −r + (2i + 1) r/k``, ``ρ = 1/cos(r/k)`` (slack ``1/cos(r/k) − 1``), as the weights
+    ``α, β`` ``(m, k)`` of ``f = f(0) + α ((f(r) + f(−r))/2 − f(0)) + β (f(r) − f(−r))/2``
+    for ``f = a + b cos τ + c sin τ``: ``α = (1 − ρ cos φ)/(1 − cos r)``, ``β = ρ sin φ /
+    sin r``, without cancellation."""
+    r = r[:, None]
+    phi = -r + (2 * np.arange(k) + 1) * r / k
+    h = r / k
+    rho = 1 / np.cos(h)
+    one = 2 * np.sin((phi + h) / 2) * np.sin((phi - h) / 2) * rho  # 1 − cos φ / cos h
+    return one / (2 * np.sin(r / 2) ** 2), rho * np.sin(phi) / np.sin(r)
 
 
 def arc_upper(b: ChainBounds, lo: NDArray, hi: NDArray, enough: float | None = None) -> NDArray:
@@ -100,15 +143,30 @@ def arc_upper(b: ChainBounds, lo: NDArray, hi: NDArray, enough: float | None = N
     >>> bool(exact <= up < exact * (1 + 1e-7))
     True
     """
+    return _arc_bounds(b, lo, hi, enough, np.zeros(len(lo), int))[0]
+
+
+def _arc_bounds(b: ChainBounds, lo: NDArray, hi: NDArray, enough: float | None,
+                split: NDArray) -> tuple[NDArray, NDArray]:  # fmt: skip
+    """:func:`arc_upper` and the joint each sub-box is best split along: its widest revolute
+    joint beyond :data:`ARC_LIMIT`, else the one whose trapezoid adds most
+    (:func:`_slack_split`), else ``split``."""
     var = list(b.varying)
     m = len(lo)
     c, r = (lo + hi) / 2, ((hi - lo) / 2)[:, var] * (1 + _INFLATE)  # eq. 2's widening
     rev = np.array([b.chain.transforms[b.joint_ops[j]].kind == "R" for j in var], bool)
     out = np.full(m, np.inf)
-    ok = ~np.any((r > ARC_LIMIT) & rev, axis=1) & (len(var) <= ARC_JOINTS)
+    over = (r > ARC_LIMIT) & rev
+    split = np.asarray(split, int).copy()
+    wide = np.flatnonzero(over.any(axis=1))
+    if wide.size:
+        split[wide] = np.array(var)[np.argmax(np.where(over[wide], r[wide], -1.0), axis=1)]
+    ok = ~np.any(over, axis=1) & (len(var) <= ARC_JOINTS)
+    turn = _turning(b, lo[0]) if m else None
     grid = _grid(rev)
     n, l = len(b.rows), (len(b.names) if b.mix is None else b.mix.shape[1])
-    per = int(np.prod(np.where(rev, 4, 2))) * n * l
+    sides = _sides(r[ok], rev, n * l)
+    per = int(np.prod(np.where(rev, sides + 2, 2))) * n * l
     step = max(1, _FLOATS // per)
     rows = np.flatnonzero(ok)
     for i in range(0, len(rows), step):
@@ -116,10 +174,97 @@ def arc_upper(b: ChainBounds, lo: NDArray, hi: NDArray, enough: float | None = N
         Q = np.repeat(c[k, None], len(grid), axis=1)
         Q[:, :, var] += grid[None] * r[k, None]
         A = _jacobians(b, Q.reshape(-1, c.shape[1]), first_only=True)
+        if turn is not None:
+            A = _turned(A, b, turn, (Q - c[k, None]).reshape(-1, c.shape[1]))
         T = A.reshape((len(k), *np.where(rev, 3, 2), n, l))
-        M = _grouped(_corner_values(T, r[k], rev), _steadiest(T))
+        split[k] = _slack_split(T, r[k], rev, b.corner_widths, split[k], (var, sides))
+        M = _grouped(_corner_values(T, r[k], rev, sides), _steadiest(T))
         out[k] = _largest(M, b.corner_widths, enough, len(k)).reshape(len(k), -1).max(axis=1)
-    return (out + b.remainder) * (1 + ROUNDING) + b.margin
+    upper = (out + b.remainder) * (1 + ROUNDING) + b.margin
+    return upper, split
+
+
+def _sides(r: NDArray, rev: NDArray[np.bool_], per: int) -> NDArray:
+    """Tangent sides of each joint's polygon (:func:`_polygon`): ``⌈r/ARC_SPAN⌉`` over the
+    batch's half-widths ``r``, 2 (the trapezoid) to 4, fewer while a sub-box's corner
+    products (``per`` floats each) would exceed ``_FLOATS``."""
+    k = np.full(len(rev), 2)
+    if len(r):
+        k = np.clip(np.ceil(r.max(axis=0) / ARC_SPAN), 2, 4).astype(int)
+    k[~rev] = 0
+    while np.prod(np.where(rev, k + 2, 2)) * per > _FLOATS and k.max() > 2:
+        k[np.argmax(k)] -= 1
+    return k
+
+
+def _turning(b: ChainBounds, q: NDArray) -> tuple[int, NDArray] | None:
+    """The transform of the chain's first varying joint and its axis (base frame), when that
+    joint is revolute and the weighted norm does not change under a rotation about it; else
+    ``None``.  No varying joint acts before it, so the axis is the same over the region."""
+    var = set(b.varying)
+    at = next((i for i, t in enumerate(b.chain.transforms) if t.joint in var), None)
+    if at is None or b.chain.transforms[at].kind != "R":
+        return None
+    u = b.chain._forward_pass(np.asarray(q, float)[None], None).axes[at][0]
+    W, rows = b.weights, tuple(b.rows)
+    if rows == (0, 1, 2):
+        K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+        ok = np.array_equal(W @ K, K @ W)  # W turns with the joint: ‖W Rᵀe‖ = ‖W e‖
+    else:
+        ok = rows == (0, 1) and u[0] == 0 and u[1] == 0 and W[0, 0] == W[1, 1] and (
+            W[0, 1] == -W[1, 0])  # fmt: skip
+    return (at, u) if ok else None
+
+
+def _turned(A: NDArray, b: ChainBounds, turn: tuple[int, NDArray], dq: NDArray) -> NDArray:
+    """``R(u, v)ᵀ A`` ``(k, n, l)``, with ``v`` the first varying joint's turn ``dq`` from its
+    sub-box's centre: the same norms (:func:`_turning`), and the columns of every variable
+    after that joint no longer depend on it (those before it still are affine in its cosine
+    and sine: a rigid turn of the error), so its trapezoid's slack (eq. 3) reaches only
+    those."""
+    at, u = turn
+    v = b.chain.transforms[at].joint_value(dq)
+    cs, sn = np.cos(v)[:, None, None], np.sin(v)[:, None, None]
+    if A.shape[1] == 2:  # the x, y rows of a turn about ±z
+        sn = sn * np.sign(u[2])
+        return np.stack([cs[:, 0] * A[:, 0] + sn[:, 0] * A[:, 1],
+                         cs[:, 0] * A[:, 1] - sn[:, 0] * A[:, 0]], axis=1)  # fmt: skip
+    ux = np.cross(u, A, axisb=1, axisc=1)
+    ud = np.einsum("i,kil->kl", u, A)[:, None, :]
+    return cs * A - sn * ux + (1 - cs) * u[None, :, None] * ud
+
+
+def _slack_split(T: NDArray, r: NDArray, rev: NDArray[np.bool_], w: NDArray,
+                 fallback: NDArray, joints: tuple) -> NDArray:  # fmt: skip
+    """Per sub-box, the varying joint (index) whose trapezoid adds most above its arc: from
+    the samples ``T`` along each joint through the centre, ``f = a + b cos τ + c sin τ`` and
+    the corner ``(1, ±tan(r/2))`` is the arc's point at ``±r/2`` scaled by ``1/cos(r/2)``,
+    ``(b cos(r/2) ± c sin(r/2)) (1/cos(r/2) − 1)`` above it (its weighted column norms).  A
+    prismatic joint adds nothing (its segment's ends are exact).  The joints ``var``, or
+    ``fallback`` where none adds anything."""
+    m, d = r.shape
+    if not d:
+        return fallback
+    var, sides = joints
+    score = np.zeros((m, d))
+    for a in np.flatnonzero(rev):
+        line = [slice(None)] + [1 if rev[e] else 0 for e in range(d)]
+        f0 = T[tuple(line)]
+        line[a + 1] = 0
+        fm = T[tuple(line)]
+        line[a + 1] = 2
+        fp = T[tuple(line)]
+        ra = r[:, a]
+        safe = np.where(ra > 1e-6, ra, 1.0)[:, None, None]  # below: ~1e-13 of it, nothing
+        bc = (fp + fm - 2 * f0) / (2 * (np.cos(safe) - 1))
+        sc = (fp - fm) / (2 * np.sin(safe))
+        h = safe / sides[a]
+        for sign in (1.0, -1.0):
+            X = (bc * np.cos(h) + sign * sc * np.sin(h)) * (1 / np.cos(h) - 1)
+            score[:, a] = np.maximum(score[:, a], np.linalg.norm(X, axis=1) @ w)
+        score[ra <= 1e-6, a] = 0.0
+    best = np.argmax(score, axis=1)
+    return np.where(score[np.arange(m), best] > 0, np.asarray(var)[best], fallback)
 
 
 def _steadiest(T: NDArray) -> int:
@@ -200,6 +345,7 @@ def evaluate_chain_boxes(b: ChainBounds, lo: NDArray, hi: NDArray,
     if not again.any():
         return batch
     raw = None if enough is None else (enough - b.margin) / (1 + ROUNDING) - b.remainder
-    upper = batch.upper.copy()
-    upper[again] = np.minimum(upper[again], arc_upper(b, lo[again], hi[again], raw))
-    return replace(batch, upper=upper)
+    upper, split = batch.upper.copy(), batch.split.copy()
+    arc, split[again] = _arc_bounds(b, lo[again], hi[again], raw, split[again])
+    upper[again] = np.minimum(upper[again], arc)
+    return replace(batch, upper=upper, split=split)
