@@ -82,6 +82,26 @@ def kr6_workload(scale: float = 0.98):
         return workload(FRONT_CELL, scale, load_study(path), postures=200)
 
 
+def kr6_24_workload():
+    """The KR 6 R900 with its base's ``a0, alpha0`` toleranced too (24 tolerances: joint 1 is
+    no longer invariant, six joints vary), and the table ``synthesize --certify --output``
+    issued for it (benchmarks/kr6_front_cell_24.toml, 2026-12-24: its worst 49.60 µm by an
+    independent search)."""
+    import tempfile
+
+    from mechtol.study.workflow import read_tolerances
+
+    text = KR6.replace('"!alpha7"]', '"!alpha7", "a0", "alpha0"]')
+    text = text.replace("joints = [[0, -90, 0, 0, 0, 0]]", "region = { ranges = "
+                        f"{FRONT_CELL}, count = 200, seed = 0 }}")  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "kr6.toml"
+        path.write_text(text, encoding="utf-8")
+        study = load_study(path)
+    table = read_tolerances(study, ROOT / "benchmarks" / "kr6_front_cell_24.toml")
+    return study.mechanism, Region.of(FRONT_CELL, angle_unit="deg"), np.asarray(table)
+
+
 def _executor(kind: str):
     if kind == "serial":
         return None, None
@@ -107,8 +127,11 @@ def _executor(kind: str):
     return client.get_executor(), lambda: (client.close(), cluster.close())
 
 
-def one(kind: str) -> None:
-    mech, region, d = kr6_workload()
+def one(kind: str, work: str = "kr6") -> None:
+    from mechtol.study.workers import tune_malloc
+
+    tune_malloc()  # as the command line does in its own process
+    mech, region, d = kr6_workload() if work == "kr6" else kr6_24_workload()
     ex, close = _executor(kind)
     try:
         if ex is not None:  # the workers import mechtol once (seconds): not the scaling
@@ -139,9 +162,11 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     kinds = ("serial", "pool", "dask", "dask-profiled", "dask-raw")
     p.add_argument("--executor", choices=kinds, default="serial")
+    p.add_argument("--workload", choices=("kr6", "kr6-24"), default="kr6",
+                   help="22 tolerances (joint 1 invariant) or 24 (six joints vary)")
     p.add_argument("--dimensions", action="store_true", help="the growth with the dimension")
     args = p.parse_args()
-    dimensions() if args.dimensions else one(args.executor)
+    dimensions() if args.dimensions else one(args.executor, args.workload)
 
 
 if __name__ == "__main__":

@@ -60,12 +60,14 @@ __all__ = ["ARC_JOINTS", "ARC_LIMIT", "arc_upper", "evaluate_chain_boxes"]
 #: Half-widths (rad) up to which a revolute joint is enclosed by eq. 3 (the trapezoid's
 #: slack 1/cos(r/2) − 1 is 41 % at π/2 and unbounded at π).
 ARC_LIMIT = 0.6 * np.pi
-#: Varying joints up to which eq. 4 is used (its 4^d corner searches: 4,096 per sub-box at 6).
+#: Varying joints up to which eq. 4 is used (its 4^d … 6^d corner searches: up to 46,656 per
+#: sub-box at 6).
 ARC_JOINTS = 6
 #: Half the arc between two tangent points of a joint's polygon (rad), as far as 2 … 4 sides
 #: reach: its slack ``1/cos(r/k) − 1`` is then at most 0.125 % (eq. 3 with ``k`` sides).
 ARC_SPAN = 0.05
 _FLOATS = 1 << 22  # floats of vertex matrices per step (32 MiB): bounded memory
+_SLICE = 1 << 18  # floats of them whose cheap bounds are taken at once (2 MiB)
 
 
 def _grid(rev: NDArray[np.bool_]) -> NDArray:
@@ -184,6 +186,18 @@ def _arc_bounds(b: ChainBounds, lo: NDArray, hi: NDArray, enough: float | None,
     return upper, split
 
 
+def corner_products(b: ChainBounds, lo: NDArray, hi: NDArray) -> int:
+    """The most corner products eq. 4 takes for one of the sub-boxes ``[lo, hi]`` (1 without
+    a varying joint): what a sub-box costs."""
+    var = list(b.varying)
+    if not var or not len(lo):
+        return 1
+    r = ((hi - lo) / 2)[:, var]
+    rev = np.array([b.chain.transforms[b.joint_ops[j]].kind == "R" for j in var], bool)
+    n, l = len(b.rows), (len(b.names) if b.mix is None else b.mix.shape[1])
+    return int(np.prod(np.where(rev, _sides(r, rev, n * l) + 2, 2)))
+
+
 def _sides(r: NDArray, rev: NDArray[np.bool_], per: int) -> NDArray:
     """Tangent sides of each joint's polygon (:func:`_polygon`): ``⌈r/ARC_SPAN⌉`` over the
     batch's half-widths ``r``, 2 (the trapezoid) to 4, fewer while a sub-box's corner
@@ -294,16 +308,26 @@ def _largest(M: NDArray, w: NDArray, enough: float | None, boxes: int = 1) -> ND
     shape = M.shape[:2]
     if enough is None:
         return worst_corners(M.reshape(-1, *M.shape[2:]), w)[0].reshape(shape)
-    U = zonotope_radius(M, w)
-    some = np.any(U > enough, axis=1)
-    if some.any() and shape[1] > 1:
-        A = M[some].mean(axis=1)
-        near = worst_corners(A, w)[0][:, None] + zonotope_radius(M[some] - A[:, None], w)
-        U[some] = np.minimum(U[some], near)
+    U = np.empty(shape)
+    step = max(1, _SLICE // int(np.prod(M.shape[1:])))
+    for i in range(0, shape[0], step):  # slices that stay in the cache
+        U[i : i + step] = _cheap(M[i : i + step], w, enough)
     search = U > enough
     if search.any():
         U = _searched(M.reshape(-1, *M.shape[2:]), w, U.reshape(boxes, -1),
                       search.reshape(boxes, -1)).reshape(shape)  # fmt: skip
+    return U
+
+
+def _cheap(M: NDArray, w: NDArray, enough: float) -> NDArray:
+    """:func:`_largest`'s bounds without a search of the products themselves: each
+    product's radius, lowered to its group's where that is above ``enough``."""
+    U = zonotope_radius(M, w)
+    some = np.any(U > enough, axis=1)
+    if some.any() and M.shape[1] > 1:
+        A = M[some].mean(axis=1)
+        near = worst_corners(A, w)[0][:, None] + zonotope_radius(M[some] - A[:, None], w)
+        U[some] = np.minimum(U[some], near)
     return U
 
 

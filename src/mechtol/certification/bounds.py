@@ -52,6 +52,9 @@ BRUTE_FORCE_UP_TO = 14  # tolerances: every corner is visited (2^13 ± pairs), n
 ROUNDING = 1e-8
 _INFLATE = 1e-12  # sub-box half-widths are widened by this (relative): c ± r covers [lo, hi]
 _CHUNK = 1 << 18  # floats per corner product: bounded memory
+# the rounding of the cubic's normalised determinant at most (about 4,500 ulps), times
+# 1 + q/p: the entries of S − qI carry the rounding of S's, q/p times their own size
+_CUBIC = 1e-12
 
 
 def levers(chain, names, tolerances, region: Region) -> NDArray[np.float64]:
@@ -374,8 +377,40 @@ def zonotope_radius(G: NDArray, w: NDArray) -> NDArray:
     h = np.linalg.norm(G, axis=-2) * w  # (..., g)
     safe = np.where(h > 0, h, 1.0)
     Gw = G * (w / np.sqrt(safe))[..., None, :]
-    lam = np.linalg.eigvalsh(Gw @ np.swapaxes(Gw, -1, -2))[..., -1]
+    S = Gw @ np.swapaxes(Gw, -1, -2)
+    lam = _largest_eigenvalue(S) if S.shape[-1] == 3 else np.linalg.eigvalsh(S)[..., -1]
     return np.sqrt(np.maximum(h.sum(axis=-1) * np.maximum(lam, 0.0), 0.0)) * (1 + 1e-12)
+
+
+def _largest_eigenvalue(S: NDArray) -> NDArray:
+    """An upper bound of the largest eigenvalue of every symmetric ``S`` ``(..., 3, 3)``, in
+    closed form, 9× faster than LAPACK on these sizes: the trigonometric solution of the
+    characteristic cubic, ``q + 2p f(r)``, ``f(r) = cos(arccos(r)/3)``, ``q = tr S / 3``,
+    ``p² = ‖S − qI‖²_F / 6``, ``r = det((S − qI)/p) / 2``.  The rounding moves ``r`` by
+    less than ``δ = _CUBIC (1 + q/p)``, which moves ``f`` by at most ``δ max f'`` over
+    ``[r − δ, r]`` (``f' = 1/(3 (3 − 4 sin²(arccos(r)/3)))``: 1/9 where the largest
+    eigenvalue stands alone, as for parallel columns) and by ``½ √δ`` in any case (``f`` is
+    ½-Hölder where the two largest meet): that is added.  ``S`` is first scaled by a power of
+    two (exact) to entries below 1, and the result rounded up once scaled back."""
+    # scaled by a power of two (exactly) to entries below 1: no squares underflow
+    big = np.abs(S).max(axis=(-2, -1))
+    two = np.ldexp(1.0, np.frexp(np.where(big > 0, big, 1.0))[1])[..., None, None]
+    S = S / two
+    a, b, c = S[..., 0, 0], S[..., 1, 1], S[..., 2, 2]
+    d, e, f = S[..., 0, 1], S[..., 1, 2], S[..., 0, 2]
+    q = (a + b + c) / 3
+    a, b, c = a - q, b - q, c - q
+    p = np.sqrt((a * a + b * b + c * c + 2 * (d * d + e * e + f * f)) / 6)
+    safe = np.where(p > 0, p, 1.0)
+    a, b, c, d, e, f = (x / safe for x in (a, b, c, d, e, f))
+    r = np.clip((a * (b * c - e * e) - d * (d * c - e * f) + f * (d * e - b * f)) / 2, -1, 1)
+    dr = _CUBIC * (1 + np.abs(q) / safe)  # S − qI loses digits where p ≪ q
+    low = np.sin(np.arccos(np.maximum(r - dr, -1.0)) / 3) ** 2
+    with np.errstate(divide="ignore"):
+        slope = dr / (3 * np.maximum(3 - 4 * low, 0.0))
+    moved = np.minimum(slope, 0.5 * np.sqrt(dr))
+    lam = (q + 2 * p * (np.cos(np.arccos(r) / 3) + moved)) * (1 + 1e-12) * two[..., 0, 0]
+    return np.nextafter(lam, np.inf)  # the scaling back rounds too (subnormal results)
 
 
 def linear_errors(b: ChainBounds, Q: NDArray, S: NDArray) -> NDArray:

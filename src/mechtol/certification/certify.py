@@ -29,7 +29,7 @@ from ..tolerancing.accuracy import Accuracy
 from ..tolerancing.calibration import CalibratedChain
 from ..tolerancing.corners import all_corners
 from ..tolerancing.problem import ToleranceProblem
-from .arcs import evaluate_chain_boxes
+from .arcs import corner_products, evaluate_chain_boxes
 from .bounds import ChainBounds, full_errors, invariant_joints, linear_errors
 from .closed import LoopBounds, absolute, evaluate_loop_boxes, loop_error
 from .region import Region
@@ -41,10 +41,11 @@ Verdict = Literal["certified", "violated", "undecided"]
 VERDICTS: tuple[str, ...] = ("certified", "violated", "undecided")
 EXCEEDING = 16  # poses above C kept for a re-synthesis
 BATCH = 4096  # sub-boxes bisected per round, the largest bounds first
-# sub-boxes per task at most (the partition depends on the round's size only, never on the
-# executor: the answer is the serial one); a chain's sub-box costs up to 4^d corner searches
-# (eq. 4), so its tasks are smaller, and small enough that two workers end a round together
-CHUNK, CHAIN_CHUNK = 256, 16
+# sub-boxes per task at most (the partition depends on the round's boxes only, never on the
+# executor: the answer is the serial one); a chain's sub-box costs up to 6^d corner searches
+# (eq. 4), so its tasks are smaller, and small enough that two workers end a round together:
+# at most CHAIN_PRODUCTS corner products a task (16 sub-boxes of 4^6, one of 6^6)
+CHUNK, CHAIN_CHUNK, CHAIN_PRODUCTS = 256, 16, 1 << 16
 
 
 @dataclass(frozen=True, repr=False)
@@ -270,7 +271,8 @@ def _run(b, lo: NDArray, hi: NDArray, state: NDArray, executor: Executor | None,
     """Evaluate the sub-boxes in fixed chunks, on ``executor`` or here, in order; here, the
     chunks after ``deadline`` are left (the result is the evaluated prefix).  ``enough``: a
     chain's bound that makes a sub-box a leaf (it is not tightened below it)."""
-    k = CHUNK if isinstance(b, LoopBounds) else CHAIN_CHUNK
+    k = CHUNK if isinstance(b, LoopBounds) else max(1, min(
+        CHAIN_CHUNK, CHAIN_PRODUCTS // corner_products(b, lo, hi)))  # fmt: skip
     count = max(min(len(lo), 2), -(-len(lo) // k))  # two at least: early rounds spread too
     k = max(1, -(-len(lo) // count))  # equal chunks, no short last one
     parts = [(b, lo[i : i + k], hi[i : i + k], state[i : i + k], enough)

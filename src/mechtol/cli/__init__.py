@@ -124,8 +124,12 @@ def _command(args: argparse.Namespace, console: Console, err: Console) -> int:
         cases_table(console)
         return EXIT_OK
     if args.command in ("analyze", "synthesize", "validate", "sweep", "certify"):
+        from ..study.workers import tune_malloc
         from .run import run as run_study  # numpy and the library load here
 
+        # this process computes too (serially, or the certificate's own rounds): its large
+        # temporaries from the heap, not mapped afresh each time (certify 10-15 % faster)
+        tune_malloc()
         return run_study(args, console, err, json_safe)
     return reproduce(args, console)
 
