@@ -4,14 +4,14 @@ Dask ``LocalCluster`` of processes), and how its time grows with the region's di
 Run one workload (time it from outside, paired with the serial run)::
 
     python benchmarks/paired.py -n 3 \\
-        --vs "python benchmarks/bench_certify_scale.py --executor serial" \\
-        -- python benchmarks/bench_certify_scale.py --executor dask
+        --vs "python benchmarks/bench_certify_scale.py --workload kr6-24 --executor serial" \\
+        -- python benchmarks/bench_certify_scale.py --workload kr6-24 --executor dask
 
 or the growth with the dimension (2 … 6 free joints, serial, printed as a Markdown table)::
 
     python benchmarks/bench_certify_scale.py --dimensions
 
-The executors' workload is the KUKA KR 6 R900 (built in) over the 6-D front work-cell region
+The executors' default workload is the KUKA KR 6 R900 (built in) over the 6-D front work-cell region
 of issue 27 (±60°, −120…−30°, −60…30°, ±90°, ±90°, ±180°), its 22 DH parameters toleranced,
 the exact box at 200 postures of the region scaled by 0.98 (its worst, 49.70 µm, as close
 to C as the table ``synthesize --certify`` issues there), C = 50 µm: a fixed set of
@@ -20,6 +20,10 @@ the speed-up.  The Dask cluster's workers run without Dask's statistical profile
 every thread every 10 ms: docs/certify.md).  The dimensions' is the PUMA 560 of
 ``examples/puma560_dh.toml`` (11 tolerances, the exact box at 40 postures of each region ×
 0.97).
+
+``--workload kr6-24`` is issue 27's own: that robot and region with the base's ``a0,
+alpha0`` toleranced too (24 tolerances, six joints vary) and the table ``synthesize
+--certify --output`` issued for it (benchmarks/kr6_front_cell_24.toml), C = 50 µm.
 """
 
 from __future__ import annotations
