@@ -200,3 +200,30 @@ def test_a_planar_turn_only_where_the_weights_turn_with_it():
         ups.append(arc_upper(b, region.lo[None], region.hi[None])[0] / _margins(b, found) - 1)
         assert ups[-1] >= -1e-9
     assert ups[0] < 1e-9 < 1e-3 < ups[1]
+
+
+def test_a_sub_box_bound_does_not_depend_on_the_others_of_its_batch():
+    """A joint of (almost) no width in one sub-box, wide in another of the same call (its
+    polygon of 4 sides): each gets the bound it gets alone, finite."""
+    chain = Chain.from_dh([DHRow(a=0.3), DHRow(a=0.2)])
+    b = ChainBounds.build(chain, ["a1", "a2", "theta2"], (0, 1, 2), [1e-4] * 3,
+                          Region(np.zeros(2), np.array([1.0, 2.0])))  # fmt: skip
+    lo, hi = np.array([[0.0, 0.0], [0.5, 0.5]]), np.array([[1.0, 2.0], [0.5 + 1e-200, 2.0]])
+    both = arc_upper(b, lo, hi)
+    assert np.all(np.isfinite(both))
+    assert both[1] == arc_upper(b, lo[1:], hi[1:])[0]
+
+
+def test_the_kr6_base_turns_about_z_for_an_xy_requirement():
+    """The KR 6's base ``alpha0 = π`` leaves joint 1's axis z up to 1e-16: a requirement in
+    x, y (and one weighting x, y alike) turns with it; the bound stays above dense samples."""
+    chain = robot("kr6r900")
+    fixed = np.deg2rad([-80.0, -20.0, 30.0, 45.0, 60.0])
+    region = Region(np.r_[np.deg2rad(-60.0), fixed], np.r_[np.deg2rad(60.0), fixed])
+    for rows, W in (((0, 1), None), ((0, 1, 2), np.diag([1.0, 1.0, 0.5]))):
+        b = ChainBounds.build(chain, ["a2", "d5", "alpha3", "a0"], rows, [5e-6, 5e-6, 5e-6, 1e-6],
+                              region, W)  # fmt: skip
+        assert arcs._turning(b, region.lo) is not None
+        Q = np.linspace(region.lo, region.hi, 2001)
+        found = worst_corners(_jacobians(b, Q, first_only=True), b.tolerances)[0].max()
+        assert found <= arc_upper(b, region.lo[None], region.hi[None])[0] < found * 1.01

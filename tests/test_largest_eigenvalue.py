@@ -50,3 +50,10 @@ def test_the_closed_form_is_above_the_largest_eigenvalue(spectrum, seed, scale):
     top = float(np.linalg.eigvalsh(S)[-1])
     assert _above(up, S)
     assert up <= top * (1 + 1e-6) + 1e-15 * np.abs(S).max() + 1e-300
+
+
+def test_the_scale_neither_overflows_nor_underflows():
+    for top in (1.7e308, 2.0**1023, 1e-300, 2e-313):
+        S = np.diag([top, top / 3, 0.0])
+        up = float(_largest_eigenvalue(S[None])[0])
+        assert np.isfinite(up) and top <= up <= top * (1 + 1e-6) + 1e-320

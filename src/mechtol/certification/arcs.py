@@ -68,6 +68,7 @@ ARC_JOINTS = 6
 ARC_SPAN = 0.05
 _FLOATS = 1 << 22  # floats of vertex matrices per step (32 MiB): bounded memory
 _SLICE = 1 << 18  # floats of them whose cheap bounds are taken at once (2 MiB)
+_TINY = 1e-6  # half-widths (rad) below which a polygon gains nothing on the trapezoid
 
 
 def _grid(rev: NDArray[np.bool_]) -> NDArray:
@@ -98,7 +99,11 @@ def _corner_values(T: NDArray, r: NDArray, rev: NDArray[np.bool_],
             D = c * (fp - fm)
             T = np.moveaxis(np.stack([fm, fp, f0 + D, f0 - D], axis=1), 1, a + 1)
             continue
-        al, be = _polygon(r[:, a], k)
+        tiny = r[:, a] <= _TINY
+        al, be = _polygon(np.where(tiny, 1.0, r[:, a]), k)
+        # an arc too short for the polygon's formulas: the trapezoid's two corners, in turn
+        trap = np.where(np.arange(k) % 2, -1.0, 1.0) / (2 * np.cos(r[:, a, None] / 2) ** 2)
+        al[tiny], be[tiny] = 0.0, trap[tiny]
         shape = (m, k) + (1,) * (T.ndim - 2)
         even, odd = ((fp + fm) / 2 - f0)[:, None], ((fp - fm) / 2)[:, None]
         inner = f0[:, None] + even * al.reshape(shape) + odd * be.reshape(shape)
@@ -220,6 +225,8 @@ def _turning(b: ChainBounds, q: NDArray) -> tuple[int, NDArray] | None:
     if at is None or b.chain.transforms[at].kind != "R":
         return None
     u = b.chain._forward_pass(np.asarray(q, float)[None], None).axes[at][0]
+    if abs(u[0]) <= 1e-12 and abs(u[1]) <= 1e-12:  # z up to the rounding of a base's π
+        u = np.array([0.0, 0.0, np.sign(u[2])])
     W, rows = b.weights, tuple(b.rows)
     if rows == (0, 1, 2):
         K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])

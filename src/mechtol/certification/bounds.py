@@ -391,10 +391,10 @@ def _largest_eigenvalue(S: NDArray) -> NDArray:
     ``[r − δ, r]`` (``f' = 1/(3 (3 − 4 sin²(arccos(r)/3)))``: 1/9 where the largest
     eigenvalue stands alone, as for parallel columns) and by ``½ √δ`` in any case (``f`` is
     ½-Hölder where the two largest meet): that is added.  ``S`` is first scaled by a power of
-    two (exact) to entries below 1, and the result rounded up once scaled back."""
-    # scaled by a power of two (exactly) to entries below 1: no squares underflow
+    two (exact) to entries below 2, and the result rounded up once scaled back."""
+    # scaled by a power of two (exactly) to entries below 2: no squares underflow or overflow
     big = np.abs(S).max(axis=(-2, -1))
-    two = np.ldexp(1.0, np.frexp(np.where(big > 0, big, 1.0))[1])[..., None, None]
+    two = np.ldexp(1.0, np.frexp(np.where(big > 0, big, 1.0))[1] - 1)[..., None, None]
     S = S / two
     a, b, c = S[..., 0, 0], S[..., 1, 1], S[..., 2, 2]
     d, e, f = S[..., 0, 1], S[..., 1, 2], S[..., 0, 2]
