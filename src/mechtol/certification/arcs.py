@@ -156,12 +156,12 @@ def arc_upper(b: ChainBounds, lo: NDArray, hi: NDArray, enough: float | None = N
 def _arc_bounds(b: ChainBounds, lo: NDArray, hi: NDArray, enough: float | None,
                 split: NDArray) -> tuple[NDArray, NDArray]:  # fmt: skip
     """:func:`arc_upper` and the joint each sub-box is best split along: its widest revolute
-    joint beyond :data:`ARC_LIMIT`, else the one whose trapezoid adds most
+    joint beyond :data:`ARC_LIMIT`, else the one whose polygon adds most
     (:func:`_slack_split`), else ``split``."""
     var = list(b.varying)
     m = len(lo)
     c, r = (lo + hi) / 2, ((hi - lo) / 2)[:, var] * (1 + _INFLATE)  # eq. 2's widening
-    rev = np.array([b.chain.transforms[b.joint_ops[j]].kind == "R" for j in var], bool)
+    rev = _revolute(b)
     out = np.full(m, np.inf)
     over = (r > ARC_LIMIT) & rev
     split = np.asarray(split, int).copy()
@@ -171,10 +171,10 @@ def _arc_bounds(b: ChainBounds, lo: NDArray, hi: NDArray, enough: float | None,
     ok = ~np.any(over, axis=1) & (len(var) <= ARC_JOINTS)
     turn = _turning(b, lo[0]) if m else None
     grid = _grid(rev)
-    n, l = len(b.rows), (len(b.names) if b.mix is None else b.mix.shape[1])
-    sides = _sides(r[ok], rev, n * l)
-    per = int(np.prod(np.where(rev, sides + 2, 2))) * n * l
-    step = max(1, _FLOATS // per)
+    per = _floats(b)
+    n, l = len(b.rows), per // len(b.rows)
+    sides = _sides(r[ok], rev, per)
+    step = max(1, _FLOATS // (_products(sides, rev) * per))
     rows = np.flatnonzero(ok)
     for i in range(0, len(rows), step):
         k = rows[i : i + step]
@@ -197,10 +197,23 @@ def corner_products(b: ChainBounds, lo: NDArray, hi: NDArray) -> int:
     var = list(b.varying)
     if not var or not len(lo):
         return 1
-    r = ((hi - lo) / 2)[:, var]
-    rev = np.array([b.chain.transforms[b.joint_ops[j]].kind == "R" for j in var], bool)
-    n, l = len(b.rows), (len(b.names) if b.mix is None else b.mix.shape[1])
-    return int(np.prod(np.where(rev, _sides(r, rev, n * l) + 2, 2)))
+    rev = _revolute(b)
+    return _products(_sides(((hi - lo) / 2)[:, var], rev, _floats(b)), rev)
+
+
+def _revolute(b: ChainBounds) -> NDArray[np.bool_]:
+    """Whether each varying joint is revolute."""
+    return np.array([b.chain.transforms[b.joint_ops[j]].kind == "R" for j in b.varying], bool)
+
+
+def _floats(b: ChainBounds) -> int:
+    """Floats of one corner product: rows × columns (the contributors with ``mix``)."""
+    return len(b.rows) * (len(b.names) if b.mix is None else b.mix.shape[1])
+
+
+def _products(sides: NDArray, rev: NDArray[np.bool_]) -> int:
+    """Corner products of a sub-box: ``k + 2`` corners per revolute joint, 2 per prismatic."""
+    return int(np.prod(np.where(rev, sides + 2, 2)))
 
 
 def _sides(r: NDArray, rev: NDArray[np.bool_], per: int) -> NDArray:
@@ -211,7 +224,7 @@ def _sides(r: NDArray, rev: NDArray[np.bool_], per: int) -> NDArray:
     if len(r):
         k = np.clip(np.ceil(r.max(axis=0) / ARC_SPAN), 2, 4).astype(int)
     k[~rev] = 0
-    while np.prod(np.where(rev, k + 2, 2)) * per > _FLOATS and k.max() > 2:
+    while _products(k, rev) * per > _FLOATS and k.max() > 2:
         k[np.argmax(k)] -= 1
     return k
 
@@ -257,12 +270,12 @@ def _turned(A: NDArray, b: ChainBounds, turn: tuple[int, NDArray], dq: NDArray) 
 
 def _slack_split(T: NDArray, r: NDArray, rev: NDArray[np.bool_], w: NDArray,
                  fallback: NDArray, joints: tuple) -> NDArray:  # fmt: skip
-    """Per sub-box, the varying joint (index) whose trapezoid adds most above its arc: from
-    the samples ``T`` along each joint through the centre, ``f = a + b cos τ + c sin τ`` and
-    the corner ``(1, ±tan(r/2))`` is the arc's point at ``±r/2`` scaled by ``1/cos(r/2)``,
-    ``(b cos(r/2) ± c sin(r/2)) (1/cos(r/2) − 1)`` above it (its weighted column norms).  A
-    prismatic joint adds nothing (its segment's ends are exact).  The joints ``var``, or
-    ``fallback`` where none adds anything."""
+    """Per sub-box, the varying joint whose polygon of ``k`` sides adds most above its arc:
+    from the samples ``T`` along each joint through the centre, ``f = a + b cos τ + c sin τ``,
+    and a corner is the arc's point scaled by ``1/cos h``, ``h = r/k``:
+    ``(b cos h ± c sin h) (1/cos h − 1)`` above it (its weighted column norms).  A prismatic
+    joint adds nothing (its segment's ends are exact).  ``joints``: the varying joints and
+    their sides; ``fallback`` where no joint adds anything."""
     m, d = r.shape
     if not d:
         return fallback
@@ -276,14 +289,14 @@ def _slack_split(T: NDArray, r: NDArray, rev: NDArray[np.bool_], w: NDArray,
         line[a + 1] = 2
         fp = T[tuple(line)]
         ra = r[:, a]
-        safe = np.where(ra > 1e-6, ra, 1.0)[:, None, None]  # below: ~1e-13 of it, nothing
+        safe = np.where(ra > _TINY, ra, 1.0)[:, None, None]  # below: ~1e-13 of it, nothing
         bc = (fp + fm - 2 * f0) / (2 * (np.cos(safe) - 1))
         sc = (fp - fm) / (2 * np.sin(safe))
         h = safe / sides[a]
         for sign in (1.0, -1.0):
             X = (bc * np.cos(h) + sign * sc * np.sin(h)) * (1 / np.cos(h) - 1)
             score[:, a] = np.maximum(score[:, a], np.linalg.norm(X, axis=1) @ w)
-        score[ra <= 1e-6, a] = 0.0
+        score[ra <= _TINY, a] = 0.0
     best = np.argmax(score, axis=1)
     return np.where(score[np.arange(m), best] > 0, np.asarray(var)[best], fallback)
 
