@@ -140,7 +140,8 @@ class LoopBounds:
         nX, nq = len(b.root), len(c)
         ga = _closure(b, b.root[None], np.zeros((1, nX)), c[None], np.zeros((1, nq)),
                       b.tolerances, deriv=True)  # fmt: skip
-        groups = closure_groups(ga.dm[0, :, nX + nq :])
+        G = ga.dm[0, :, nX + nq :]
+        groups = closure_groups(G, -W @ np.linalg.solve(ga.dm[0, :, :nX], G))
         return replace(b, groups=groups)
 
     @property
@@ -273,8 +274,11 @@ def _meet(a: tuple[NDArray, NDArray], b: tuple[NDArray, NDArray]) -> tuple[NDArr
     hi = np.minimum(a[0] + a[1], b[0] + b[1])
     bad = ~(lo <= hi)  # NaN or disjoint: no reason to trust the second
     lo, hi = np.where(bad, a[0] - a[1], lo), np.where(bad, a[0] + a[1], hi)
+    wide = ~(np.isfinite(lo) & np.isfinite(hi))  # unbounded: the first's midpoint, radius ∞
+    lo, hi = np.where(wide, a[0], lo), np.where(wide, a[0], hi)
     mid = (lo + hi) / 2
-    return mid, (hi - lo) / 2 * (1 + 1e-12) + np.abs(mid) * 2.0**-52
+    rad = (hi - lo) / 2 * (1 + 1e-12) + np.abs(mid) * 2.0**-52
+    return mid, np.where(wide, np.inf, rad)
 
 
 def _partials(b: LoopBounds, X, q, yr, ga: Ball) -> tuple:
@@ -407,6 +411,7 @@ def _taylor(centred: tuple, M: tuple, inv: tuple, nX: int) -> tuple:
 
 
 _TERMS = 8  # of the Neumann series in :func:`_neumann`, the rest bounded by its tail
+_POWER_STEPS = 12  # towards E's Perron vector, for the tail's weights (:func:`_weighted_tail`)
 
 
 def _neumann(E: NDArray, e: NDArray, V: NDArray) -> NDArray:
@@ -414,23 +419,43 @@ def _neumann(E: NDArray, e: NDArray, V: NDArray) -> NDArray:
     ``V = |C|(|B_m| + B_r)``: row by row, where eq. 4's ``E𝟙 ‖V‖∞ / (1 − ‖E‖∞)`` gives
     every row its column's largest entry (a hexapod's error rows, in m, took the rotation
     rows' size). :data:`_TERMS` powers of ``E`` summed (:func:`_series`) and applied in one
-    product, then ``eᵏ ‖V‖∞ / (1 − e)`` for the tail (``e = ‖E‖∞ < 1``), each step rounded
-    up; ∞ where ``e ≥ 1``."""
+    product, then the tail, the smaller of ``eᵏ ‖V‖∞ / (1 − e)`` (``e = ‖E‖∞ < 1``) and its
+    weighted form (:func:`_weighted_tail`), each step rounded up; ∞ where ``e ≥ 1``."""
     S, tail = _series(E, e)
     shape = (-1,) + (1,) * (V.ndim - 1)
     with np.errstate(invalid="ignore", over="ignore"):
-        out = (_left(S, V) * (1 + 1e-12) + tail.reshape(shape) * np.max(V, axis=1, keepdims=True))
+        flat = tail.reshape(shape) * np.max(V, axis=1, keepdims=True)
+        out = _left(S, V) * (1 + 1e-12) + np.minimum(flat, _weighted_tail(E, V))
     return np.where((e < 1).reshape(shape), out * (1 + 1e-12), np.inf)  # no series: no bound
+
+
+def _weighted_tail(E: NDArray, V: NDArray) -> NDArray:
+    """``Σ_{k>T} Eᵏ V ≤ λ^{T+1} / (1 − λ) · u · max_j (V_j / u_j)`` for any ``u > 0`` with
+    ``E u ≤ λ u`` (then ``Eᵏ V ≤ λᵏ u max_j (V_j / u_j)``, ``E ≥ 0``), ``u`` from a few power
+    steps on ``E``: ``λ`` near the spectral radius of ``E``, below ``‖E‖∞`` where rows of
+    different sizes (a leg's joint motions and the tool's error) meet; ∞ where ``λ ≥ 1``."""
+    m, n = E.shape[:2]
+    u = np.ones((m, n))
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        for _ in range(_POWER_STEPS):
+            u = np.einsum("mij,mj->mi", E, u)
+            u = u / np.max(u, axis=1, keepdims=True) + 1e-3  # positive, near E's Perron vector
+        u = np.where(np.isfinite(u), u, 1.0)
+        lam = np.max(np.einsum("mij,mj->mi", E, u) * (1 + 1e-12) / u, axis=1)
+        tail = np.where(lam < 1, lam ** (_TERMS + 1) / (1 - lam), np.inf) * (1 + 1e-12)
+        shape = (m, n) + (1,) * (V.ndim - 2)
+        scale = np.max(V / u.reshape(shape), axis=1, keepdims=True)
+        return tail.reshape((m,) + (1,) * (V.ndim - 1)) * u.reshape(shape) * scale
 
 
 def _series(E: NDArray, e: NDArray) -> tuple[NDArray, NDArray]:
     """``(Σ_{k=1}^{T} Eᵏ, e^{T+1}/(1 − e))`` (m, n, n), (m,) for ``T =`` :data:`_TERMS`, the
     products rounded up; the tail ∞ (or NaN) where ``e ≥ 1``."""
     term, S = E, E.copy()
-    for _ in range(_TERMS - 1):
-        term = (term @ E) * (1 + 1e-12)
-        S += term
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # e ≥ 1: no bound
+        for _ in range(_TERMS - 1):
+            term = (term @ E) * (1 + 1e-12)
+            S += term
         tail = e ** (_TERMS + 1) / (1 - e)
     return S * (1 + 1e-12), tail
 
@@ -616,7 +641,7 @@ def evaluate_loop_boxes(
     # the costlier second-order form where still open and A varies little enough over the
     # sub-box (‖|I − C A|‖∞ = e) for it to gain: at e ≈ 0.6 it gains nothing on a hexapod
     again = open_ & (upper > target) & (inv[2] < _SECOND_E)
-    if taylor is not None and again.any() and b.mechanism.closure_partials is not None:
+    if taylor is not None and again.any() and _second_order_form(b):
         sub = _second_order(b, (x[again], c[again]), (Mm[again], Mr[again]),
                             tuple(t[again] for t in taylor), tuple(v[again] for v in inv))
         upper[again] = np.minimum(upper[again], _vertex_bound(b, sub, good[again], nX))
@@ -648,6 +673,12 @@ def _vertex_bound(b: LoopBounds, taylor: tuple, good: NDArray, nX: int) -> NDArr
     size = np.linalg.norm(np.abs(Mv).max(axis=1), axis=1) @ b.tolerances
     margin = ROUNDING * np.linalg.norm(b.weights, 2) * size
     return np.where(ok, (top + rest) * (1 + ROUNDING) + np.nan_to_num(margin), np.inf)
+
+
+def _second_order_form(b: LoopBounds) -> bool:
+    """Whether the mechanism's partials on enclosures also take jets of balls."""
+    return (b.mechanism.closure_partials is not None
+            and getattr(b.mechanism.closure, "second_order", True))  # fmt: skip
 
 
 def _second_order(b: LoopBounds, centre, M: tuple, taylor: tuple, inv: tuple) -> tuple:

@@ -22,20 +22,64 @@ __all__ = ["closure_groups", "grouped_worst"]
 _CHUNK = 1 << 18  # floats per corner block
 
 
-def closure_groups(G: NDArray) -> tuple[NDArray, ...] | None:
+def closure_groups(G: NDArray, M: NDArray | None = None) -> tuple[NDArray, ...] | None:
     """The tolerances grouped by the one closure row each enters (``∂g/∂y`` at a pose,
-    ``(nX, ny)``); a tolerance entering several rows (or none) is a group of its own.
-    None when grouping would not reduce the columns to a few (brute-force) corners.  Any
-    grouping gives a valid bound: a column only nearly in one row costs tightness only."""
+    ``(nX, ny)``); a tolerance entering several rows (or none) is a group of its own,
+    unless ``M`` (the performance's sensitivity there, ``(n, ny)``) shows that the columns
+    entering the same rows are parallel (to 1e-6: a platform's leg whose passive joints
+    absorb every motion but one).  None when grouping would not reduce the columns to a few
+    (brute-force) corners.  Any grouping gives a valid bound: a column only nearly in one row
+    costs tightness only."""
     used = np.abs(G) > 1e-12 * np.abs(G).max(axis=0, initial=0.0)  # (nX, ny)
-    rows = [tuple(np.flatnonzero(used[:, j])) for j in range(used.shape[1])]
-    keys: dict[tuple, list[int]] = {}
-    for j, r in enumerate(rows):
-        keys.setdefault(r if len(r) == 1 else ("own", j), []).append(j)
-    groups = tuple(np.array(v) for v in keys.values())
+    groups: list[NDArray] = []
+    for block in _blocks(used):
+        if len(block) > 1 and _parallel(M, block):
+            groups.append(np.array(block))
+            continue
+        keys: dict[tuple, list[int]] = {}
+        for j in block:
+            r = tuple(np.flatnonzero(used[:, j]))
+            keys.setdefault(r if len(r) == 1 else ("own", j), []).append(j)
+        groups += [np.array(v) for v in keys.values()]
+    groups = tuple(groups)
     if len(groups) >= used.shape[1] or len(groups) > BRUTE_FORCE_UP_TO:
         return None
     return groups
+
+
+def _blocks(used: NDArray) -> list[list[int]]:
+    """The columns of ``used`` (rows × columns) by the connected sets of rows they enter
+    (two columns sharing a row are in one block), in the order of their first column."""
+    n, found = used.shape[1], {}
+    for j in range(n):
+        found[j] = j
+    def root(j):
+        while found[j] != j:
+            found[j] = found[found[j]]
+            j = found[j]
+        return j
+    for r in range(used.shape[0]):
+        cols = np.flatnonzero(used[r])
+        for j in cols[1:]:
+            found[root(int(j))] = root(int(cols[0]))
+    out: dict[int, list[int]] = {}
+    for j in range(n):
+        out.setdefault(root(j), []).append(j)
+    return list(out.values())
+
+
+def _parallel(M: NDArray | None, cols: list[int]) -> bool:
+    """Whether the columns ``cols`` of ``M`` are parallel to 1e-6 (zero columns are)."""
+    if M is None:
+        return False
+    A = M[:, cols]
+    norms = np.linalg.norm(A, axis=0)
+    top = int(np.argmax(norms))
+    if norms[top] == 0:
+        return True
+    a = A[:, top] / norms[top]
+    rest = A - np.outer(a, a @ A)
+    return bool(np.all(np.linalg.norm(rest, axis=0) <= 1e-6 * norms[top]))
 
 
 def grouped_worst(M: NDArray, d: NDArray, groups: tuple[NDArray, ...]) -> NDArray:
