@@ -334,11 +334,9 @@ def test_a_study_on_legs_refuses_what_it_cannot_do(tmp_path, capsys):
     path.write_text(reg)
     table = tmp_path / "t.toml"
     assert main(["synthesize", str(path), "--output", str(table)]) == 0
-    assert "not certified over the region (a platform on legs" in capsys.readouterr().out
-    assert main(["certify", str(path), "--tolerances", str(table)]) == 1  # an input error
-    err = capsys.readouterr().err
-    assert f"{path}:{_line(reg, 'parallel')}: mechanism.parallel = 'legs': certify:" in err
-    assert "certification of a platform on legs is not available" in err
+    out = capsys.readouterr().out
+    assert "not certified over the region (a platform on legs, whose certification" in out
+    assert "synthesize --certify runs it" in out  # certify itself: test_legs_certify.py
 
 
 # --------------------------------------- 6-PSU: Liu, Chen & Gao (2022), CJME 35:34, Table 2

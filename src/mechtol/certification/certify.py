@@ -182,8 +182,11 @@ def _mechanism(source) -> ChainMechanism | LoopMechanism | CalibratedChain:
         raise InputError(f"certify takes a serial ChainMechanism or a LoopMechanism (or a "
                          f"problem built from one, calibrated or not), got "
                          f"{type(mech).__name__}")  # fmt: skip
+    if isinstance(mech, LoopMechanism) and hasattr(mech.closure, "for_certify"):
+        mech = mech.closure.for_certify(mech)  # a closure with an enclosable form
     if isinstance(mech, LoopMechanism) and not getattr(mech.closure, "encloses", True):
-        raise InputError(f"certify: {mech.name}: its closure {mech.closure.why_not_enclosed}; "
+        why = getattr(mech.closure, "why_not_enclosed", "is not written for enclosures")
+        raise InputError(f"certify: {mech.name}: its closure {why}; "
                          "validate the table at sampled poses (mechtol validate)")  # fmt: skip
     if getattr(mech, "orientation_scale", None) is not None:
         raise InputError(f"certify bounds the position error only; orientation_scale="

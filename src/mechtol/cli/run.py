@@ -135,6 +135,8 @@ def _by_default(args, study) -> tuple[bool, str | None]:
 
 def _obstacle(args, study) -> str | None:
     """What keeps the default certification from a synthesis (None: nothing)."""
+    from ..models.legs import LegsClosure
+
     method = args.method or study.method
     for given, why in (
         (method != "exact", f"the {method} method's table"),
@@ -142,9 +144,9 @@ def _obstacle(args, study) -> str | None:
         (bool(getattr(study.chain, "coupled", False)),
          "certification, here and in mechtol certify, does not cover coupled joints (a "
          "joint mimics another)"),
-        (not getattr(getattr(study.mechanism, "closure", None), "encloses", True),
-         "a platform on legs: its closure is not evaluated over enclosures, so neither this "
-         "run nor mechtol certify can certify it yet"),
+        (isinstance(getattr(study.mechanism, "closure", None), LegsClosure),
+         "a platform on legs, whose certification takes minutes where a hexapod's takes "
+         "seconds: synthesize --certify runs it"),
         (getattr(study.mechanism, "closure", None) is not None and study.calibration is not None,
          "mechtol certify bounds a calibrated serial robot only, not a parallel one"),
         (study.statistical is not None, "a statistical table, [synthesis.statistical]"),

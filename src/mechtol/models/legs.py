@@ -216,9 +216,7 @@ class LegsClosure:
     home: NDArray[np.float64]
     chosen: tuple[int, ...]
     turn: float = 1.0
-    encloses = False  # certify needs a closure written for enclosures (the hexapod's is)
-    why_not_enclosed = ("runs its legs' chains on arrays, not over enclosures: certification "
-                        "of a platform on legs is not available yet")
+    encloses = False  # its postures are solved on arrays: certify takes for_certify's
     names: tuple[str, ...] = field(init=False)
     _nominal: NDArray = field(init=False, repr=False)
     _at: tuple[int, ...] = field(init=False, repr=False)
@@ -244,6 +242,8 @@ class LegsClosure:
         (Newton's iterations ask for the same rows again and again: the last answer is kept
         as it is)."""
         q = np.ascontiguousarray(q, dtype=float)
+        if not len(q):
+            return np.empty((0, LEGS, JOINTS))
         last = self._cache.get("last")
         if last is not None and last[0].shape == q.shape and np.array_equal(last[0], q):
             return last[1]
@@ -274,9 +274,21 @@ class LegsClosure:
              for r in range(3)]  # fmt: skip
         return over, np.stack(np.broadcast_arrays(*a), axis=-1)
 
+    def for_certify(self, mech: LoopMechanism) -> LoopMechanism:
+        """``mech`` as certify encloses it: the legs' nominal postures among its unknowns
+        (:func:`~mechtol.models.legs_enclosed.enclosed`)."""
+        from .legs_enclosed import enclosed
+
+        return enclosed(mech)
+
+    def _nominal_postures(self, X, q) -> NDArray:
+        """The legs' nominal postures at ``q`` (k, 6, 3): solved per pose here; unknowns of
+        ``X`` in the closure that certify encloses (:mod:`.legs_enclosed`)."""
+        return self.postures(q)
+
     def _state(self, X, q, y, i: int):
         leg = self.legs[i]
-        theta = self.postures(q)[:, i].copy()
+        theta = self._nominal_postures(X, q)[:, i].copy()
         passive = [j for j in range(JOINTS) if j != leg.actuated]
         theta[:, passive] += X[:, 6 + 2 * i : 8 + 2 * i]
         over, a = self._parts(y, i)

@@ -136,7 +136,8 @@ def certify_study(
 
 
 def _enclosable(study: Study) -> None:
-    """Refuse, at the study's line, a mechanism whose closure certify cannot enclose."""
+    """Refuse, at the study's line, a calibrated parallel robot (certify bounds calibrated
+    serial robots only)."""
     closure = getattr(study.mechanism, "closure", None)
     if closure is not None and study.calibration is not None:
         where = locate(study.spec_text, study.path, "calibration")
@@ -144,11 +145,6 @@ def _enclosable(study: Study) -> None:
                          f"only; validate the {study.spec.mechanism.parallel}'s table after "
                          "calibration at its poses (mechtol validate: the full model and Monte "
                          "Carlo), or certify it without [calibration]")  # fmt: skip
-    if not getattr(closure, "encloses", True):
-        where = locate(study.spec_text, study.path, "mechanism", "parallel")
-        raise InputError(f"{where}: mechanism.parallel = {study.spec.mechanism.parallel!r}: "
-                         f"certify: the closure {closure.why_not_enclosed}; validate the table "
-                         "at sampled poses (mechtol validate)")  # fmt: skip
 
 
 @contextmanager
