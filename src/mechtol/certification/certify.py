@@ -182,8 +182,10 @@ def _mechanism(source) -> ChainMechanism | LoopMechanism | CalibratedChain:
         raise InputError(f"certify takes a serial ChainMechanism or a LoopMechanism (or a "
                          f"problem built from one, calibrated or not), got "
                          f"{type(mech).__name__}")  # fmt: skip
-    if isinstance(mech, LoopMechanism) and hasattr(mech.closure, "for_certify"):
-        mech = mech.closure.for_certify(mech)  # a closure with an enclosable form
+    if isinstance(mech, LoopMechanism):
+        from ..models.legs_enclosed import enclosed
+
+        mech = enclosed(mech)  # a platform on legs as certify encloses it; others as given
     if isinstance(mech, LoopMechanism) and not getattr(mech.closure, "encloses", True):
         why = getattr(mech.closure, "why_not_enclosed", "is not written for enclosures")
         raise InputError(f"certify: {mech.name}: its closure {why}; "

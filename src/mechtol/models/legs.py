@@ -216,7 +216,7 @@ class LegsClosure:
     home: NDArray[np.float64]
     chosen: tuple[int, ...]
     turn: float = 1.0
-    encloses = False  # its postures are solved on arrays: certify takes for_certify's
+    encloses = False  # postures solved on arrays: certify takes legs_enclosed's form
     names: tuple[str, ...] = field(init=False)
     _nominal: NDArray = field(init=False, repr=False)
     _at: tuple[int, ...] = field(init=False, repr=False)
@@ -273,13 +273,6 @@ class LegsClosure:
         a = [y[self._at[base + r]] if self._at[base + r] >= 0 else self._nominal[base + r]
              for r in range(3)]  # fmt: skip
         return over, np.stack(np.broadcast_arrays(*a), axis=-1)
-
-    def for_certify(self, mech: LoopMechanism) -> LoopMechanism:
-        """``mech`` as certify encloses it: the legs' nominal postures among its unknowns
-        (:func:`~mechtol.models.legs_enclosed.enclosed`)."""
-        from .legs_enclosed import enclosed
-
-        return enclosed(mech)
 
     def _nominal_postures(self, X, q) -> NDArray:
         """The legs' nominal postures at ``q`` (k, 6, 3): solved per pose here; unknowns of
