@@ -4,14 +4,17 @@ a box of poses.
 :class:`~mechtol.models.legs.LegsClosure` solves each leg's nominal posture ``θ⁰_i(q)`` per
 pose (Newton's method on arrays, with continuation from ``home``).  Over a sub-box ``Q = c ±
 r`` of poses, each leg's posture is enclosed by its own parametric Krawczyk test (a 3 × 3
-system, the leg's inverse kinematics ``F_i(θ) = p + R₀ a_i``): with ``θ_c`` the posture at
-``c``, ``Y = ∂F_i/∂θ(θ_c)⁻¹`` and ``[Θ] = θ_c ± ρ``,
+system, the leg's inverse kinematics ``F_i(θ) = T_i(q) = p + R₀ a_i``) on its deviation
+``u`` from the linear motion ``θ_lin(q) = θ_c + D_c (q − c)`` (``θ_c`` the posture at ``c``,
+``D_c`` its slope there): with ``Y = ∂F_i/∂θ(θ_c)⁻¹`` and ``[U] = ±ρ``,
 
-    K = θ_c − Y (F_i(θ_c) − T_i(Q)) + (I − Y ∂F_i/∂θ([Θ])) ([Θ] − θ_c) ⊆ int [Θ]
+    K_u = −Y (F_i(θ_lin(Q)) − T_i(Q)) + (I − Y ∂F_i/∂θ(θ_lin(Q) + [U])) [U] ⊆ int [U]
 
-proves that every pose of ``Q`` has exactly one posture in ``[Θ]`` (the one continued from
-``θ_c``), that it lies in ``K``, and that the leg is not singular there; ``T_i(Q) − T_i(c)``
-is enclosed by its mean-value form.  The posture's derivative ``∂θ⁰_i/∂q = ∂F_i/∂θ⁻¹ ∂T_i/∂q``
+proves that every pose of ``Q`` has exactly one posture in ``θ_lin(q) + [U]`` (the one
+continued from ``θ_c``), that it lies in ``θ_lin(q) + K_u``, and that the leg is not singular
+there.  The residual is second order in the sub-box's size (its mean-value form, from the
+balls' derivatives by ``q``), and so is ``ρ``: the test holds on sub-boxes where one on
+``θ`` itself, of first-order width, fails.  The posture's derivative ``∂θ⁰_i/∂q = ∂F_i/∂θ⁻¹ ∂T_i/∂q``
 is enclosed over ``K × Q`` as eq. 4 of ``certify`` encloses ``∂X/∂y`` (:func:`~mechtol.
 certification.closed._solved`), so that ``θ⁰`` enters the loop's 18 equations as a ball with
 its derivatives by the poses.  The loop's equations and their partials are then written entry
