@@ -14,14 +14,15 @@ proves that every pose of ``Q`` has exactly one posture in ``θ_lin(q) + [U]`` (
 continued from ``θ_c``), that it lies in ``θ_lin(q) + K_u``, and that the leg is not singular
 there.  The residual is second order in the sub-box's size (its mean-value form, from the
 balls' derivatives by ``q``), and so is ``ρ``: the test holds on sub-boxes where one on
-``θ`` itself, of first-order width, fails.  The posture's derivative
-``∂θ⁰_i/∂q = ∂F_i/∂θ⁻¹ ∂T_i/∂q`` is enclosed over ``K × Q`` as eq. 4 of ``certify``
-encloses ``∂X/∂y`` (:func:`~mechtol.certification.closed._solved`), so that ``θ⁰`` enters the loop's 18 equations as a ball with
-its derivatives by the poses.  The loop's equations and their partials are then written entry
-by entry (:func:`~mechtol.kinematics.elementwise.chain_sweep`): certify's balls take them as
-they take a hexapod's, on the same unknowns ``X`` (the errors).  A leg whose test fails
-returns an unbounded enclosure: certify halves the sub-box, and refuses a region a leg cannot
-follow (a singular leg in it) with the pose.
+``θ`` itself, of first-order width, fails.  The posture's derivative ``∂θ⁰_i/∂q = ∂F_i/∂θ⁻¹
+∂T_i/∂q`` is enclosed over ``K × Q`` as eq. 4 of ``certify`` encloses ``∂X/∂y``
+(:func:`~mechtol.certification.closed._solved`), so that ``θ⁰`` enters the loop's 18
+equations as a ball with its derivatives by the poses.  The loop's equations and their
+partials are then written entry by entry
+(:func:`~mechtol.kinematics.elementwise.chain_sweep`): certify's balls take them as they
+take a hexapod's, on the same unknowns ``X`` (the errors).  A leg whose test fails returns
+an unbounded enclosure: certify halves the sub-box, and refuses a region a leg cannot follow
+(a singular leg in it) with the pose.
 
 Examples
 --------
