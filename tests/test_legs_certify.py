@@ -11,6 +11,7 @@ from test_legs import A_UPS, B_UPS, HOME, TOOL, _rus_legs, _ups_names
 from mechtol import synthesize_tolerances
 from mechtol.certification import Region, certify
 from mechtol.certification.balls import Ball
+from mechtol.errors import InputError
 from mechtol.kinematics.chains import Chain, DHRow, Origin
 from mechtol.kinematics.elementwise import chain_deviation, chain_tip
 from mechtol.models.hexapod import gough_stewart
@@ -102,3 +103,12 @@ def test_a_ups_platform_on_legs_is_certified_as_its_hexapod():
         worst = max(worst, float(np.linalg.norm(probe.forward(y0 + s * t)[:, :3], axis=1).max()))
     assert worst <= cert.bound * (1 + 1e-9)
     assert cert.bound <= 1.05 * certify(hexa, t, region, 20e-6).bound  # as tight, nearly
+
+
+def test_a_region_a_leg_cannot_reach_is_refused_with_the_pose():
+    mech = legged_platform(_rus_legs(), [HOME], tool=TOOL)
+    far = HOME + np.array([0, 0, 0.5, 0, 0, 0])  # the rods are 0.55 m: out of reach
+    region = Region(HOME, far)
+    with pytest.raises(InputError, match=r"platform on legs: leg \d cannot reach its platform "
+                                         r"joint at q = \[0, 0, 0\.\d+"):
+        certify(mech, np.full(len(mech.variables), 1e-7), region, 20e-6)

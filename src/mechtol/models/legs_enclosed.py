@@ -51,7 +51,7 @@ from numpy.typing import NDArray
 from ..kinematics.closedloop import LoopMechanism
 from ..kinematics.elementwise import chain_columns, chain_deviation, chain_sweep, chain_tip
 from .hexapod import _rotate, _rpy
-from .legs import JOINTS, LEGS, LegsClosure
+from .legs import JOINTS, LEGS, LegError, LegsClosure
 
 __all__ = ["EnclosedLegsClosure", "enclosed"]
 
@@ -94,6 +94,21 @@ class EnclosedLegsClosure(LegsClosure):
         pose = (q, _rpy(q), postures)
         return _unbounded(np.stack([e for i in range(LEGS) for e in self._leg_rows(i, X, pose, y)],
                                    axis=1), failed)  # fmt: skip
+
+    def postures(self, q: NDArray) -> NDArray:
+        """:meth:`LegsClosure.postures`, a leg that cannot reach a pose refused with the
+        pose itself (certify's poses are its own points of the region, not the study's)."""
+        from ..certification.closed import PoseRefusal
+
+        try:
+            return super().postures(q)
+        except LegError as exc:
+            if exc.pose is None:
+                raise
+            raise PoseRefusal("platform on legs", f"leg {exc.leg + 1} cannot reach its "
+                              "platform joint", q[exc.pose], " from the home pose (out of "
+                              "reach, or a singular leg on the way): certify a region the "
+                              "legs reach") from None  # fmt: skip
 
     def posture_balls(self, q) -> list[list]:
         """Each leg's nominal posture over the ball of poses ``q`` (k, 6): three balls of
@@ -344,25 +359,8 @@ def _cayley_partials(g: list, w: list) -> list:
 
 
 def assembled(entries: dict, shape: tuple):
-    """A ball (or a jet of balls) of ``shape`` (k, rows, cols) from its nonzero entries
-    ``{(row, col): entry}``, each a float or a ball (jet) of shape (k,)."""
-    from ..certification.jets import Jet
-
-    items = list(entries.items())
-    if any(isinstance(e, Jet) for _, e in items):
-        v = assembled({key: e.v if isinstance(e, Jet) else e for key, e in items}, shape)
-        ts = [(key, e.t) for key, e in items if isinstance(e, Jet) and e.t is not None]
-        if not ts:
-            return Jet(v)
-        nt = ts[0][1].shape[-1]
-        t = _filled(dict(ts), (*shape, nt))
-        return Jet(v, t)
-    return _filled(entries, shape)
-
-
-def _filled(entries: dict, shape: tuple):
-    """The ball of ``shape`` whose entries at ``(row, col)`` (along axes 1, 2) are
-    ``entries``' (floats, or balls of ``(k,)`` + a trailing shape), zero elsewhere."""
+    """The ball of ``shape`` (k, rows, cols) whose entries at ``(row, col)`` are
+    ``entries``' (floats, or balls of (k,)), zero elsewhere."""
     from ..certification.balls import Ball, _lift
 
     balls = {key: _lift(e) for key, e in entries.items()}
